@@ -1,0 +1,140 @@
+//! Motion key point tracks: N points on each of F frames, in pixels of the driving GIF.
+
+use kurbo::{Point, Rect};
+use serde::{Deserialize, Serialize};
+
+use crate::CoreError;
+
+/// Key point tracks of a driving GIF. x right, y down, origin top left, in GIF pixels.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KeypointTracks {
+    pub width: u32,
+    pub height: u32,
+    /// `frames[f][i]`: key point i on frame f.
+    pub frames: Vec<Vec<Point>>,
+    /// `confidence[f][i]` in [0, 1], when the source gives one.
+    pub confidence: Option<Vec<Vec<f32>>>,
+    /// Box of the character on the reference frame, when known (the tracker's
+    /// foreground). Alignment maps this box onto the text; without it, a padded box
+    /// around the key points stands in.
+    pub subject: Option<Rect>,
+}
+
+/// The key point JSON layout shared by the CLI, the web app and the tests.
+/// Extra fields (as in FOMM reference files) are ignored on reading.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct KeypointFile {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub frames: Option<usize>,
+    pub keypoints: Vec<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<Vec<Vec<f32>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub subject: Option<[f64; 4]>,
+}
+
+impl KeypointTracks {
+    pub fn frame_count(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// Number of key points per frame (N).
+    pub fn count(&self) -> usize {
+        self.frames.first().map_or(0, |f| f.len())
+    }
+
+    /// Checks shape and values: at least one frame, the same N ≥ 1 on every frame,
+    /// finite coordinates, confidence of matching shape in [0, 1].
+    pub fn validate(&self) -> Result<(), CoreError> {
+        let err = |m: String| Err(CoreError::InvalidKeypoints(m));
+        if self.frames.is_empty() {
+            return err("there are no frames".into());
+        }
+        let n = self.count();
+        if n == 0 {
+            return err("frame 1 has no key points".into());
+        }
+        for (f, kps) in self.frames.iter().enumerate() {
+            if kps.len() != n {
+                return err(format!("frame {} has {} key points, frame 1 has {n}", f + 1, kps.len()));
+            }
+            if let Some((i, _)) = kps.iter().enumerate().find(|(_, p)| !p.x.is_finite() || !p.y.is_finite()) {
+                return err(format!("key point {} on frame {} is not a finite number", i + 1, f + 1));
+            }
+        }
+        if let Some(conf) = &self.confidence {
+            if conf.len() != self.frames.len() || conf.iter().any(|c| c.len() != n) {
+                return err("confidence does not have one value per key point and frame".into());
+            }
+            if conf.iter().flatten().any(|c| !(0.0..=1.0).contains(c)) {
+                return err("a confidence is outside [0, 1]".into());
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses the key point JSON layout. `fallback_size` gives width and height when
+    /// the file has none (FOMM reference files are in 256×256 pixels).
+    pub fn from_json(text: &str, fallback_size: Option<(u32, u32)>) -> Result<Self, CoreError> {
+        let file: KeypointFile = serde_json::from_str(text)
+            .map_err(|e| CoreError::InvalidKeypoints(format!("not valid key point JSON: {e}")))?;
+        let (w, h) = match (file.width, file.height, fallback_size) {
+            (Some(w), Some(h), _) => (w, h),
+            (_, _, Some(s)) => s,
+            _ => (256, 256),
+        };
+        if let Some(f) = file.frames {
+            if f != file.keypoints.len() {
+                return Err(CoreError::InvalidKeypoints(format!(
+                    "\"frames\" says {f} but there are {} frames of key points",
+                    file.keypoints.len()
+                )));
+            }
+        }
+        let tracks = KeypointTracks {
+            width: w,
+            height: h,
+            frames: file
+                .keypoints
+                .iter()
+                .map(|f| f.iter().map(|p| Point::new(p[0], p[1])).collect())
+                .collect(),
+            confidence: file.confidence,
+            subject: file.subject.map(|b| Rect::new(b[0], b[1], b[2], b[3])),
+        };
+        tracks.validate()?;
+        Ok(tracks)
+    }
+
+    /// Writes the key point JSON layout.
+    pub fn to_json(&self) -> String {
+        let file = KeypointFile {
+            width: Some(self.width),
+            height: Some(self.height),
+            frames: Some(self.frames.len()),
+            keypoints: self.frames.iter().map(|f| f.iter().map(|p| [round3(p.x), round3(p.y)]).collect()).collect(),
+            confidence: self.confidence.clone(),
+            subject: self.subject.map(|r| [r.x0, r.y0, r.x1, r.y1]),
+        };
+        serde_json::to_string(&file).expect("key point JSON serialises")
+    }
+
+    /// The reference box for alignment: the subject box, or the key points' box on
+    /// frame 1 padded by 15% (never degenerate).
+    pub fn reference_box(&self) -> Rect {
+        if let Some(s) = self.subject {
+            if s.width() > 1.0 && s.height() > 1.0 {
+                return s;
+            }
+        }
+        let b = crate::Outline::bounds_of(&self.frames[0]);
+        let pad_x = (b.width() * 0.15).max(8.0);
+        let pad_y = (b.height() * 0.15).max(8.0);
+        b.inflate(pad_x, pad_y)
+    }
+}
+
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}

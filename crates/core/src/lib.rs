@@ -1,0 +1,26 @@
+//! Wakey's core: the geometry of text outlines, the motion model and the deformation.
+//!
+//! Everything here is pure computation with no I/O, so it runs alike in the CLI, the
+//! server and WebAssembly. The pipeline stages live in their own modules:
+//!
+//! - [`outline`]: control points plus the path commands that join them;
+//! - [`keypoints`]: motion key point tracks from a driving GIF;
+//! - [`align`]: inverse-distance-weighted transfer of key point motion to control points;
+//! - [`neighbors`]: K nearest neighbours on the rest shape (kd-tree);
+//! - [`laplacian`]: the per-frame Laplacian-coordinate position optimisation;
+//! - [`animation`]: frames of deformed control points with their timing.
+
+pub mod align;
+pub mod animation;
+pub mod error;
+pub mod keypoints;
+pub mod laplacian;
+pub mod neighbors;
+pub mod outline;
+
+pub use kurbo::{Point, Rect, Vec2};
+
+pub use animation::Animation;
+pub use error::CoreError;
+pub use keypoints::KeypointTracks;
+pub use outline::{Contour, Outline, Part, Verb};
