@@ -22,7 +22,7 @@ pub struct KeypointTracks {
 
 /// The key point JSON layout shared by the CLI, the web app and the tests.
 /// Extra fields (as in FOMM reference files) are ignored on reading.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KeypointFile {
     pub width: Option<u32>,
     pub height: Option<u32>,

@@ -8,10 +8,12 @@
 //! - [`align`]: inverse-distance-weighted transfer of key point motion to control points;
 //! - [`neighbors`]: K nearest neighbours on the rest shape (kd-tree);
 //! - [`laplacian`]: the per-frame Laplacian-coordinate position optimisation;
+//! - [`deform`]: both steps over every frame, with the parameters;
 //! - [`animation`]: frames of deformed control points with their timing.
 
 pub mod align;
 pub mod animation;
+pub mod deform;
 pub mod error;
 pub mod keypoints;
 pub mod laplacian;
@@ -21,6 +23,7 @@ pub mod outline;
 pub use kurbo::{Point, Rect, Vec2};
 
 pub use animation::Animation;
+pub use deform::{deform, DeformParams, Deformed, Mode};
 pub use error::CoreError;
 pub use keypoints::KeypointTracks;
 pub use outline::{Contour, Outline, Part, Verb};

@@ -1,14 +1,61 @@
 //! Rendering and encoding: outlines to pixels, and animations to files (as bytes; no I/O).
+//!
+//! - [`Canvas`]: one pixel grid and transform for every frame of an animation;
+//! - [`render_frame`]: anti-aliased nonzero fill of each part, straight RGBA8 out;
+//! - [`encode_gif`], [`encode_png`], [`encode_svg`] / [`svg_frame`], [`contact_sheet`];
+//! - [`draw_keypoints`] and [`keypoint_color`] for debugging motion tracks.
+//!
+//! Nothing here touches the file system, so the crate builds for wasm32.
 
-// INTERFACE (implemented by the render stage):
-//
-// pub struct Rgba { pub width: u32, pub height: u32, pub data: Vec<u8> }   // premultiplied? no: straight RGBA8
-// pub enum Background { Transparent, Color([u8; 4]) }
-// pub struct Style { pub color: [u8; 4], pub background: Background }
-// pub struct Canvas { pub width: u32, pub height: u32, pub scale: f64, pub offset: Vec2 }
-// impl Canvas { pub fn fit(anim: &Animation, margin: f64, scale: f64) -> Canvas }     // holds every frame
-// pub fn render_frame(anim: &Animation, frame: usize, style: &Style, canvas: &Canvas) -> Rgba;
-// pub fn encode_gif(frames: &[Rgba], delays_ms: &[u32], opts: &GifOptions) -> Result<Vec<u8>, RenderError>;
-// pub fn encode_svg(anim: &Animation, style: &Style, canvas: &Canvas, title: &str) -> String;
-// pub fn contact_sheet(frames: &[Rgba], columns: u32) -> Result<Vec<u8> /*PNG*/, RenderError>;
-// pub fn draw_keypoints(frame: &Rgba, points: &[Point], confidence: Option<&[f32]>) -> Rgba;
+mod canvas;
+mod error;
+mod gif_enc;
+mod raster;
+mod svg;
+
+pub use canvas::{Background, Canvas, Rgba, Style};
+pub use error::RenderError;
+pub use gif_enc::{encode_gif, GifOptions, Quantizer};
+pub use raster::{
+    contact_sheet, draw_keypoints, encode_png, keypoint_color, render_all, render_frame,
+    LOW_CONFIDENCE,
+};
+pub use svg::{encode_svg, svg_frame};
+
+use wakey_core::Animation;
+
+/// Checks what rendering indexes into, so malformed input gives an error instead of a panic.
+pub(crate) fn check_animation(anim: &Animation) -> Result<(), RenderError> {
+    anim.outline
+        .validate()
+        .map_err(|e| RenderError::InvalidAnimation(e.to_string()))?;
+    let m = anim.outline.points.len();
+    if let Some((f, p)) = anim.frames.iter().enumerate().find(|(_, p)| p.len() != m) {
+        return Err(RenderError::InvalidAnimation(format!(
+            "frame {f} has {} points, the outline {m}",
+            p.len()
+        )));
+    }
+    if anim
+        .frames
+        .iter()
+        .flatten()
+        .any(|p| !p.x.is_finite() || !p.y.is_finite())
+    {
+        return Err(RenderError::InvalidAnimation(
+            "a frame has a non-finite point".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Frame delays in ms as players see them: missing delays and 0 become 100 ms, as
+/// browsers treat 0-delay GIF frames.
+pub(crate) fn effective_delays(anim: &Animation) -> Vec<u32> {
+    (0..anim.frames.len())
+        .map(|i| match anim.delays_ms.get(i) {
+            Some(&d) if d > 0 => d,
+            _ => 100,
+        })
+        .collect()
+}

@@ -1,0 +1,466 @@
+//! The subcommands.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use wakey::color::{parse_color, to_hex};
+use wakey::core::{KeypointTracks, Mode};
+use wakey::motion::{decode_gif, DecodeLimits, DecodedGif, KeypointSource};
+use wakey::pipeline::{gif_delays, TextAlign};
+use wakey::{export, Format, GifRef, Job, Progress, Project, StyleSettings};
+
+use crate::fonts;
+use crate::io::{read_input, write_atomic};
+
+const EXAMPLES: &str = "\
+Examples:
+  wakey demo                                    # \"Wakey\" on the bundled sample, GIF + SVG
+  wakey animate --gif dog.gif --text Hello -o hello.gif
+  wakey animate --gif dog.gif --text $'Good\\nmorning' --font-family akronim --color tomato -o gm.svg
+  wakey animate --gif dog.gif --text UIST --keypoints-file kp.json --alpha 4 -o uist.json
+  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif
+  wakey render uist.json -o uist.png            # a saved project as a contact sheet
+  wakey fonts                                   # the bundled fonts";
+
+/// Animate text by mimicking a character in a GIF (kinetic typography).
+///
+/// Wakey tracks motion key points on the driving GIF, moves the text's glyph control
+/// points with them, and keeps the glyphs legible with a Laplacian shape term.
+#[derive(Debug, Parser)]
+#[command(name = "wakey", version, after_help = EXAMPLES, arg_required_else_help = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// Print no progress bars or notes.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Animate "Wakey" on the bundled sample GIF with the bundled font; no arguments needed.
+    #[command(after_help = "Examples:\n  wakey demo\n  wakey demo --text Hi --out-dir /tmp")]
+    Demo(DemoArgs),
+    /// Animate text with a driving GIF.
+    #[command(after_help = "Examples:\n  wakey animate --gif dog.gif --text Hello -o hello.gif\n  wakey animate --gif dog.gif --text Hello --alpha 0 --e 3 -o raw.svg\n  wakey animate --gif dog.gif --text Hi --background transparent --color '#0a84ff' -o hi.gif\n  wakey animate --gif puppy.gif --text UIST --keypoints-file puppy.fomm.json -o uist.gif")]
+    Animate(AnimateArgs),
+    /// Track motion key points on a GIF and write them as JSON.
+    #[command(after_help = "Examples:\n  wakey keypoints --gif dog.gif -o kp.json\n  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif --keypoints 16")]
+    Keypoints(KeypointsArgs),
+    /// Re-render a saved project (.json) in another format.
+    #[command(after_help = "Examples:\n  wakey render hello.json -o hello.gif\n  wakey render hello.json -o hello.svg --color navy")]
+    Render(RenderArgs),
+    /// List the bundled fonts.
+    Fonts,
+    /// Write the bundled sample driving GIF (drawn by code).
+    #[command(after_help = "Examples:\n  wakey sample -o blob.gif")]
+    Sample {
+        /// Where to write the GIF.
+        #[arg(short, long, default_value = "wakey-sample.gif")]
+        output: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+struct DemoArgs {
+    /// The text to animate.
+    #[arg(long, default_value = "Wakey")]
+    text: String,
+    /// Folder for the outputs.
+    #[arg(long, default_value = ".")]
+    out_dir: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct TextArgs {
+    /// The text to animate; `\n` starts a new line.
+    #[arg(long, short)]
+    text: String,
+    /// A font file: TTF, OTF, TTC, WOFF or WOFF2.
+    #[arg(long, conflicts_with = "font_family")]
+    font: Option<PathBuf>,
+    /// A bundled font (inter, akronim, noto-sans) or an installed family.
+    #[arg(long)]
+    font_family: Option<String>,
+    /// Font size in pixels.
+    #[arg(long, default_value_t = 96.0)]
+    size: f64,
+    /// Alignment of the lines.
+    #[arg(long, value_enum, default_value_t = AlignArg::Center)]
+    align: AlignArg,
+    /// Extra pixels between characters.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    letter_spacing: f64,
+    /// Line height as a multiple of the size.
+    #[arg(long, default_value_t = 1.2)]
+    line_height: f64,
+}
+
+#[derive(Debug, Args)]
+struct StyleArgs {
+    /// Text colour (CSS: #ff8800, tomato, rgb(…)).
+    #[arg(long, default_value = "#1d1d1f")]
+    color: String,
+    /// Background colour, or `transparent`.
+    #[arg(long, default_value = "white")]
+    background: String,
+    /// Margin around the text in pixels.
+    #[arg(long, default_value_t = 16.0)]
+    margin: f64,
+}
+
+#[derive(Debug, Args)]
+struct MotionArgs {
+    /// Number of motion key points (N) the tracker places.
+    #[arg(long, default_value_t = 10)]
+    keypoints: usize,
+    /// Key points from a JSON file instead of the tracker (e.g. FOMM's).
+    #[arg(long)]
+    keypoints_file: Option<PathBuf>,
+    /// The GIF's background colour, when the automatic guess is wrong.
+    #[arg(long)]
+    gif_background: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct DeformArgs {
+    /// Shape preservation against motion (α); 0 turns the optimisation off.
+    #[arg(long, default_value_t = 2.0)]
+    alpha: f64,
+    /// Locality exponent of the key point weights (e).
+    #[arg(long, default_value_t = 2.0)]
+    e: f64,
+    /// Laplacian neighbours per control point (K).
+    #[arg(long, default_value_t = 3)]
+    neighbors: usize,
+    /// Relative: motion from frame 1 on; absolute: the GIF's key points directly.
+    #[arg(long, value_enum, default_value_t = ModeArg::Relative)]
+    mode: ModeArg,
+    /// Scales the motion (1 = as much as the character moves).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    amplitude: f64,
+}
+
+#[derive(Debug, Args)]
+struct AnimateArgs {
+    /// The driving GIF.
+    #[arg(long, short)]
+    gif: PathBuf,
+    #[command(flatten)]
+    text: TextArgs,
+    #[command(flatten)]
+    style: StyleArgs,
+    #[command(flatten)]
+    motion: MotionArgs,
+    #[command(flatten)]
+    deform: DeformArgs,
+    /// Output file; the extension picks the format: .gif, .svg, .json (project), .png (contact sheet).
+    #[arg(long, short)]
+    output: PathBuf,
+    /// Override the format the extension implies.
+    #[arg(long)]
+    format: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct KeypointsArgs {
+    /// The GIF to track.
+    #[arg(long, short)]
+    gif: PathBuf,
+    /// Where to write the key point JSON.
+    #[arg(long, short)]
+    output: PathBuf,
+    /// Also write the GIF with the key points drawn on it, one colour per trajectory.
+    #[arg(long)]
+    overlay: Option<PathBuf>,
+    /// Number of key points.
+    #[arg(long, default_value_t = 10)]
+    keypoints: usize,
+    /// The GIF's background colour, when the automatic guess is wrong.
+    #[arg(long)]
+    gif_background: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct RenderArgs {
+    /// A project file written by `wakey animate -o x.json`.
+    project: PathBuf,
+    /// Output file; the extension picks the format.
+    #[arg(long, short)]
+    output: PathBuf,
+    /// Override the format the extension implies.
+    #[arg(long)]
+    format: Option<String>,
+    /// New text colour.
+    #[arg(long)]
+    color: Option<String>,
+    /// New background colour, or `transparent`.
+    #[arg(long)]
+    background: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum AlignArg {
+    Left,
+    Center,
+    Right,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ModeArg {
+    Relative,
+    Absolute,
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    let ui = Ui { quiet: cli.quiet };
+    match cli.command {
+        Command::Demo(a) => demo(&ui, a),
+        Command::Animate(a) => animate(&ui, a),
+        Command::Keypoints(a) => keypoints(&ui, a),
+        Command::Render(a) => render(&ui, a),
+        Command::Fonts => {
+            for name in wakey::text::bundled::NAMES {
+                let f = wakey::text::bundled::by_name(name).expect("bundled font loads");
+                println!("{name:<10} {}", f.family_name());
+            }
+            Ok(())
+        }
+        Command::Sample { output } => {
+            let path = write_atomic(&output, &sample_gif_bytes()?)?;
+            ui.note(&format!("wrote {}", path.display()));
+            Ok(())
+        }
+    }
+}
+
+struct Ui {
+    quiet: bool,
+}
+
+impl Ui {
+    fn note(&self, s: &str) {
+        if !self.quiet {
+            eprintln!("{s}");
+        }
+    }
+
+    fn bar(&self, len: u64, msg: &'static str) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(len);
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(msg);
+        bar
+    }
+
+    fn spinner(&self, msg: &'static str) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let s = ProgressBar::new_spinner();
+        s.set_message(msg);
+        s.enable_steady_tick(Duration::from_millis(100));
+        s
+    }
+}
+
+/// The bundled sample: a blob character drawn by code, encoded as a GIF.
+fn sample_gif_bytes() -> Result<Vec<u8>> {
+    let sample = wakey_synth::sample_blob();
+    let frames: Vec<wakey::render::Rgba> = sample
+        .frames
+        .iter()
+        .map(|f| wakey::render::Rgba { width: sample.width, height: sample.height, data: f.rgba.clone() })
+        .collect();
+    let delays: Vec<u32> = sample.frames.iter().map(|f| f.delay_ms).collect();
+    Ok(wakey::render::encode_gif(&frames, &delays, &Default::default())?)
+}
+
+fn load_gif(path: &Path) -> Result<DecodedGif> {
+    let bytes = read_input(path, "GIF")?;
+    decode_gif(&bytes, &DecodeLimits::default()).with_context(|| format!("cannot use the GIF '{}'", path.display()))
+}
+
+fn parse_rgb(s: &str) -> Result<[u8; 3]> {
+    let c = parse_color(s)?;
+    Ok([c[0], c[1], c[2]])
+}
+
+fn demo(ui: &Ui, a: DemoArgs) -> Result<()> {
+    let gif = decode_gif(&sample_gif_bytes()?, &DecodeLimits::default())?;
+    let (fonts, font_ref) = fonts::resolve(None, None)?;
+    let mut job = Job::new(&a.text);
+    job.text.size = 120.0;
+    let style = StyleSettings { color: "#2b59c3".into(), background: "#ffffff".into(), margin: 24.0 };
+    let project = generate(ui, &job, &gif, &fonts, font_ref, style, None, Some("sample-blob.gif".into()))?;
+    if !a.out_dir.is_dir() {
+        bail!("the output folder '{}' does not exist", a.out_dir.display());
+    }
+    let mut written = Vec::new();
+    for format in [Format::Gif, Format::Svg] {
+        let path = a.out_dir.join(format!("wakey-demo.{}", format.extension()));
+        written.push(write_atomic(&path, &export(&project, format)?)?);
+    }
+    for p in &written {
+        println!("{}", p.display());
+    }
+    ui.note(&format!(
+        "{} frames of \"{}\" driven by the bundled sample character; open the GIF or SVG to watch.",
+        project.animation.frame_count(),
+        a.text
+    ));
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn generate(
+    ui: &Ui,
+    job: &Job,
+    gif: &DecodedGif,
+    fonts: &[wakey::text::Font],
+    font_ref: wakey::FontRef,
+    style: StyleSettings,
+    keypoints: Option<KeypointTracks>,
+    gif_name: Option<String>,
+) -> Result<Project> {
+    let outline = job.shape(fonts)?;
+    let tracks = match keypoints {
+        Some(t) => wakey::motion::FileKeypoints(t).keypoints(gif)?,
+        None => {
+            let s = ui.spinner("tracking");
+            let t = job.track(gif)?;
+            s.finish_and_clear();
+            t
+        }
+    };
+    let bar = ui.bar(tracks.frame_count() as u64, "deforming");
+    let result = job.run_with_tracks(&outline, &tracks, &gif_delays(gif), None, &mut |stage, done, _| {
+        if stage == Progress::Deforming {
+            bar.set_position(done as u64)
+        }
+    })?;
+    bar.finish_and_clear();
+    Ok(Project::new(
+        job.text.clone(),
+        font_ref,
+        job.params.clone(),
+        style,
+        GifRef { name: gif_name, width: gif.width, height: gif.height, frames: gif.frames.len() },
+        &result.tracks,
+        result.animation,
+    ))
+}
+
+fn format_for(path: &Path, explicit: Option<&str>) -> Result<Format> {
+    Ok(match explicit {
+        Some(f) => Format::from_name(f)?,
+        None => Format::from_path(path)?,
+    })
+}
+
+fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
+    let format = format_for(&a.output, a.format.as_deref())?;
+    let gif = load_gif(&a.gif)?;
+    let (fonts, font_ref) = fonts::resolve(a.text.font.as_deref(), a.text.font_family.as_deref())?;
+    let mut job = Job::new(&a.text.text.replace("\\n", "\n"));
+    job.text.size = a.text.size;
+    job.text.align = match a.text.align {
+        AlignArg::Left => TextAlign::Left,
+        AlignArg::Center => TextAlign::Center,
+        AlignArg::Right => TextAlign::Right,
+    };
+    job.text.letter_spacing = a.text.letter_spacing;
+    job.text.line_height = a.text.line_height;
+    job.params.keypoints = a.motion.keypoints;
+    job.params.gif_background = a.motion.gif_background.as_deref().map(parse_rgb).transpose()?;
+    job.params.deform.alpha = a.deform.alpha;
+    job.params.deform.e = a.deform.e;
+    job.params.deform.neighbors = a.deform.neighbors;
+    job.params.deform.amplitude = a.deform.amplitude;
+    job.params.deform.mode = match a.deform.mode {
+        ModeArg::Relative => Mode::Relative,
+        ModeArg::Absolute => Mode::Absolute,
+    };
+    // Fail on a bad colour before the long work starts.
+    let style = StyleSettings { color: a.style.color, background: a.style.background, margin: a.style.margin };
+    wakey::export::style_of(&style)?;
+    let keypoints = match &a.motion.keypoints_file {
+        Some(p) => {
+            let text = String::from_utf8(read_input(p, "key point file")?)
+                .with_context(|| format!("the key point file '{}' is not UTF-8 text", p.display()))?;
+            Some(
+                KeypointTracks::from_json(&text, Some((gif.width, gif.height)))
+                    .with_context(|| format!("cannot use the key point file '{}'", p.display()))?,
+            )
+        }
+        None => None,
+    };
+    let gif_name = a.gif.file_name().map(|n| n.to_string_lossy().into_owned());
+    let project = generate(ui, &job, &gif, &fonts, font_ref, style, keypoints, gif_name)?;
+    let s = ui.spinner("encoding");
+    let bytes = export(&project, format)?;
+    s.finish_and_clear();
+    let path = write_atomic(&a.output, &bytes)?;
+    println!("{}", path.display());
+    ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), bytes.len().div_ceil(1024)));
+    Ok(())
+}
+
+fn keypoints(ui: &Ui, a: KeypointsArgs) -> Result<()> {
+    let gif = load_gif(&a.gif)?;
+    let mut job = Job::default();
+    job.params.keypoints = a.keypoints;
+    job.params.gif_background = a.gif_background.as_deref().map(parse_rgb).transpose()?;
+    job.validate()?;
+    let s = ui.spinner("tracking");
+    let tracks = job.track(&gif)?;
+    s.finish_and_clear();
+    let path = write_atomic(&a.output, tracks.to_json().as_bytes())?;
+    println!("{}", path.display());
+    if let Some(overlay) = &a.overlay {
+        let bar = ui.bar(gif.frames.len() as u64, "drawing");
+        let frames: Vec<wakey::render::Rgba> = gif
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(f, fr)| {
+                bar.inc(1);
+                let img = wakey::render::Rgba { width: gif.width, height: gif.height, data: fr.rgba.clone() };
+                let conf = tracks.confidence.as_ref().map(|c| c[f].as_slice());
+                wakey::render::draw_keypoints(&img, &tracks.frames[f], conf, 5.0)
+            })
+            .collect::<Result<_, _>>()?;
+        bar.finish_and_clear();
+        let bytes = wakey::render::encode_gif(&frames, &gif_delays(&gif), &Default::default())?;
+        println!("{}", write_atomic(overlay, &bytes)?.display());
+    }
+    ui.note(&format!("{} key points on {} frames", tracks.count(), tracks.frame_count()));
+    Ok(())
+}
+
+fn render(ui: &Ui, a: RenderArgs) -> Result<()> {
+    let format = format_for(&a.output, a.format.as_deref())?;
+    let text = String::from_utf8(read_input(&a.project, "project")?)
+        .with_context(|| format!("the project '{}' is not UTF-8 text", a.project.display()))?;
+    let mut project = Project::from_json(&text).with_context(|| format!("cannot open '{}'", a.project.display()))?;
+    if let Some(c) = a.color {
+        project.style.color = to_hex(parse_color(&c)?);
+    }
+    if let Some(b) = a.background {
+        project.style.background = to_hex(parse_color(&b)?);
+    }
+    let bytes = export(&project, format)?;
+    let path = write_atomic(&a.output, &bytes)?;
+    println!("{}", path.display());
+    ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), bytes.len().div_ceil(1024)));
+    Ok(())
+}

@@ -1,0 +1,75 @@
+//! Per-stage and end-to-end cost for "UIST" driven by the puppy sticker (20 frames,
+//! 256×256) from ../shared, or the bundled sample when that is absent.
+//! Criterion reports time per iteration; divide by the frame count for ms a frame.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use wakey::motion::{decode_gif, DecodeLimits};
+use wakey::pipeline::gif_delays;
+use wakey::{export, Format, Job, Project};
+
+fn driving_gif() -> (Vec<u8>, &'static str) {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/driving/puppy-sticker.gif");
+    match std::fs::read(&p) {
+        Ok(b) => (b, "puppy-sticker"),
+        Err(_) => {
+            let s = wakey_synth::sample_blob();
+            let frames: Vec<_> = s
+                .frames
+                .iter()
+                .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
+                .collect();
+            let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
+            (wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap(), "sample-blob")
+        }
+    }
+}
+
+fn stages(c: &mut Criterion) {
+    let (bytes, name) = driving_gif();
+    let gif = decode_gif(&bytes, &DecodeLimits::default()).unwrap();
+    let fonts = [wakey::text::bundled::sans()];
+    let job = Job::new("UIST");
+    let outline = job.shape(&fonts).unwrap();
+    let tracks = job.track(&gif).unwrap();
+    let delays = gif_delays(&gif);
+    let result = job.run_with_tracks(&outline, &tracks, &delays, None, &mut |_, _, _| {}).unwrap();
+    let project = Project::new(
+        job.text.clone(),
+        wakey::FontRef { family: "Inter".into(), source: "bundled:inter".into() },
+        job.params.clone(),
+        Default::default(),
+        wakey::GifRef { name: None, width: gif.width, height: gif.height, frames: gif.frames.len() },
+        &result.tracks,
+        result.animation.clone(),
+    );
+    eprintln!(
+        "bench input: {name}, {} frames, {} control points, canvas {:?}",
+        gif.frames.len(),
+        outline.len(),
+        wakey::export::canvas_of(&project.animation, &project.style).map(|c| (c.width, c.height)).ok()
+    );
+
+    let mut g = c.benchmark_group(format!("pipeline/{name}-UIST-{}frames", gif.frames.len()));
+    g.sample_size(10);
+    g.bench_function("decode", |b| b.iter(|| decode_gif(&bytes, &DecodeLimits::default()).unwrap()));
+    g.bench_function("track", |b| b.iter(|| job.track(&gif).unwrap()));
+    g.bench_function("shape", |b| b.iter(|| job.shape(&fonts).unwrap()));
+    g.bench_function("align+optimise", |b| {
+        b.iter(|| job.run_with_tracks(&outline, &tracks, &delays, None, &mut |_, _, _| {}).unwrap())
+    });
+    g.bench_function("render", |b| b.iter(|| wakey::export::render_frames(&project.animation, &project.style).unwrap()));
+    g.bench_function("render+gif", |b| b.iter(|| export(&project, Format::Gif).unwrap()));
+    g.bench_function("svg", |b| b.iter(|| export(&project, Format::Svg).unwrap()));
+    g.bench_function("end-to-end-gif", |b| {
+        b.iter(|| {
+            let gif = decode_gif(&bytes, &DecodeLimits::default()).unwrap();
+            let r = job.run(&gif, &fonts, None, &mut |_, _, _| {}).unwrap();
+            let p = Project { animation: r.animation, ..project.clone() };
+            export(&p, Format::Gif).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, stages);
+criterion_main!(benches);

@@ -1,0 +1,199 @@
+//! One generation job: GIF + text + parameters → animation.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+use wakey_core::{deform, Animation, DeformParams, KeypointTracks, Outline, Point};
+use wakey_motion::{DecodedGif, KeypointSource, Tracker, TrackerParams};
+use wakey_text::{Align, Font, LayoutOptions};
+
+/// Anything that can go wrong in a job, with a message a user can act on.
+#[derive(Debug, Error)]
+pub enum Error {
+    #[error(transparent)]
+    Core(#[from] wakey_core::CoreError),
+    #[error(transparent)]
+    Text(#[from] wakey_text::TextError),
+    #[error(transparent)]
+    Motion(#[from] wakey_motion::MotionError),
+    #[error(transparent)]
+    Render(#[from] wakey_render::RenderError),
+    #[error(transparent)]
+    Color(#[from] crate::color::ColorError),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// How the text is set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TextSettings {
+    pub text: String,
+    /// Font size in pixels per em.
+    pub size: f64,
+    pub align: TextAlign,
+    /// Extra pixels between characters.
+    pub letter_spacing: f64,
+    /// Line height as a multiple of the size.
+    pub line_height: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TextAlign {
+    Left,
+    #[default]
+    Center,
+    Right,
+}
+
+impl Default for TextSettings {
+    fn default() -> Self {
+        TextSettings { text: String::new(), size: 96.0, align: TextAlign::Center, letter_spacing: 0.0, line_height: 1.2 }
+    }
+}
+
+impl TextSettings {
+    pub fn layout_options(&self) -> LayoutOptions {
+        LayoutOptions {
+            size: self.size,
+            line_height: self.line_height,
+            align: match self.align {
+                TextAlign::Left => Align::Left,
+                TextAlign::Center => Align::Center,
+                TextAlign::Right => Align::Right,
+            },
+            letter_spacing: self.letter_spacing,
+        }
+    }
+}
+
+/// Every parameter of a job, with the paper's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Params {
+    /// Number of motion key points (N) the tracker places.
+    pub keypoints: usize,
+    #[serde(flatten)]
+    pub deform: DeformParams,
+    /// Background colour of the GIF for segmentation, when the automatic guess fails.
+    pub gif_background: Option<[u8; 3]>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { keypoints: 10, deform: DeformParams::default(), gif_background: None }
+    }
+}
+
+/// Which stage a progress report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    Tracking,
+    Deforming,
+}
+
+/// A generation job.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Job {
+    pub text: TextSettings,
+    pub params: Params,
+}
+
+/// What a job produced.
+#[derive(Debug, Clone)]
+pub struct JobResult {
+    pub animation: Animation,
+    pub outline: Outline,
+    pub tracks: KeypointTracks,
+    pub deformed: wakey_core::Deformed,
+}
+
+impl Job {
+    pub fn new(text: &str) -> Self {
+        Job { text: TextSettings { text: text.to_string(), ..Default::default() }, params: Params::default() }
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        let t = &self.text;
+        if !(t.size.is_finite() && (4.0..=1000.0).contains(&t.size)) {
+            return Err(Error::Invalid(format!("size must be from 4 to 1000 px, got {}", t.size)));
+        }
+        if !(t.line_height.is_finite() && (0.5..=5.0).contains(&t.line_height)) {
+            return Err(Error::Invalid(format!("line height must be from 0.5 to 5, got {}", t.line_height)));
+        }
+        if !(t.letter_spacing.is_finite() && t.letter_spacing.abs() <= 1000.0) {
+            return Err(Error::Invalid(format!("letter spacing must be within ±1000 px, got {}", t.letter_spacing)));
+        }
+        if !(1..=64).contains(&self.params.keypoints) {
+            return Err(Error::Invalid(format!(
+                "the number of key points must be from 1 to 64, got {}",
+                self.params.keypoints
+            )));
+        }
+        self.params.deform.validate()?;
+        Ok(())
+    }
+
+    /// Shapes the text with the fonts (primary first, then fallbacks).
+    pub fn shape(&self, fonts: &[Font]) -> Result<Outline, Error> {
+        self.validate()?;
+        Ok(wakey_text::layout(&self.text.text, fonts, &self.text.layout_options())?)
+    }
+
+    /// Tracks key points on the GIF with the built-in tracker.
+    pub fn track(&self, gif: &DecodedGif) -> Result<KeypointTracks, Error> {
+        let tracker = Tracker {
+            params: TrackerParams { count: self.params.keypoints, background: self.params.gif_background, ..Default::default() },
+        };
+        Ok(tracker.keypoints(gif)?)
+    }
+
+    /// Runs the whole job. `keypoints` replaces the tracker (a key point file, or
+    /// corrected key points); `progress(stage, done, total)` reports on long work.
+    pub fn run(
+        &self,
+        gif: &DecodedGif,
+        fonts: &[Font],
+        keypoints: Option<KeypointTracks>,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+    ) -> Result<JobResult, Error> {
+        let outline = self.shape(fonts)?;
+        let tracks = match keypoints {
+            Some(t) => wakey_motion::FileKeypoints(t).keypoints(gif)?,
+            None => {
+                progress(Progress::Tracking, 0, 1);
+                let t = self.track(gif)?;
+                progress(Progress::Tracking, 1, 1);
+                t
+            }
+        };
+        self.run_with_tracks(&outline, &tracks, &gif_delays(gif), None, progress)
+    }
+
+    /// The deformation alone, for when outline and tracks are at hand (edits in the
+    /// web app re-run only this).
+    pub fn run_with_tracks(
+        &self,
+        outline: &Outline,
+        tracks: &KeypointTracks,
+        delays_ms: &[u32],
+        text_anchors: Option<&[Point]>,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+    ) -> Result<JobResult, Error> {
+        self.validate()?;
+        let deformed = deform(outline, tracks, delays_ms, &self.params.deform, text_anchors, &mut |d, t| {
+            progress(Progress::Deforming, d, t)
+        })?;
+        Ok(JobResult {
+            animation: deformed.animation.clone(),
+            outline: outline.clone(),
+            tracks: tracks.clone(),
+            deformed,
+        })
+    }
+}
+
+/// Each frame's delay in milliseconds.
+pub fn gif_delays(gif: &DecodedGif) -> Vec<u32> {
+    gif.frames.iter().map(|f| f.delay_ms).collect()
+}
