@@ -128,10 +128,10 @@ struct MotionArgs {
 #[derive(Debug, Args)]
 struct DeformArgs {
     /// Shape preservation against motion (α); 0 turns the optimisation off.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     alpha: f64,
     /// Locality exponent of the key point weights (e).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     e: f64,
     /// Laplacian neighbours per control point (K).
     #[arg(long, default_value_t = 3)]

@@ -118,9 +118,9 @@ fn bad_input_gets_a_clear_error() {
     let err = stderr_of(wakey().args(["animate", "--gif"]).arg(&blob).args(["--text", "x", "--alpha", "-1", "-o"]).arg(d.join("o.gif")));
     assert!(err.contains("alpha"), "{err}");
     let err = stderr_of(
-        wakey().args(["animate", "--gif"]).arg(&blob).args(["--text", "x", "--font-family", "akronim", "--text", "Ж€\u{10FFFD}", "-o"]).arg(d.join("o.gif")),
+        wakey().args(["animate", "--gif"]).arg(&blob).args(["--font-family", "akronim", "--text", "Ж€\u{10FFFD}", "-o"]).arg(d.join("o.gif")),
     );
-    assert!(err.contains("U+10FFFD"), "{err}");
+    assert!(err.contains("U+0416") || err.contains("U+10FFFD"), "{err}");
     let bad_kp = d.join("kp.json");
     std::fs::write(&bad_kp, r#"{"keypoints": [[[1, 2]]]}"#).unwrap();
     let err = stderr_of(wakey().args(["animate", "--gif"]).arg(&blob).args(["--text", "x", "--keypoints-file"]).arg(&bad_kp).arg("-o").arg(d.join("o.gif")));

@@ -102,8 +102,12 @@ pub fn deform(
     let map = LayoutMap::fit(tracks.reference_box(), text_box);
     let tk = text_keypoints(tracks, &map, params.mode.into(), params.amplitude, text_anchors)?;
     let aligner = Aligner::new(rest, &tk.anchors, params.e)?;
+    // Fonts close most contours on their start point. Coincident rest points get equal
+    // alignment, so they are solved as one node: no infinite weights, no opened seams.
+    let (nodes, node_of) = merge_coincident(rest);
+    let node_rest: Vec<Point> = nodes.iter().map(|&j| rest[j]).collect();
     let mut solver = LaplacianSolver::new(
-        rest,
+        &node_rest,
         LaplacianParams { alpha: params.alpha, exponent: params.e, neighbors: params.neighbors },
     )?;
     let total = tk.frames.len();
@@ -111,7 +115,9 @@ pub fn deform(
     let mut aligned_all = Vec::with_capacity(total);
     for (f, kps) in tk.frames.iter().enumerate() {
         let aligned = aligner.apply(rest, kps)?;
-        frames.push(solver.solve_frame(&aligned)?);
+        let node_aligned: Vec<Point> = nodes.iter().map(|&j| aligned[j]).collect();
+        let solved = solver.solve_frame(&node_aligned)?;
+        frames.push(node_of.iter().map(|&n| solved[n]).collect());
         aligned_all.push(aligned);
         progress(f + 1, total);
     }
@@ -120,4 +126,87 @@ pub fn deform(
         text_keypoints: tk,
         aligned: aligned_all,
     })
+}
+
+/// Groups exactly coincident points: the first index of each distinct position, and for
+/// every point the group it belongs to.
+fn merge_coincident(points: &[Point]) -> (Vec<usize>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    let key = |p: &Point| (p.x.to_bits(), p.y.to_bits());
+    order.sort_by_key(|&j| (key(&points[j]), j));
+    let mut first_of_group = Vec::new();
+    let mut node_of = vec![0; points.len()];
+    let mut group_first: Vec<usize> = Vec::new();
+    for (pos, &j) in order.iter().enumerate() {
+        if pos == 0 || key(&points[order[pos - 1]]) != key(&points[j]) {
+            group_first.push(j);
+        }
+        node_of[j] = group_first.len() - 1;
+    }
+    // Number the nodes in point order so the solve is laid out like the outline.
+    let mut renumber = vec![usize::MAX; group_first.len()];
+    for j in 0..points.len() {
+        let g = node_of[j];
+        if renumber[g] == usize::MAX {
+            renumber[g] = first_of_group.len();
+            first_of_group.push(j);
+        }
+        node_of[j] = renumber[g];
+    }
+    (first_of_group, node_of)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Contour, Part, Verb};
+
+    #[test]
+    fn coincident_points_merge_into_one_node() {
+        let p = |x: f64, y: f64| Point::new(x, y);
+        let (nodes, node_of) = merge_coincident(&[p(0.0, 0.0), p(1.0, 0.0), p(0.0, 0.0), p(2.0, 2.0), p(1.0, 0.0)]);
+        assert_eq!(nodes, vec![0, 1, 3]);
+        assert_eq!(node_of, vec![0, 1, 0, 2, 1]);
+    }
+
+    #[test]
+    fn closed_contours_stay_closed() {
+        // A diamond whose last quadratic ends on its start point, as fonts write them.
+        let pts = vec![
+            Point::new(0.0, 10.0),
+            Point::new(0.0, 0.0),
+            Point::new(10.0, 0.0),
+            Point::new(20.0, 0.0),
+            Point::new(20.0, 10.0),
+            Point::new(20.0, 20.0),
+            Point::new(10.0, 20.0),
+            Point::new(0.0, 20.0),
+            Point::new(0.0, 10.0),
+        ];
+        let outline = Outline {
+            points: pts.clone(),
+            contours: vec![Contour {
+                part: 0,
+                verbs: vec![Verb::Move, Verb::Quad, Verb::Quad, Verb::Quad, Verb::Quad, Verb::Close],
+                first_point: 0,
+                point_count: 9,
+            }],
+            parts: vec![Part { text: "o".into(), cluster: 0, line: 0, glyph_id: None, fill: None }],
+            layout_box: kurbo::Rect::new(0.0, 0.0, 20.0, 20.0),
+        };
+        let tracks = KeypointTracks {
+            width: 100,
+            height: 100,
+            frames: vec![
+                vec![Point::new(10.0, 10.0), Point::new(90.0, 90.0)],
+                vec![Point::new(30.0, 10.0), Point::new(90.0, 60.0)],
+            ],
+            confidence: None,
+            subject: Some(kurbo::Rect::new(0.0, 0.0, 100.0, 100.0)),
+        };
+        let d = deform(&outline, &tracks, &[100, 100], &DeformParams::default(), None, &mut |_, _| {}).unwrap();
+        let f = &d.animation.frames[1];
+        assert_eq!(f[0], f[8]);
+        assert!((f[0] - pts[0]).hypot() > 0.1, "the frame should move");
+    }
 }

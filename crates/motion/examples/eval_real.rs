@@ -29,22 +29,17 @@ fn main() {
     let (mut s_none, mut s_trk, mut total_ms, mut total_frames) = (0.0, 0.0, 0.0, 0usize);
     for p in &names {
         let gif = decode_gif(&std::fs::read(p).unwrap(), &DecodeLimits::default()).unwrap();
-        let masks: Vec<_> = (0..gif.frames.len())
-            .map(|f| foreground_mask(&gif, f, None).unwrap())
-            .collect();
+        let masks: Vec<_> = (0..gif.frames.len()).map(|f| foreground_mask(&gif, f, None).unwrap()).collect();
         let t0 = Instant::now();
         let tracks = Tracker::default().keypoints(&gif).unwrap();
         let ms = t0.elapsed().as_secs_f64() * 1000.0;
         let r = silhouette_iou(&masks, &tracks, 2.0);
         let stem = p.file_stem().unwrap().to_string_lossy().to_string();
-        let fomm = std::fs::read_to_string(
-            data.join("reference")
-                .join(format!("{stem}.fomm-driving-keypoints.json")),
-        )
-        .ok()
-        .and_then(|t| KeypointTracks::from_json(&t, Some((256, 256))).ok())
-        .map(|t| format!("{:.3}", silhouette_iou(&masks, &t, 2.0).mean))
-        .unwrap_or_else(|| "-".into());
+        let fomm = std::fs::read_to_string(data.join("reference").join(format!("{stem}.fomm-driving-keypoints.json")))
+            .ok()
+            .and_then(|t| KeypointTracks::from_json(&t, Some((256, 256))).ok())
+            .map(|t| format!("{:.3}", silhouette_iou(&masks, &t, 2.0).mean))
+            .unwrap_or_else(|| "-".into());
         let conf = tracks.confidence.as_ref().map_or(0.0, |c| {
             c.iter().flatten().map(|&v| f64::from(v)).sum::<f64>() / c.iter().map(Vec::len).sum::<usize>() as f64
         });

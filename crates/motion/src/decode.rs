@@ -49,12 +49,7 @@ pub struct DecodeLimits {
 
 impl Default for DecodeLimits {
     fn default() -> Self {
-        Self {
-            max_width: 4096,
-            max_height: 4096,
-            max_frames: 2000,
-            max_total_pixels: 200_000_000,
-        }
+        Self { max_width: 4096, max_height: 4096, max_frames: 2000, max_total_pixels: 200_000_000 }
     }
 }
 
@@ -79,15 +74,10 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
     options.set_color_output(ColorOutput::Indexed);
     // One index byte per pixel; a frame may be no larger than the largest allowed screen.
     let per_frame = (u64::from(limits.max_width) * u64::from(limits.max_height)).max(1);
-    options.set_memory_limit(MemoryLimit::Bytes(
-        NonZeroU64::new(per_frame).unwrap_or(NonZeroU64::MIN),
-    ));
+    options.set_memory_limit(MemoryLimit::Bytes(NonZeroU64::new(per_frame).unwrap_or(NonZeroU64::MIN)));
     // Tolerate a missing trailer: a stray extra one after a real trailer is never read.
-    let reader: Box<dyn Read + '_> = if bytes.last() == Some(&0x3B) {
-        Box::new(bytes)
-    } else {
-        Box::new(bytes.chain(&[0x3Bu8][..]))
-    };
+    let reader: Box<dyn Read + '_> =
+        if bytes.last() == Some(&0x3B) { Box::new(bytes) } else { Box::new(bytes.chain(&[0x3Bu8][..])) };
     let mut decoder = options.read_info(reader).map_err(|e| gif_error(e, 0))?;
 
     let (w, h) = (width as usize, height as usize);
@@ -140,17 +130,12 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
                 }
                 let o = (y * w + x) * 4;
                 // An index past the palette's end shows as opaque black, like browsers.
-                let rgb = palette
-                    .get(usize::from(idx) * 3..usize::from(idx) * 3 + 3)
-                    .unwrap_or(&[0, 0, 0]);
+                let rgb = palette.get(usize::from(idx) * 3..usize::from(idx) * 3 + 3).unwrap_or(&[0, 0, 0]);
                 canvas[o..o + 3].copy_from_slice(rgb);
                 canvas[o + 3] = 255;
             }
         }
-        frames.push(Frame {
-            rgba: canvas.clone(),
-            delay_ms: delay_ms(delay),
-        });
+        frames.push(Frame { rgba: canvas.clone(), delay_ms: delay_ms(delay) });
 
         match dispose {
             DisposalMethod::Background => {
@@ -169,11 +154,7 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
     if frames.is_empty() {
         return Err(MotionError::NoFrames);
     }
-    Ok(DecodedGif {
-        width: u32::from(width),
-        height: u32::from(height),
-        frames,
-    })
+    Ok(DecodedGif { width: u32::from(width), height: u32::from(height), frames })
 }
 
 /// Reorders rows stored in GIF interlaced order (every 8th row from 0, every 8th from
@@ -217,10 +198,7 @@ fn read_screen_size(bytes: &[u8]) -> Result<(u16, u16), MotionError> {
     if bytes.len() < 13 {
         return Err(MotionError::Corrupt("the file ends inside the GIF header".into()));
     }
-    Ok((
-        u16::from_le_bytes([bytes[6], bytes[7]]),
-        u16::from_le_bytes([bytes[8], bytes[9]]),
-    ))
+    Ok((u16::from_le_bytes([bytes[6], bytes[7]]), u16::from_le_bytes([bytes[8], bytes[9]])))
 }
 
 fn sniff(bytes: &[u8]) -> &'static str {

@@ -56,29 +56,13 @@ pub struct IouReport {
 /// are ignored.
 pub fn silhouette_iou(masks: &[Mask], tracks: &KeypointTracks, e: f64) -> IouReport {
     let Some(m1) = masks.first() else {
-        return IouReport {
-            per_frame: Vec::new(),
-            mean: 0.0,
-            no_motion_mean: 0.0,
-        };
+        return IouReport { per_frame: Vec::new(), mean: 0.0, no_motion_mean: 0.0 };
     };
-    let sx = if tracks.width > 0 {
-        f64::from(m1.width) / f64::from(tracks.width)
-    } else {
-        1.0
-    };
-    let sy = if tracks.height > 0 {
-        f64::from(m1.height) / f64::from(tracks.height)
-    } else {
-        1.0
-    };
+    let sx = if tracks.width > 0 { f64::from(m1.width) / f64::from(tracks.width) } else { 1.0 };
+    let sy = if tracks.height > 0 { f64::from(m1.height) / f64::from(tracks.height) } else { 1.0 };
     let scale = |v: &Vec<Point>| v.iter().map(|p| Point::new(p.x * sx, p.y * sy)).collect::<Vec<_>>();
     let Some(k1) = tracks.frames.first().map(scale) else {
-        return IouReport {
-            per_frame: Vec::new(),
-            mean: 0.0,
-            no_motion_mean: 0.0,
-        };
+        return IouReport { per_frame: Vec::new(), mean: 0.0, no_motion_mean: 0.0 };
     };
     let frames = masks.len().min(tracks.frames.len());
     let mut per_frame = Vec::with_capacity(frames);
@@ -88,9 +72,5 @@ pub fn silhouette_iou(masks: &[Mask], tracks: &KeypointTracks, e: f64) -> IouRep
         none += m1.iou(mask);
     }
     let mean = per_frame.iter().sum::<f64>() / frames.max(1) as f64;
-    IouReport {
-        per_frame,
-        mean,
-        no_motion_mean: none / frames.max(1) as f64,
-    }
+    IouReport { per_frame, mean, no_motion_mean: none / frames.max(1) as f64 }
 }

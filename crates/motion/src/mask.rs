@@ -15,11 +15,7 @@ pub struct Mask {
 
 impl Mask {
     pub fn new(width: u32, height: u32) -> Self {
-        Self {
-            width,
-            height,
-            data: vec![false; width as usize * height as usize],
-        }
+        Self { width, height, data: vec![false; width as usize * height as usize] }
     }
 
     /// `false` outside the image.
@@ -100,17 +96,9 @@ impl Mask {
 
     fn erode_keep_border(&self, r: usize) -> Mask {
         // Erosion where outside counts as set, so padding does not bite.
-        let inv = Mask {
-            width: self.width,
-            height: self.height,
-            data: self.data.iter().map(|b| !b).collect(),
-        };
+        let inv = Mask { width: self.width, height: self.height, data: self.data.iter().map(|b| !b).collect() };
         let d = inv.dilate(r);
-        Mask {
-            width: self.width,
-            height: self.height,
-            data: d.data.iter().map(|b| !b).collect(),
-        }
+        Mask { width: self.width, height: self.height, data: d.data.iter().map(|b| !b).collect() }
     }
 
     fn square_filter(&self, r: usize, dilate: bool) -> Mask {
@@ -147,11 +135,7 @@ impl Mask {
                 out[y * w + x] = if dilate { n > 0 } else { n == full };
             }
         }
-        Mask {
-            width: self.width,
-            height: self.height,
-            data: out,
-        }
+        Mask { width: self.width, height: self.height, data: out }
     }
 
     /// 4-connected component labels (0 = unset, 1.. = component) and each component's
@@ -204,21 +188,13 @@ impl Mask {
         };
         let min = (largest as f64 * min_fraction).ceil() as usize;
         let data = labels.iter().map(|&l| l > 0 && sizes[l as usize - 1] >= min).collect();
-        Mask {
-            width: self.width,
-            height: self.height,
-            data,
-        }
+        Mask { width: self.width, height: self.height, data }
     }
 
     /// Fills holes (unset regions not connected to the image border) smaller than
     /// `max_area` pixels, e.g. white eyes of a character on white.
     pub fn fill_holes(&self, max_area: usize) -> Mask {
-        let inv = Mask {
-            width: self.width,
-            height: self.height,
-            data: self.data.iter().map(|b| !b).collect(),
-        };
+        let inv = Mask { width: self.width, height: self.height, data: self.data.iter().map(|b| !b).collect() };
         let (labels, sizes) = inv.components();
         let (w, h) = (self.width as usize, self.height as usize);
         let mut touches = vec![false; sizes.len()];
@@ -234,11 +210,7 @@ impl Mask {
             .zip(&labels)
             .map(|(&b, &l)| b || (l > 0 && !touches[l as usize - 1] && sizes[l as usize - 1] <= max_area))
             .collect();
-        Mask {
-            width: self.width,
-            height: self.height,
-            data,
-        }
+        Mask { width: self.width, height: self.height, data }
     }
 }
 
@@ -303,10 +275,7 @@ pub fn foreground_mask_rgba(rgba: &[u8], width: u32, height: u32, background: Op
         } else if transparent && background.is_none() {
             true
         } else {
-            let d = (0..3)
-                .map(|c| (i32::from(p[c]) - i32::from(bg[c])).abs())
-                .max()
-                .unwrap_or(0);
+            let d = (0..3).map(|c| (i32::from(p[c]) - i32::from(bg[c])).abs()).max().unwrap_or(0);
             d > THRESHOLD
         };
     }
@@ -314,14 +283,17 @@ pub fn foreground_mask_rgba(rgba: &[u8], width: u32, height: u32, background: Op
     // white on white, drawn by their outline only.
     // No opening: it would erase the 1-px outlines many characters are drawn with;
     // specks and dithering go with the small components instead.
-    mask.close(2).keep_large_components(0.05).fill_holes(usize::MAX)
+    let base = mask.close(2).keep_large_components(0.05);
+    // Outlines often have small gaps (an open mouth, a leg): also fill what a
+    // coarser closing encloses, without keeping that closing's bridges.
+    let coarse = base.close(5);
+    let enclosed = coarse.fill_holes(usize::MAX);
+    let data = base.data.iter().zip(&enclosed.data).zip(&coarse.data).map(|((&b, &e), &c)| b || (e && !c)).collect();
+    Mask { width, height, data }.fill_holes(usize::MAX)
 }
 
 /// Foreground of frame `frame` (0-based) of a decoded GIF; see [`foreground_mask_rgba`].
 pub fn foreground_mask(gif: &DecodedGif, frame: usize, background: Option<[u8; 3]>) -> Result<Mask, MotionError> {
-    let f = gif.frames.get(frame).ok_or(MotionError::FrameOutOfRange {
-        index: frame,
-        count: gif.frames.len(),
-    })?;
+    let f = gif.frames.get(frame).ok_or(MotionError::FrameOutOfRange { index: frame, count: gif.frames.len() })?;
     Ok(foreground_mask_rgba(&f.rgba, gif.width, gif.height, background))
 }

@@ -30,10 +30,7 @@ pub struct TrackerParams {
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        Self {
-            count: 10,
-            background: None,
-        }
+        Self { count: 10, background: None }
     }
 }
 
@@ -66,10 +63,7 @@ impl KeypointSource for FileKeypoints {
             )));
         }
         if t.width == 0 || t.height == 0 {
-            return Err(MotionError::KeypointMismatch(format!(
-                "the file's size is {}×{}",
-                t.width, t.height
-            )));
+            return Err(MotionError::KeypointMismatch(format!("the file's size is {}×{}", t.width, t.height)));
         }
         let sx = f64::from(gif.width) / f64::from(t.width);
         let sy = f64::from(gif.height) / f64::from(t.height);
@@ -80,9 +74,7 @@ impl KeypointSource for FileKeypoints {
             for p in out.frames.iter_mut().flatten() {
                 *p = Point::new(p.x * sx, p.y * sy);
             }
-            out.subject = t
-                .subject
-                .map(|r| wakey_core::Rect::new(r.x0 * sx, r.y0 * sy, r.x1 * sx, r.y1 * sy));
+            out.subject = t.subject.map(|r| wakey_core::Rect::new(r.x0 * sx, r.y0 * sy, r.x1 * sx, r.y1 * sy));
         }
         Ok(out)
     }
@@ -133,12 +125,7 @@ impl Level {
                 feat[y * w + x] = s.map(|v| v * 0.25);
             }
         }
-        Level {
-            w,
-            h,
-            feat,
-            outside: self.outside,
-        }
+        Level { w, h, feat, outside: self.outside }
     }
 }
 
@@ -149,21 +136,13 @@ fn pyramid(rgba: &[u8], mask: &Mask, bg: [u8; 3]) -> Vec<Level> {
         .map(|i| {
             let p = &rgba[i * 4..i * 4 + 4];
             // Transparent pixels carry arbitrary colours: show them as background.
-            let rgb = if p[3] < 128 {
-                [bgf[0], bgf[1], bgf[2]]
-            } else {
-                [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])]
-            };
+            let rgb =
+                if p[3] < 128 { [bgf[0], bgf[1], bgf[2]] } else { [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])] };
             let m = if mask.data[i] { 255.0 * MASK_WEIGHT } else { 0.0 };
             [rgb[0], rgb[1], rgb[2], m]
         })
         .collect();
-    let mut levels = vec![Level {
-        w,
-        h,
-        feat,
-        outside: bgf,
-    }];
+    let mut levels = vec![Level { w, h, feat, outside: bgf }];
     for _ in 1..LEVELS {
         let next = levels[levels.len() - 1].half();
         levels.push(next);
@@ -196,13 +175,8 @@ impl Template {
 /// centres snapped to the nearest foreground pixel. Deterministic.
 fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
     let w = mask.width as usize;
-    let all: Vec<(f64, f64)> = mask
-        .data
-        .iter()
-        .enumerate()
-        .filter(|(_, &b)| b)
-        .map(|(i, _)| ((i % w) as f64, (i / w) as f64))
-        .collect();
+    let all: Vec<(f64, f64)> =
+        mask.data.iter().enumerate().filter(|(_, &b)| b).map(|(i, _)| ((i % w) as f64, (i / w) as f64)).collect();
     if all.len() < n {
         return Err(MotionError::InvalidParams(format!(
             "the character on frame 1 has {} pixels, too few for {n} key points",
@@ -314,11 +288,8 @@ fn templates(region: &[(i32, i32)], levels: &[Level]) -> Vec<Template> {
     let mut out = Vec::with_capacity(levels.len());
     for (l, img) in levels.iter().enumerate() {
         let s = 1i32 << l;
-        let mut pos: Vec<(i32, i32)> = region
-            .iter()
-            .filter(|&&(x, y)| x % s == 0 && y % s == 0)
-            .map(|&(x, y)| (x / s, y / s))
-            .collect();
+        let mut pos: Vec<(i32, i32)> =
+            region.iter().filter(|&&(x, y)| x % s == 0 && y % s == 0).map(|&(x, y)| (x / s, y / s)).collect();
         let cap = MAX_SAMPLES >> l;
         if pos.len() > cap {
             let step = pos.len().div_ceil(cap);
@@ -423,21 +394,14 @@ impl KeypointSource for Tracker {
     fn keypoints(&self, gif: &DecodedGif) -> Result<KeypointTracks, MotionError> {
         let n = self.params.count;
         if !(1..=64).contains(&n) {
-            return Err(MotionError::InvalidParams(format!(
-                "key point count must be 1 to 64, not {n}"
-            )));
+            return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {n}")));
         }
         let first = gif.frames.first().ok_or(MotionError::NoFrames)?;
         let npx = gif.width as usize * gif.height as usize;
         if gif.frames.iter().any(|f| f.rgba.len() != npx * 4) {
-            return Err(MotionError::InvalidParams(
-                "a frame's pixel buffer does not match the GIF size".into(),
-            ));
+            return Err(MotionError::InvalidParams("a frame's pixel buffer does not match the GIF size".into()));
         }
-        let bg = self
-            .params
-            .background
-            .unwrap_or_else(|| estimate_background(&first.rgba, gif.width, gif.height));
+        let bg = self.params.background.unwrap_or_else(|| estimate_background(&first.rgba, gif.width, gif.height));
         let bg_opt = self.params.background;
         let mask1 = foreground_mask_rgba(&first.rgba, gif.width, gif.height, bg_opt);
         let subject = mask1.bounds().ok_or(MotionError::NoForeground)?;
@@ -448,12 +412,7 @@ impl KeypointSource for Tracker {
         let whole: Vec<(i32, i32)> = regions.iter().flatten().copied().collect();
         let whole_tpl = templates(&whole, &pyr1);
         // Cost of a part against background only: the scale for confidence.
-        let empty = Level {
-            w: 0,
-            h: 0,
-            feat: Vec::new(),
-            outside: pyr1[0].outside,
-        };
+        let empty = Level { w: 0, h: 0, feat: Vec::new(), outside: pyr1[0].outside };
         let scale: Vec<f32> = tpls.iter().map(|t| t[0].cost(&empty, 0, 0).max(1.0)).collect();
 
         let mut frames = vec![kps1.clone()];
@@ -500,12 +459,7 @@ impl KeypointSource for Tracker {
                     (a * d[k].0 + (1.0 - a) * sx / sw, a * d[k].1 + (1.0 - a) * sy / sw)
                 })
                 .collect();
-            frames.push(
-                kps1.iter()
-                    .zip(&d_fixed)
-                    .map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1))
-                    .collect(),
-            );
+            frames.push(kps1.iter().zip(&d_fixed).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect());
             confidence.push(conf);
             d_prev = d_fixed;
             g_prev = g;
@@ -523,10 +477,7 @@ impl KeypointSource for Tracker {
 /// The key points the tracker places on frame 1 (exposed for tests and the UI).
 pub fn initial_keypoints(gif: &DecodedGif, params: &TrackerParams) -> Result<Vec<Point>, MotionError> {
     if !(1..=64).contains(&params.count) {
-        return Err(MotionError::InvalidParams(format!(
-            "key point count must be 1 to 64, not {}",
-            params.count
-        )));
+        return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {}", params.count)));
     }
     let first = gif.frames.first().ok_or(MotionError::NoFrames)?;
     let mask = foreground_mask_rgba(&first.rgba, gif.width, gif.height, params.background);

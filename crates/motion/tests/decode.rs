@@ -188,19 +188,13 @@ fn interlaced_frames_are_deinterlaced() {
         for h in 1..=17u16 {
             let mut fr = f(0, 0, w, h, 0);
             // Row y gets colour y % 4, column parity flips it, so any mix-up shows.
-            fr.pixels = (0..h)
-                .flat_map(|y| (0..w).map(move |x| ((y + x % 2) % 4) as u8))
-                .collect();
+            fr.pixels = (0..h).flat_map(|y| (0..w).map(move |x| ((y + x % 2) % 4) as u8)).collect();
             fr.interlaced = true;
             let g = decode_gif(&encode(w, h, vec![fr]), &DecodeLimits::default())
                 .unwrap_or_else(|e| panic!("{w}×{h}: {e}"));
             for y in 0..u32::from(h) {
                 for x in 0..u32::from(w) {
-                    assert_eq!(
-                        px(&g, 0, x, y),
-                        colours[((y + x % 2) % 4) as usize],
-                        "{w}×{h} at ({x},{y})"
-                    );
+                    assert_eq!(px(&g, 0, x, y), colours[((y + x % 2) % 4) as usize], "{w}×{h} at ({x},{y})");
                 }
             }
         }
@@ -241,60 +235,20 @@ fn delays_are_per_frame_and_tiny_ones_become_100ms() {
 #[test]
 fn limits_are_enforced_with_clear_errors() {
     let bytes = encode(8, 4, vec![f(0, 0, 8, 4, 0), f(0, 0, 8, 4, 1), f(0, 0, 8, 4, 2)]);
-    let lim = DecodeLimits {
-        max_width: 7,
-        ..DecodeLimits::default()
-    };
-    assert_eq!(
-        decode_gif(&bytes, &lim).unwrap_err(),
-        MotionError::LimitExceeded {
-            limit: "width",
-            value: 8,
-            max: 7
-        }
-    );
-    let lim = DecodeLimits {
-        max_height: 3,
-        ..DecodeLimits::default()
-    };
-    assert!(matches!(
-        decode_gif(&bytes, &lim),
-        Err(MotionError::LimitExceeded { limit: "height", .. })
-    ));
-    let lim = DecodeLimits {
-        max_frames: 2,
-        ..DecodeLimits::default()
-    };
+    let lim = DecodeLimits { max_width: 7, ..DecodeLimits::default() };
+    assert_eq!(decode_gif(&bytes, &lim).unwrap_err(), MotionError::LimitExceeded { limit: "width", value: 8, max: 7 });
+    let lim = DecodeLimits { max_height: 3, ..DecodeLimits::default() };
+    assert!(matches!(decode_gif(&bytes, &lim), Err(MotionError::LimitExceeded { limit: "height", .. })));
+    let lim = DecodeLimits { max_frames: 2, ..DecodeLimits::default() };
     let e = decode_gif(&bytes, &lim).unwrap_err();
-    assert_eq!(
-        e,
-        MotionError::LimitExceeded {
-            limit: "frame count",
-            value: 3,
-            max: 2
-        }
-    );
+    assert_eq!(e, MotionError::LimitExceeded { limit: "frame count", value: 3, max: 2 });
     assert!(e.to_string().contains("frame count"), "{e}");
-    let lim = DecodeLimits {
-        max_total_pixels: 80,
-        ..DecodeLimits::default()
-    };
+    let lim = DecodeLimits { max_total_pixels: 80, ..DecodeLimits::default() };
     assert_eq!(
         decode_gif(&bytes, &lim).unwrap_err(),
-        MotionError::LimitExceeded {
-            limit: "total pixels",
-            value: 96,
-            max: 80
-        }
+        MotionError::LimitExceeded { limit: "total pixels", value: 96, max: 80 }
     );
-    assert!(decode_gif(
-        &bytes,
-        &DecodeLimits {
-            max_total_pixels: 96,
-            ..DecodeLimits::default()
-        }
-    )
-    .is_ok());
+    assert!(decode_gif(&bytes, &DecodeLimits { max_total_pixels: 96, ..DecodeLimits::default() }).is_ok());
 }
 
 #[test]
@@ -304,11 +258,7 @@ fn huge_screen_is_rejected_before_allocating() {
     bytes.extend_from_slice(&[0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x3B]);
     assert!(matches!(
         decode_gif(&bytes, &DecodeLimits::default()),
-        Err(MotionError::LimitExceeded {
-            limit: "width",
-            value: 65535,
-            max: 4096
-        })
+        Err(MotionError::LimitExceeded { limit: "width", value: 65535, max: 4096 })
     ));
 }
 
@@ -316,20 +266,11 @@ fn huge_screen_is_rejected_before_allocating() {
 fn other_files_and_empty_gifs_are_clear_errors() {
     let e = decode_gif(b"\x89PNG\r\n\x1a\n0000", &DecodeLimits::default()).unwrap_err();
     assert!(matches!(&e, MotionError::NotGif(m) if m.contains("PNG")), "{e}");
-    assert!(matches!(
-        decode_gif(b"", &DecodeLimits::default()),
-        Err(MotionError::NotGif(_))
-    ));
-    assert!(matches!(
-        decode_gif(b"GIF89a", &DecodeLimits::default()),
-        Err(MotionError::Corrupt(_))
-    ));
+    assert!(matches!(decode_gif(b"", &DecodeLimits::default()), Err(MotionError::NotGif(_))));
+    assert!(matches!(decode_gif(b"GIF89a", &DecodeLimits::default()), Err(MotionError::Corrupt(_))));
     // A valid header and palette, then the trailer: no frames.
     let empty = encode(4, 4, vec![]);
-    assert_eq!(
-        decode_gif(&empty, &DecodeLimits::default()).unwrap_err(),
-        MotionError::NoFrames
-    );
+    assert_eq!(decode_gif(&empty, &DecodeLimits::default()).unwrap_err(), MotionError::NoFrames);
 }
 
 #[test]

@@ -69,11 +69,7 @@ fn character(dx: f64, dy: f64, noise: Option<&mut Rng>) -> Vec<u8> {
 }
 
 fn gif_of(frames: Vec<Vec<u8>>) -> DecodedGif {
-    DecodedGif {
-        width: W,
-        height: H,
-        frames: frames.into_iter().map(|rgba| Frame { rgba, delay_ms: 100 }).collect(),
-    }
+    DecodedGif { width: W, height: H, frames: frames.into_iter().map(|rgba| Frame { rgba, delay_ms: 100 }).collect() }
 }
 
 fn truth_mask(dx: f64, dy: f64) -> Mask {
@@ -124,7 +120,8 @@ fn white_character_drawn_by_outline_is_filled() {
     for y in 0..H {
         for x in 0..W {
             let d = ((f64::from(x) - 64.0).powi(2) + (f64::from(y) - 64.0).powi(2)).sqrt();
-            if (d - 30.0).abs() < 0.7 {
+            // A 6-px gap in the outline on the right must not stop the filling.
+            if (d - 30.0).abs() < 0.7 && !(x > 90 && (61..67).contains(&y)) {
                 let o = ((y * W + x) * 4) as usize;
                 rgba[o..o + 3].copy_from_slice(&[0, 0, 0]);
             }
@@ -161,16 +158,8 @@ fn keypoints_are_inside_and_spread() {
 
 #[test]
 fn tracker_follows_a_known_translation() {
-    let shifts: Vec<(f64, f64)> = vec![
-        (0.0, 0.0),
-        (3.0, 1.0),
-        (7.0, 2.0),
-        (12.0, -3.0),
-        (-4.0, 6.0),
-        (20.0, 10.0),
-        (-15.0, -12.0),
-        (0.0, 0.0),
-    ];
+    let shifts: Vec<(f64, f64)> =
+        vec![(0.0, 0.0), (3.0, 1.0), (7.0, 2.0), (12.0, -3.0), (-4.0, 6.0), (20.0, 10.0), (-15.0, -12.0), (0.0, 0.0)];
     let gif = gif_of(shifts.iter().map(|&(dx, dy)| character(dx, dy, None)).collect());
     let t = Tracker::default().keypoints(&gif).unwrap();
     t.validate().unwrap();
@@ -192,9 +181,7 @@ fn tracker_follows_a_known_translation() {
 #[test]
 fn tracker_is_deterministic() {
     let mut rng = Rng(3);
-    let frames = (0..5)
-        .map(|i| character(f64::from(i) * 2.5, f64::from(i), Some(&mut rng)))
-        .collect();
+    let frames = (0..5).map(|i| character(f64::from(i) * 2.5, f64::from(i), Some(&mut rng))).collect();
     let gif = gif_of(frames);
     let a = Tracker::default().keypoints(&gif).unwrap();
     let b = Tracker::default().keypoints(&gif).unwrap();
@@ -205,27 +192,14 @@ fn tracker_is_deterministic() {
 fn tracker_rejects_bad_counts_and_empty_frames() {
     let gif = gif_of(vec![character(0.0, 0.0, None)]);
     for count in [0, 65] {
-        let t = Tracker::new(TrackerParams {
-            count,
-            background: None,
-        });
+        let t = Tracker::new(TrackerParams { count, background: None });
         assert!(matches!(t.keypoints(&gif), Err(MotionError::InvalidParams(_))));
     }
-    let t = Tracker::new(TrackerParams {
-        count: 64,
-        background: None,
-    });
+    let t = Tracker::new(TrackerParams { count: 64, background: None });
     assert_eq!(t.keypoints(&gif).unwrap().count(), 64);
     let blank = gif_of(vec![vec![255u8; (W * H * 4) as usize]]);
-    assert_eq!(
-        Tracker::default().keypoints(&blank).unwrap_err(),
-        MotionError::NoForeground
-    );
-    let none = DecodedGif {
-        width: W,
-        height: H,
-        frames: vec![],
-    };
+    assert_eq!(Tracker::default().keypoints(&blank).unwrap_err(), MotionError::NoForeground);
+    let none = DecodedGif { width: W, height: H, frames: vec![] };
     assert_eq!(Tracker::default().keypoints(&none).unwrap_err(), MotionError::NoFrames);
 }
 
@@ -243,15 +217,9 @@ fn file_keypoints_check_frames_and_rescale() {
     assert_eq!((out.width, out.height), (W, H));
     assert_eq!(out.frames[1][0], Point::new(51.0, 60.0));
     assert_eq!(out.subject, Some(Rect::new(0.0, 0.0, 128.0, 128.0)));
-    let short = KeypointTracks {
-        frames: vec![tracks.frames[0].clone()],
-        ..tracks
-    };
+    let short = KeypointTracks { frames: vec![tracks.frames[0].clone()], ..tracks };
     let e = FileKeypoints(short).keypoints(&gif).unwrap_err();
-    assert!(
-        matches!(&e, MotionError::KeypointMismatch(m) if m.contains("1 frames") && m.contains("2 frames")),
-        "{e}"
-    );
+    assert!(matches!(&e, MotionError::KeypointMismatch(m) if m.contains("1 frames") && m.contains("2 frames")), "{e}");
 }
 
 #[test]
@@ -261,13 +229,7 @@ fn idw_warp_of_a_pure_translation_is_exact_and_iou_scores_it() {
     let to: Vec<Point> = from.iter().map(|p| Point::new(p.x + 5.0, p.y - 3.0)).collect();
     let warped = warp_mask_idw(&m0, &from, &to, 2.0);
     assert!(warped.iou(&truth_mask(5.0, -3.0)) > 0.97);
-    let tracks = KeypointTracks {
-        width: W,
-        height: H,
-        frames: vec![from, to],
-        confidence: None,
-        subject: None,
-    };
+    let tracks = KeypointTracks { width: W, height: H, frames: vec![from, to], confidence: None, subject: None };
     let r = silhouette_iou(&[m0, truth_mask(5.0, -3.0)], &tracks, 2.0);
     assert!(r.mean > 0.98 && r.no_motion_mean < 0.9, "{r:?}");
 }
