@@ -9,11 +9,21 @@
 //! 4. [`wakey_render`] draws and encodes the frames.
 //!
 //! ```no_run
+//! use wakey::{export, Format, FontRef, GifRef, Job, Project};
+//!
 //! let gif = wakey::motion::decode_gif(&std::fs::read("dog.gif")?, &Default::default())?;
-//! let font = wakey::text::bundled::sans();
-//! let job = wakey::Job::new("Hello");
-//! let result = job.run(&gif, &[font], None, &mut |_, _| {})?;
-//! std::fs::write("out.gif", result.encode_gif(&Default::default())?)?;
+//! let job = Job::new("Hello");
+//! let result = job.run(&gif, &[wakey::text::bundled::sans()], None, &mut |_, _, _| {})?;
+//! let project = Project::new(
+//!     job.text.clone(),
+//!     FontRef { family: "Inter".into(), source: "bundled:inter".into() },
+//!     job.params.clone(),
+//!     Default::default(),
+//!     GifRef { name: Some("dog.gif".into()), width: gif.width, height: gif.height, frames: gif.frames.len() },
+//!     &result.tracks,
+//!     result.animation,
+//! );
+//! std::fs::write("hello.gif", export(&project, Format::Gif)?)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
