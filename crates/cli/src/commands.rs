@@ -39,6 +39,8 @@ pub struct Cli {
     quiet: bool,
 }
 
+// Parsed once per run; boxing the big argument structs would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Animate "Wakey" on the bundled sample GIF with the bundled font; no arguments needed.
@@ -142,6 +144,27 @@ struct DeformArgs {
     /// Scales the motion (1 = as much as the character moves).
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     amplitude: f64,
+    /// Longest outline segment, in line heights, before it is split (exactly) into
+    /// more control points; 0 = off (the paper).
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_DENSIFY)]
+    densify: f64,
+    /// Let glyphs pull on each other: K nearest over the whole text (the paper),
+    /// instead of contour neighbours plus K nearest within each glyph.
+    #[arg(long)]
+    couple_glyphs: bool,
+    /// Temporal smoothness λ (all frames solved together); 0 = frame by frame (the paper).
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_SMOOTHNESS)]
+    smoothness: f64,
+    /// Whether the GIF loops, for smoothing across the wrap; auto decides from the key points.
+    #[arg(long, value_enum, default_value_t = LoopingArg::Auto)]
+    looping: LoopingArg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LoopingArg {
+    Auto,
+    Yes,
+    No,
 }
 
 #[derive(Debug, Args)]
@@ -157,10 +180,13 @@ struct AnimateArgs {
     motion: MotionArgs,
     #[command(flatten)]
     deform: DeformArgs,
-    /// Output file; the extension picks the format: .gif, .svg, .json (project), .png (contact sheet).
+    /// Output file; the extension picks the format: .gif, .svg (SMIL), .json (project), .png (contact
+    /// sheet), .apng, .webp, .lottie.json, .lottie (dotLottie), .zip (PNG frames), .sprites.zip
+    /// (sprite sheet + atlas).
     #[arg(long, short)]
     output: PathBuf,
-    /// Override the format the extension implies.
+    /// Override the format the extension implies: gif, svg, svg-css (CSS-animated SVG), json, png, apng,
+    /// webp, lottie, dotlottie, frames, sprites.
     #[arg(long)]
     format: Option<String>,
 }
@@ -191,7 +217,8 @@ struct RenderArgs {
     /// Output file; the extension picks the format.
     #[arg(long, short)]
     output: PathBuf,
-    /// Override the format the extension implies.
+    /// Override the format the extension implies: gif, svg, svg-css (CSS-animated SVG), json, png, apng,
+    /// webp, lottie, dotlottie, frames, sprites.
     #[arg(long)]
     format: Option<String>,
     /// New text colour.
@@ -386,6 +413,14 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.e = a.deform.e;
     job.params.deform.neighbors = a.deform.neighbors;
     job.params.deform.amplitude = a.deform.amplitude;
+    job.params.deform.densify = a.deform.densify;
+    job.params.deform.couple_glyphs = a.deform.couple_glyphs;
+    job.params.deform.smoothness = a.deform.smoothness;
+    job.params.deform.looping = match a.deform.looping {
+        LoopingArg::Auto => None,
+        LoopingArg::Yes => Some(true),
+        LoopingArg::No => Some(false),
+    };
     job.params.deform.mode = match a.deform.mode {
         ModeArg::Relative => Mode::Relative,
         ModeArg::Absolute => Mode::Absolute,

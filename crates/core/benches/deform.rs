@@ -1,12 +1,73 @@
 //! Per-frame cost of the deformation: alignment plus Laplacian position optimisation.
-//! Goal: both together ≤ 1 ms per frame at M = 2,000 control points.
+//! Goal: both together ≤ 1 ms per frame at M = 2,000 control points; the whole
+//! `deform()` of a 5-letter word with densify, structured neighbours and temporal
+//! smoothing ≤ 3 ms per frame (the "word" cases time 20 frames).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use wakey_core::align::Aligner;
 use wakey_core::laplacian::{LaplacianParams, LaplacianSolver};
-use wakey_core::{Point, Vec2};
+use wakey_core::{deform, Contour, DeformParams, KeypointTracks, Outline, Part, Point, Rect, Vec2, Verb};
+
+/// A 5-glyph word at 96 px: each glyph an outer contour of quadratics and lines and
+/// an inner one, about 40 font points a glyph as in Inter's "Hello".
+fn word() -> Outline {
+    let mut o = Outline { layout_box: Rect::new(0.0, 0.0, 300.0, 116.0), ..Outline::default() };
+    for g in 0..5 {
+        let cx = 30.0 + 60.0 * g as f64;
+        for (ring, (r, n)) in [(26.0, 24usize), (12.0, 12usize)].into_iter().enumerate() {
+            let first = o.points.len() as u32;
+            let mut verbs = vec![Verb::Move];
+            o.points.push(Point::new(cx + r, 60.0));
+            let mut i = 1;
+            while i < n {
+                let t = |i: usize| std::f64::consts::TAU * i as f64 / n as f64;
+                if i % 3 == 0 {
+                    o.points.push(Point::new(cx + r * t(i).cos(), 60.0 + 1.6 * r * t(i).sin()));
+                    verbs.push(Verb::Line);
+                    i += 1;
+                } else {
+                    for k in [i, (i + 1) % n] {
+                        o.points.push(Point::new(cx + r * t(k).cos(), 60.0 + 1.6 * r * t(k).sin()));
+                    }
+                    verbs.push(Verb::Quad);
+                    i += 2;
+                }
+            }
+            verbs.push(Verb::Close);
+            let _ = ring;
+            let point_count = o.points.len() as u32 - first;
+            o.contours.push(Contour { part: g, verbs, first_point: first, point_count });
+        }
+        o.parts.push(Part { text: "o".into(), cluster: g, line: 0, glyph_id: None, fill: None });
+    }
+    o
+}
+
+fn word_tracks(frames: usize) -> KeypointTracks {
+    let frames = (0..frames)
+        .map(|f| {
+            let ph = std::f64::consts::TAU * f as f64 / frames as f64;
+            (0..10)
+                .map(|i| {
+                    let a = i as f64 * 0.7;
+                    Point::new(
+                        128.0 + 80.0 * a.cos() + 10.0 * (ph + a).sin(),
+                        128.0 + 60.0 * a.sin() + 8.0 * (ph * 2.0).cos(),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    KeypointTracks {
+        width: 256,
+        height: 256,
+        frames,
+        confidence: None,
+        subject: Some(Rect::new(40.0, 60.0, 216.0, 196.0)),
+    }
+}
 
 /// Glyph-like control points: many small closed contours of 20 points each, laid out
 /// in lines like text, with a repeated start point per contour as fonts have.
@@ -36,7 +97,11 @@ fn keypoints(rest: &[Point], n: usize) -> (Vec<Point>, Vec<Point>) {
             Point::new(x1 * t, y1 * (0.5 + 0.4 * (7.0 * t).sin()))
         })
         .collect();
-    let frame = anchors.iter().enumerate().map(|(i, a)| *a + Vec2::new(5.0 * (i as f64).sin(), 8.0 * (i as f64).cos())).collect();
+    let frame = anchors
+        .iter()
+        .enumerate()
+        .map(|(i, a)| *a + Vec2::new(5.0 * (i as f64).sin(), 8.0 * (i as f64).cos()))
+        .collect();
     (anchors, frame)
 }
 
@@ -69,6 +134,13 @@ fn bench(c: &mut Criterion) {
         });
         group.bench_with_input(BenchmarkId::new("solver_new", m), &m, |b, _| {
             b.iter(|| LaplacianSolver::new(black_box(&rest), LaplacianParams::default()).unwrap())
+        });
+    }
+    let (outline, tracks) = (word(), word_tracks(20));
+    let delays = vec![100; 20];
+    for (name, params) in [("word_paper", DeformParams::paper()), ("word_default", DeformParams::default())] {
+        group.bench_function(name, |b| {
+            b.iter(|| deform(black_box(&outline), &tracks, &delays, &params, None, &mut |_, _| {}).unwrap())
         });
     }
     group.finish();

@@ -31,6 +31,9 @@ use kurbo::{Point, Vec2};
 use crate::neighbors::k_nearest;
 use crate::CoreError;
 
+mod temporal;
+pub use temporal::TemporalParams;
+
 /// Weight distances are floored at this fraction of the rest shape's size.
 pub const DISTANCE_FLOOR: f64 = 1e-6;
 /// IRLS residuals are floored at this fraction of the rest shape's size.
@@ -171,7 +174,24 @@ fn pow_norm(v: Vec2, e: f64) -> f64 {
 
 impl LaplacianSolver {
     /// Prepares the solver for the rest shape `rest` (C⁰).
+    /// Neighbourhoods are the paper's: the K nearest points of the rest shape.
     pub fn new(rest: &[Point], params: LaplacianParams) -> Result<Self, CoreError> {
+        check_params(&params)?;
+        if rest.iter().any(|p| !p.is_finite()) {
+            return Err(CoreError::InvalidOutline("a rest control point is not finite".into()));
+        }
+        let neighbours = k_nearest(rest, params.neighbors);
+        Self::with_neighbors(rest, neighbours, params)
+    }
+
+    /// Prepares the solver with precomputed neighbourhoods `neighbours[j]` = `N_j`
+    /// (e.g. [`crate::neighbors::structured`]); `params.neighbors` is then unused.
+    /// Indices must be in range and not the point itself.
+    pub fn with_neighbors(
+        rest: &[Point],
+        neighbours: Vec<Vec<u32>>,
+        params: LaplacianParams,
+    ) -> Result<Self, CoreError> {
         check_params(&params)?;
         if rest.iter().any(|p| !p.is_finite()) {
             return Err(CoreError::InvalidOutline("a rest control point is not finite".into()));
@@ -180,7 +200,18 @@ impl LaplacianSolver {
         if n > u32::MAX as usize {
             return Err(CoreError::InvalidOutline(format!("{n} control points are too many")));
         }
-        let neighbours = k_nearest(rest, params.neighbors);
+        if neighbours.len() != n {
+            return Err(CoreError::InvalidParameter(format!("{} neighbourhoods for {n} points", neighbours.len())));
+        }
+        for (j, nb) in neighbours.iter().enumerate() {
+            if nb.iter().any(|&k| k as usize >= n || k as usize == j) {
+                return Err(CoreError::InvalidParameter(format!("neighbourhood {j} names itself or a missing point")));
+            }
+            // The normal matrix's assembly counts each slot pair once.
+            if nb.iter().enumerate().any(|(i, k)| nb[..i].contains(k)) {
+                return Err(CoreError::InvalidParameter(format!("neighbourhood {j} names a point twice")));
+            }
+        }
         let mut nbr_ptr = Vec::with_capacity(n + 1);
         nbr_ptr.push(0);
         let mut nbr_idx = Vec::new();
@@ -582,7 +613,10 @@ mod tests {
         let rest = glyphs(&mut Rng(1), 4, 12);
         let aligned = warp(&rest);
         let out = solver(&rest, 0.0, 2.0).solve_frame(&aligned).unwrap();
-        assert!(out.iter().zip(&aligned).all(|(a, b)| a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits()));
+        assert!(out
+            .iter()
+            .zip(&aligned)
+            .all(|(a, b)| a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits()));
     }
 
     #[test]
@@ -702,8 +736,10 @@ mod tests {
                 order.sort_by(|&a, &b| {
                     (rest[a] - rest[j]).hypot2().total_cmp(&(rest[b] - rest[j]).hypot2()).then(a.cmp(&b))
                 });
-                let inv: Vec<f64> =
-                    order[..3].iter().map(|&k| (pos[k] - pos[j]).hypot().max(DISTANCE_FLOOR * scale).powi(-2)).collect();
+                let inv: Vec<f64> = order[..3]
+                    .iter()
+                    .map(|&k| (pos[k] - pos[j]).hypot().max(DISTANCE_FLOOR * scale).powi(-2))
+                    .collect();
                 let sum: f64 = inv.iter().sum();
                 w[j * n + j] = -1.0;
                 for (&k, v) in order[..3].iter().zip(&inv) {
@@ -774,7 +810,15 @@ mod tests {
     #[test]
     fn invalid_input_is_rejected() {
         let rest = glyphs(&mut Rng(9), 2, 6);
-        for (alpha, e, k) in [(-1.0, 2.0, 3), (f64::NAN, 2.0, 3), (f64::INFINITY, 2.0, 3), (2.0, 0.0, 3), (2.0, -1.0, 3), (2.0, f64::INFINITY, 3), (2.0, 2.0, 0)] {
+        for (alpha, e, k) in [
+            (-1.0, 2.0, 3),
+            (f64::NAN, 2.0, 3),
+            (f64::INFINITY, 2.0, 3),
+            (2.0, 0.0, 3),
+            (2.0, -1.0, 3),
+            (2.0, f64::INFINITY, 3),
+            (2.0, 2.0, 0),
+        ] {
             let r = LaplacianSolver::new(&rest, LaplacianParams { alpha, exponent: e, neighbors: k });
             assert!(matches!(r, Err(CoreError::InvalidParameter(_))), "{alpha} {e} {k}");
         }

@@ -6,10 +6,11 @@
 //! - [`outline`]: control points plus the path commands that join them;
 //! - [`keypoints`]: motion key point tracks from a driving GIF;
 //! - [`align`]: inverse-distance-weighted transfer of key point motion to control points;
-//! - [`neighbors`]: K nearest neighbours on the rest shape (kd-tree);
+//! - [`neighbors`]: neighbourhoods on the rest shape (K nearest, or along contours within glyphs);
 //! - [`laplacian`]: the per-frame Laplacian-coordinate position optimisation;
 //! - [`deform`]: both steps over every frame, with the parameters;
-//! - [`animation`]: frames of deformed control points with their timing.
+//! - [`animation`]: frames of deformed control points with their timing;
+//! - [`metrics`]: quality measures (temporal jerk, motion fidelity, shape distortion).
 
 pub mod align;
 pub mod animation;
@@ -17,6 +18,7 @@ pub mod deform;
 pub mod error;
 pub mod keypoints;
 pub mod laplacian;
+pub mod metrics;
 pub mod neighbors;
 pub mod outline;
 

@@ -1,4 +1,5 @@
-//! K nearest neighbours of each control point on the rest shape, found with a kd-tree.
+//! Neighbourhoods of the control points on the rest shape: the paper's K nearest
+//! (found with a kd-tree), and neighbourhoods that follow contours and glyphs.
 
 use std::num::NonZeroUsize;
 
@@ -47,6 +48,70 @@ pub fn k_nearest(points: &[Point], k: usize) -> Vec<Vec<u32>> {
         }));
         candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         out[i] = candidates.iter().take(per_point).map(|&(_, g)| g).collect();
+    }
+    out
+}
+
+/// Neighbourhoods that respect an outline's structure: for each point, first its
+/// neighbours along `edges` (its previous and next point on its contour), then its `k`
+/// nearest points of the same group (glyph) that are not among them yet, nearest
+/// first. With `couple_groups` the nearest are searched over all points instead.
+///
+/// `group_of` gives each point's group; edges name point pairs in either order
+/// (self-loops, repeats and out-of-range indices are ignored). Without contour
+/// adjacency the intra-glyph terms alone cannot keep a stroke's two sides apart from
+/// the other glyphs, and the paper's K nearest over the whole text tie letters that
+/// merely sit close together (the "r" and "n" of "rn").
+pub fn structured(
+    points: &[Point],
+    group_of: &[u32],
+    edges: &[(u32, u32)],
+    k: usize,
+    couple_groups: bool,
+) -> Vec<Vec<u32>> {
+    let n = points.len();
+    let mut out: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &(a, b) in edges {
+        let (ua, ub) = (a as usize, b as usize);
+        if a == b || ua >= n || ub >= n || !points[ua].is_finite() || !points[ub].is_finite() {
+            continue;
+        }
+        if !out[ua].contains(&b) {
+            out[ua].push(b);
+        }
+        if !out[ub].contains(&a) {
+            out[ub].push(a);
+        }
+    }
+    let degree = out.iter().map(Vec::len).max().unwrap_or(0);
+    // Enough nearest to still have k after dropping the contour neighbours.
+    let want = k + degree;
+    let add_nearest = |members: &[usize], out: &mut Vec<Vec<u32>>| {
+        let sub: Vec<Point> = members.iter().map(|&i| points[i]).collect();
+        for (local, nb) in k_nearest(&sub, want).into_iter().enumerate() {
+            let i = members[local];
+            let mut added = 0;
+            for l in nb {
+                if added == k {
+                    break;
+                }
+                let g = members[l as usize] as u32;
+                if !out[i].contains(&g) {
+                    out[i].push(g);
+                    added += 1;
+                }
+            }
+        }
+    };
+    if couple_groups || group_of.len() != n {
+        let all: Vec<usize> = (0..n).collect();
+        add_nearest(&all, &mut out);
+    } else {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| (group_of[i], i));
+        for members in order.chunk_by(|&a, &b| group_of[a] == group_of[b]) {
+            add_nearest(members, &mut out);
+        }
     }
     out
 }
@@ -134,5 +199,52 @@ mod tests {
         let nb = k_nearest(&pts, 2);
         assert_eq!(nb, vec![vec![2, 3], vec![], vec![0, 3], vec![2, 0]]);
         assert_eq!(nb, brute_force(&pts, 2));
+    }
+
+    #[test]
+    fn structured_neighbours_follow_contours_and_stay_in_their_glyph() {
+        // Two tall thin glyphs side by side: the nearest points of a stroke's left side
+        // are the other glyph's, closer than the same glyph's right side.
+        let mut pts = Vec::new();
+        let mut group = Vec::new();
+        let mut edges = Vec::new();
+        for (g, x0) in [(0u32, 0.0), (1u32, 11.0)] {
+            let start = pts.len() as u32;
+            let ring = [(x0, 0.0), (x0 + 10.0, 0.0), (x0 + 10.0, 50.0), (x0 + 10.0, 100.0), (x0, 100.0), (x0, 50.0)];
+            for (i, &(x, y)) in ring.iter().enumerate() {
+                pts.push(Point::new(x, y));
+                group.push(g);
+                let next = start + ((i + 1) % ring.len()) as u32;
+                edges.push((start + i as u32, next));
+            }
+        }
+        edges.push((0, 0)); // ignored
+        edges.push((0, 99)); // ignored
+        let paper = k_nearest(&pts, 3);
+        // The paper's neighbourhoods do cross: point 2 (right side of glyph 0, at
+        // x = 10) is nearest to glyph 1's left side (x = 11).
+        assert!(paper[2].iter().any(|&j| group[j as usize] != group[2]), "{:?}", paper[2]);
+        for k in [1, 3, 8] {
+            let nb = structured(&pts, &group, &edges, k, false);
+            for (i, n) in nb.iter().enumerate() {
+                assert!(n.iter().all(|&j| group[j as usize] == group[i]), "point {i} crosses glyphs: {n:?}");
+                assert!(!n.contains(&(i as u32)));
+                let ring = i / 6 * 6;
+                let (prev, next) = (ring + (i + 5) % 6, ring + (i + 1) % 6);
+                let mut pair = [n[0], n[1]];
+                pair.sort_unstable();
+                assert_eq!(pair, [prev.min(next) as u32, prev.max(next) as u32], "point {i}: {n:?}");
+                // No repeats, and at most k beyond the contour pair (5 others per glyph).
+                let mut sorted = n.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                assert_eq!(sorted.len(), n.len());
+                assert_eq!(n.len(), (2 + k).min(5));
+            }
+            let coupled = structured(&pts, &group, &edges, k, true);
+            assert!(coupled[2].iter().any(|&j| group[j as usize] != 0), "{:?}", coupled[2]);
+        }
+        // Without edges and coupled, it is the paper's K nearest.
+        assert_eq!(structured(&pts, &group, &[], 3, true), paper);
     }
 }

@@ -4,6 +4,10 @@
 //! stay what they are and every frame shares one topology.
 
 use kurbo::{BezPath, Point, Rect};
+
+/// Most pieces one segment is split into by [`Outline::densified`], so that a tiny
+/// length cannot blow the point count up.
+pub const MAX_SPLIT: usize = 256;
 use serde::{Deserialize, Serialize};
 
 /// A path command. Each consumes the next points of its contour in order:
@@ -174,11 +178,255 @@ impl Outline {
         path
     }
 
+    /// The height of one line of text: the layout box's height per line (the last
+    /// part's line number + 1), or the points' box height without a layout box.
+    pub fn line_height(&self) -> f64 {
+        let lines = self.parts.iter().map(|p| p.line).max().map_or(1, |l| l as usize + 1);
+        let h = self.layout_box.height() / lines as f64;
+        if h.is_normal() {
+            h
+        } else {
+            Outline::bounds_of(&self.points).height()
+        }
+    }
+
+    /// The same outline with extra points, so that no segment's control polygon is
+    /// longer than `max_len` (up to [`MAX_SPLIT`] pieces a segment).
+    ///
+    /// Segments are split exactly, by de Casteljau at uniform parameter steps: a line
+    /// becomes lines, a quadratic quadratics and a cubic cubics, so the rest shape is
+    /// unchanged. A long implicit closing line gets explicit lines before its `Close`.
+    /// Contours keep their part and order. `max_len` ≤ 0 or not finite returns a copy.
+    pub fn densified(&self, max_len: f64) -> Outline {
+        if !(max_len.is_finite() && max_len > 0.0) {
+            return self.clone();
+        }
+        let mut out = Outline {
+            points: Vec::with_capacity(self.points.len() * 2),
+            contours: Vec::new(),
+            parts: self.parts.clone(),
+            layout_box: self.layout_box,
+        };
+        for c in &self.contours {
+            let first_point = out.points.len() as u32;
+            let mut verbs = Vec::with_capacity(c.verbs.len());
+            let mut k = c.first_point as usize;
+            let (mut start, mut cur) = (Point::ZERO, Point::ZERO);
+            for &v in &c.verbs {
+                let pts = &self.points[k..k + v.arity()];
+                k += v.arity();
+                match v {
+                    Verb::Move => {
+                        start = pts[0];
+                        cur = pts[0];
+                        out.points.push(pts[0]);
+                        verbs.push(Verb::Move);
+                    }
+                    Verb::Close => {
+                        // The closing line runs from the last point back to the start.
+                        let n = split_count(&[cur, start], max_len);
+                        for i in 1..n {
+                            out.points.push(cur.lerp(start, i as f64 / n as f64));
+                            verbs.push(Verb::Line);
+                        }
+                        cur = start;
+                        verbs.push(Verb::Close);
+                    }
+                    _ => {
+                        let mut ctrl = [cur; 4];
+                        ctrl[1..=pts.len()].copy_from_slice(pts);
+                        let ctrl = &ctrl[..=pts.len()];
+                        let n = split_count(ctrl, max_len);
+                        for i in 0..n {
+                            let (t0, t1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+                            let piece = sub_bezier(ctrl, t0, t1);
+                            let d = ctrl.len() - 1;
+                            out.points.extend_from_slice(&piece[1..d]);
+                            // The last piece ends exactly on the original end point.
+                            out.points.push(if i + 1 == n { ctrl[d] } else { piece[d] });
+                            verbs.push(v);
+                        }
+                        cur = ctrl[ctrl.len() - 1];
+                    }
+                }
+            }
+            let point_count = out.points.len() as u32 - first_point;
+            out.contours.push(Contour { part: c.part, verbs, first_point, point_count });
+        }
+        out
+    }
+
     /// Moves every point by `d`, layout box included.
     pub fn translate(&mut self, d: kurbo::Vec2) {
         for p in &mut self.points {
             *p += d;
         }
         self.layout_box = self.layout_box + d;
+    }
+}
+
+/// Length of a control polygon.
+fn polygon_len(ctrl: &[Point]) -> f64 {
+    ctrl.windows(2).map(|w| (w[1] - w[0]).hypot()).sum()
+}
+
+/// The Bézier `ctrl` restricted to `[t0, t1]`, by de Casteljau on the blossom:
+/// control point q of the piece is the blossom at (t0 × (d − q), t1 × q).
+fn sub_bezier(ctrl: &[Point], t0: f64, t1: f64) -> [Point; 4] {
+    let d = ctrl.len() - 1;
+    let mut out = [Point::ZERO; 4];
+    for (q, o) in out.iter_mut().enumerate().take(d + 1) {
+        let mut work = [Point::ZERO; 4];
+        work[..=d].copy_from_slice(ctrl);
+        for level in 0..d {
+            let t = if level < d - q { t0 } else { t1 };
+            for i in 0..d - level {
+                work[i] = work[i].lerp(work[i + 1], t);
+            }
+        }
+        *o = work[0];
+    }
+    out
+}
+
+/// How many uniform parameter pieces keep every piece's control polygon within
+/// `max_len`: a first guess from the whole polygon, raised until every piece fits
+/// (a piece's polygon shrinks towards its arc length as pieces get shorter).
+fn split_count(ctrl: &[Point], max_len: f64) -> usize {
+    let total = polygon_len(ctrl);
+    if !total.is_finite() || total <= max_len {
+        return 1;
+    }
+    let fits = |n: usize| {
+        (0..n).all(|i| {
+            let piece = sub_bezier(ctrl, i as f64 / n as f64, (i + 1) as f64 / n as f64);
+            polygon_len(&piece[..ctrl.len()]) <= max_len
+        })
+    };
+    let mut n = ((total / max_len).ceil() as usize).clamp(1, MAX_SPLIT);
+    while n < MAX_SPLIT && !fits(n) {
+        n = (n + n.div_ceil(8)).min(MAX_SPLIT);
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::{ParamCurve, PathSeg};
+
+    fn part(text: &str) -> Part {
+        Part { text: text.into(), cluster: 0, line: 0, glyph_id: None, fill: None }
+    }
+
+    /// Two parts: an "I"-like box of four lines (closed by `Close` alone), and a
+    /// contour of a quadratic and a cubic that closes on its start point, plus an
+    /// open contour.
+    fn sample() -> Outline {
+        let p = Point::new;
+        let points = vec![
+            p(0.0, 0.0),
+            p(20.0, 0.0),
+            p(20.0, 100.0),
+            p(0.0, 100.0),
+            p(40.0, 50.0),
+            p(60.0, -10.0),
+            p(90.0, 50.0),
+            p(95.0, 80.0),
+            p(50.0, 120.0),
+            p(40.0, 50.0),
+            p(100.0, 0.0),
+            p(130.0, 45.0),
+        ];
+        let contours = vec![
+            Contour {
+                part: 0,
+                verbs: vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close],
+                first_point: 0,
+                point_count: 4,
+            },
+            Contour {
+                part: 1,
+                verbs: vec![Verb::Move, Verb::Quad, Verb::Cubic, Verb::Close],
+                first_point: 4,
+                point_count: 6,
+            },
+            Contour { part: 1, verbs: vec![Verb::Move, Verb::Line], first_point: 10, point_count: 2 },
+        ];
+        Outline { points, contours, parts: vec![part("I"), part("o")], layout_box: Rect::new(0.0, 0.0, 130.0, 120.0) }
+    }
+
+    fn segs(o: &Outline, c: usize) -> Vec<PathSeg> {
+        o.contour_path(c, &o.points).segments().collect()
+    }
+
+    fn ctrl_len(s: &PathSeg) -> f64 {
+        match *s {
+            PathSeg::Line(l) => (l.p1 - l.p0).hypot(),
+            PathSeg::Quad(q) => (q.p1 - q.p0).hypot() + (q.p2 - q.p1).hypot(),
+            PathSeg::Cubic(c) => (c.p1 - c.p0).hypot() + (c.p2 - c.p1).hypot() + (c.p3 - c.p2).hypot(),
+        }
+    }
+
+    #[test]
+    fn densified_keeps_the_shape_exactly() {
+        let o = sample();
+        for max_len in [7.5, 13.0, 40.0, 1000.0] {
+            let d = o.densified(max_len);
+            d.validate().unwrap();
+            assert_eq!(d.contours.len(), o.contours.len());
+            assert_eq!(d.parts, o.parts);
+            for (c, (a, b)) in o.contours.iter().zip(&d.contours).enumerate() {
+                assert_eq!(a.part, b.part);
+                assert_eq!(a.verbs.last(), b.verbs.last());
+                // Every densified segment lies on one original segment at a uniform
+                // parameter step: walk both in order and sample both at many t.
+                let (orig, dense) = (segs(&o, c), segs(&d, c));
+                assert!(dense.iter().all(|s| ctrl_len(s) <= max_len), "max_len {max_len}, contour {c}");
+                let mut k = 0;
+                for s in &orig {
+                    let mut n = 0;
+                    while (dense[k + n].end() - s.end()).hypot() > 1e-9 {
+                        n += 1;
+                    }
+                    n += 1;
+                    for i in 0..n {
+                        let piece = &dense[k + i];
+                        assert_eq!(std::mem::discriminant(piece), std::mem::discriminant(s), "same kind of curve");
+                        for step in 0..=64 {
+                            let u = step as f64 / 64.0;
+                            let err = (piece.eval(u) - s.eval((i as f64 + u) / n as f64)).hypot();
+                            assert!(err < 1e-9, "max_len {max_len}, contour {c}: {err}");
+                        }
+                    }
+                    k += n;
+                }
+                assert_eq!(k, dense.len());
+            }
+            if max_len < 100.0 {
+                assert!(d.len() > o.len());
+            }
+        }
+        // Off, and nonsense lengths, give a copy.
+        for off in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(o.densified(off), o);
+        }
+    }
+
+    #[test]
+    fn densified_point_count_is_bounded() {
+        let o = sample();
+        let d = o.densified(1e-9);
+        d.validate().unwrap();
+        // Each of the 8 drawn segments (closing lines included) at most MAX_SPLIT pieces.
+        assert!(d.len() <= o.len() + 8 * MAX_SPLIT * 3, "{}", d.len());
+    }
+
+    #[test]
+    fn line_height_is_the_layout_box_per_line() {
+        let mut o = sample();
+        assert_eq!(o.line_height(), 120.0);
+        o.parts[1].line = 1;
+        assert_eq!(o.line_height(), 60.0);
     }
 }

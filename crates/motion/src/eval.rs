@@ -74,3 +74,113 @@ pub fn silhouette_iou(masks: &[Mask], tracks: &KeypointTracks, e: f64) -> IouRep
     let mean = per_frame.iter().sum::<f64>() / frames.max(1) as f64;
     IouReport { per_frame, mean, no_motion_mean: none / frames.max(1) as f64 }
 }
+
+/// An affine map `[a, b, c, d, e, f]`: (x, y) ↦ (a x + b y + e, c x + d y + f).
+pub type Affine = [f64; 6];
+
+/// Warps `mask` by the affine map `m` (backward mapping, nearest pixel centre), so the
+/// result has no holes. A singular map gives an empty mask.
+pub fn warp_mask_affine(mask: &Mask, m: &Affine) -> Mask {
+    let mut out = Mask::new(mask.width, mask.height);
+    let det = m[0] * m[3] - m[1] * m[2];
+    if det.abs() < 1e-9 || !det.is_finite() {
+        return out;
+    }
+    let inv = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
+    let w = mask.width as usize;
+    for (i, o) in out.data.iter_mut().enumerate() {
+        let (x, y) = ((i % w) as f64 - m[4], (i / w) as f64 - m[5]);
+        let (u, v) = (inv[0] * x + inv[1] * y, inv[2] * x + inv[3] * y);
+        *o = mask.get(u.round() as i64, v.round() as i64);
+    }
+    out
+}
+
+fn mask_moments(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
+    let w = mask.width as usize;
+    let (mut sx, mut sy, mut sxx, mut syy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
+        let (x, y) = ((i % w) as f64, (i / w) as f64);
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        syy += y * y;
+        n += 1.0;
+    }
+    if n == 0.0 {
+        return None;
+    }
+    let (mx, my) = (sx / n, sy / n);
+    Some((mx, my, (sxx / n - mx * mx).max(0.25).sqrt(), (syy / n - my * my).max(0.25).sqrt()))
+}
+
+/// The pure translation taking `from`'s centroid onto `to`'s.
+pub fn centroid_shift(from: &Mask, to: &Mask) -> Affine {
+    match (mask_moments(from), mask_moments(to)) {
+        (Some(a), Some(b)) => [1.0, 0.0, 0.0, 1.0, b.0 - a.0, b.1 - a.1],
+        _ => [1.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+    }
+}
+
+/// The single affine map that best carries `from` onto `to` by IoU, and that IoU.
+///
+/// Starts from the better of the centroid shift and the moment match (centroid plus
+/// per-axis spread), then climbs the IoU by coordinate search over the six parameters
+/// (steps halving from 4 px / 0.08), pivoting the linear part on `to`'s centroid.
+pub fn best_affine(from: &Mask, to: &Mask) -> (Affine, f64) {
+    let (Some(a), Some(b)) = (mask_moments(from), mask_moments(to)) else {
+        return ([1.0, 0.0, 0.0, 1.0, 0.0, 0.0], from.iou(to));
+    };
+    // Parametrise as q = cb + L (p − ca) + t: then L and t are decoupled.
+    let build = |p: &[f64; 6]| -> Affine {
+        let (l, t) = ([p[0], p[1], p[2], p[3]], (p[4], p[5]));
+        [l[0], l[1], l[2], l[3], b.0 + t.0 - l[0] * a.0 - l[1] * a.1, b.1 + t.1 - l[2] * a.0 - l[3] * a.1]
+    };
+    let score = |p: &[f64; 6]| warp_mask_affine(from, &build(p)).iou(to);
+    let starts = [[1.0, 0.0, 0.0, 1.0, 0.0, 0.0], [b.2 / a.2, 0.0, 0.0, b.3 / a.3, 0.0, 0.0]];
+    let mut best = (starts[0], score(&starts[0]));
+    for s in &starts[1..] {
+        let v = score(s);
+        if v > best.1 {
+            best = (*s, v);
+        }
+    }
+    let (mut lin_step, mut t_step) = (0.08, 4.0);
+    while t_step >= 0.5 {
+        let mut improved = false;
+        for k in 0..6 {
+            let step = if k < 4 { lin_step } else { t_step };
+            for sign in [-1.0, 1.0] {
+                let mut p = best.0;
+                p[k] += sign * step;
+                let v = score(&p);
+                if v > best.1 + 1e-9 {
+                    best = (p, v);
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            lin_step *= 0.5;
+            t_step *= 0.5;
+        }
+    }
+    (build(&best.0), best.1)
+}
+
+/// Mean and 95th percentile of the distances between tracked points and the truth,
+/// over every frame and point both have.
+pub fn point_error(tracked: &[Vec<Point>], truth: &[Vec<(f64, f64)>]) -> (f64, f64) {
+    let mut e: Vec<f64> = tracked
+        .iter()
+        .zip(truth)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p.x - q.0).hypot(p.y - q.1)))
+        .collect();
+    if e.is_empty() {
+        return (0.0, 0.0);
+    }
+    e.sort_by(f64::total_cmp);
+    let mean = e.iter().sum::<f64>() / e.len() as f64;
+    let i = ((e.len() as f64 * 0.95).ceil() as usize).clamp(1, e.len()) - 1;
+    (mean, e[i])
+}

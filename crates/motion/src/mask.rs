@@ -106,33 +106,44 @@ impl Mask {
             return self.clone();
         }
         let (w, h) = (self.width as usize, self.height as usize);
-        // Running count of set pixels in the window, rows then columns.
+        let full = (2 * r + 1) as u32;
+        let keep = |n: u32| if dilate { n > 0 } else { n == full };
+        // Running count of set pixels in the window: along rows, then down columns
+        // (row by row, with one counter per column, to stay cache-friendly).
         let mut tmp = vec![false; w * h];
-        let full = 2 * r + 1;
         for y in 0..h {
             let row = &self.data[y * w..(y + 1) * w];
-            let mut prefix = vec![0usize; w + 1];
+            let mut n: u32 = row[..r.min(w)].iter().map(|&b| u32::from(b)).sum();
             for x in 0..w {
-                prefix[x + 1] = prefix[x] + usize::from(row[x]);
-            }
-            for x in 0..w {
-                let a = x.saturating_sub(r);
-                let b = (x + r + 1).min(w);
-                let n = prefix[b] - prefix[a];
-                tmp[y * w + x] = if dilate { n > 0 } else { n == full };
+                if x + r < w {
+                    n += u32::from(row[x + r]);
+                }
+                if x > r {
+                    n -= u32::from(row[x - r - 1]);
+                }
+                tmp[y * w + x] = keep(n);
             }
         }
         let mut out = vec![false; w * h];
-        let mut prefix = vec![0usize; h + 1];
-        for x in 0..w {
-            for y in 0..h {
-                prefix[y + 1] = prefix[y] + usize::from(tmp[y * w + x]);
+        let mut cols = vec![0u32; w];
+        for y in 0..r.min(h) {
+            for (c, &b) in cols.iter_mut().zip(&tmp[y * w..(y + 1) * w]) {
+                *c += u32::from(b);
             }
-            for y in 0..h {
-                let a = y.saturating_sub(r);
-                let b = (y + r + 1).min(h);
-                let n = prefix[b] - prefix[a];
-                out[y * w + x] = if dilate { n > 0 } else { n == full };
+        }
+        for y in 0..h {
+            if y + r < h {
+                for (c, &b) in cols.iter_mut().zip(&tmp[(y + r) * w..(y + r + 1) * w]) {
+                    *c += u32::from(b);
+                }
+            }
+            if y > r {
+                for (c, &b) in cols.iter_mut().zip(&tmp[(y - r - 1) * w..(y - r) * w]) {
+                    *c -= u32::from(b);
+                }
+            }
+            for (o, &c) in out[y * w..(y + 1) * w].iter_mut().zip(&cols) {
+                *o = keep(c);
             }
         }
         Mask { width: self.width, height: self.height, data: out }

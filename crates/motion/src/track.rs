@@ -3,11 +3,18 @@
 //! The tracker spreads N key points over the character on frame 1 by k-means over
 //! its foreground pixels; the Voronoi cell of each centre (dilated a little into the
 //! background, so the silhouette edge is part of the template) is that key point's
-//! "part". On every frame each part's translation is found by coarse-to-fine search
-//! on an image pyramid, minimising a truncated colour + foreground difference
-//! against **frame 1's** appearance (so nothing drifts), starting from the previous
-//! frame's estimate shifted by the whole character's motion (so big jumps are
-//! followed). Parts that match badly lean on their neighbours.
+//! "part". Every frame is matched against **frame 1's** appearance (so nothing
+//! drifts) with a truncated colour + foreground difference on an image pyramid:
+//! 1. the whole character's affine motion, from the previous frame's, the mask
+//!    moments' (centroid + spread: survives any jump, zoom or squash) and the
+//!    centroid shift, then refined by coordinate search over rotation, scales and
+//!    shears;
+//! 2. each part's own affine motion about its key point, starting from the whole
+//!    character's (coarse-to-fine translation, linear part refined at ½ resolution);
+//! 3. parts that match badly lean on their neighbours; jumps are flagged;
+//! 4. the built-in key points are then nudged (confidence-weighted) so that the
+//!    inverse-distance blend of their displacements reproduces the frame's
+//!    silhouette, since that blend is what moves the text.
 
 use wakey_core::{KeypointTracks, Point};
 
@@ -150,25 +157,71 @@ fn pyramid(rgba: &[u8], mask: &Mask, bg: [u8; 3]) -> Vec<Level> {
     levels
 }
 
-/// A part's template at one level: positions and frame-1 features.
+/// A 2×2 linear map, row-major: `[a, b, c, d]` sends (x, y) to (a x + b y, c x + d y).
+type Lin = [f64; 4];
+const IDENTITY: Lin = [1.0, 0.0, 0.0, 1.0];
+
+fn lin_mul(m: &Lin, n: &Lin) -> Lin {
+    [m[0] * n[0] + m[1] * n[2], m[0] * n[1] + m[1] * n[3], m[2] * n[0] + m[3] * n[2], m[2] * n[1] + m[3] * n[3]]
+}
+
+fn lin_apply(m: &Lin, v: (f64, f64)) -> (f64, f64) {
+    (m[0] * v.0 + m[1] * v.1, m[2] * v.0 + m[3] * v.1)
+}
+
+/// A part's template at one level: positions (in the level's pixels) and frame-1 features.
 struct Template {
-    pos: Vec<(i32, i32)>,
+    pos: Vec<(f32, f32)>,
     feat: Vec<[f32; 4]>,
 }
 
 impl Template {
-    fn cost(&self, img: &Level, dx: i32, dy: i32) -> f32 {
-        if self.pos.is_empty() {
+    /// Sample positions under p ↦ anchor + lin (p − anchor), rounded; integer shifts
+    /// are then added exactly.
+    fn warp(&self, lin: &Lin, anchor: (f64, f64)) -> Vec<(i32, i32)> {
+        let m = lin.map(|v| v as f32);
+        let (ax, ay) = (anchor.0 as f32, anchor.1 as f32);
+        self.pos
+            .iter()
+            .map(|&(x, y)| {
+                let (u, v) = (x - ax, y - ay);
+                (round_i32(ax + m[0] * u + m[1] * v), round_i32(ay + m[2] * u + m[3] * v))
+            })
+            .collect()
+    }
+
+    fn cost(&self, warped: &[(i32, i32)], img: &Level, dx: i32, dy: i32) -> f32 {
+        self.cost_below(warped, img, dx, dy, f32::MAX)
+    }
+
+    /// [`Template::cost`], but gives up (returning at least `bound`) as soon as the
+    /// mean can no longer come out below `bound`: most shifts of a search lose early.
+    fn cost_below(&self, warped: &[(i32, i32)], img: &Level, dx: i32, dy: i32, bound: f32) -> f32 {
+        if warped.is_empty() {
             return 0.0;
         }
+        let len = warped.len() as f32;
+        let limit = if bound == f32::MAX { f32::MAX } else { bound * len };
         let mut sum = 0.0;
-        for (&(x, y), f) in self.pos.iter().zip(&self.feat) {
-            let g = img.at(x + dx, y + dy);
-            let d = (g[0] - f[0]).abs() + (g[1] - f[1]).abs() + (g[2] - f[2]).abs() + (g[3] - f[3]).abs();
-            sum += d.min(TRUNC);
+        for (chunk, feats) in warped.chunks(32).zip(self.feat.chunks(32)) {
+            for (&(x, y), f) in chunk.iter().zip(feats) {
+                let g = img.at(x + dx, y + dy);
+                let d = (g[0] - f[0]).abs() + (g[1] - f[1]).abs() + (g[2] - f[2]).abs() + (g[3] - f[3]).abs();
+                sum += d.min(TRUNC);
+            }
+            if sum > limit {
+                return bound.max(sum / len);
+            }
         }
-        sum / self.pos.len() as f32
+        sum / len
     }
+}
+
+/// Rounds to the nearest integer without a libm call (valid for |v| < 2^20).
+#[inline]
+fn round_i32(v: f32) -> i32 {
+    // Truncation is floor for positive values.
+    (v + 1_048_576.5) as i32 - 1_048_576
 }
 
 /// Spatial k-means over foreground pixels with farthest-point seeding; returns the
@@ -259,15 +312,26 @@ fn argmax(v: &[f64]) -> usize {
     best.1
 }
 
-fn centroid(mask: &Mask) -> Option<(f64, f64)> {
+
+
+/// Centroid and per-axis standard deviations of the set pixels.
+fn moments(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
     let w = mask.width as usize;
-    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
+    let (mut sx, mut sy, mut sxx, mut syy, mut n) = (0.0, 0.0, 0.0, 0.0, 0usize);
     for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
-        sx += (i % w) as f64;
-        sy += (i / w) as f64;
+        let (x, y) = ((i % w) as f64, (i / w) as f64);
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        syy += y * y;
         n += 1;
     }
-    (n > 0).then(|| (sx / n as f64, sy / n as f64))
+    if n == 0 {
+        return None;
+    }
+    let k = n as f64;
+    let (mx, my) = (sx / k, sy / k);
+    Some((mx, my, (sxx / k - mx * mx).max(0.25).sqrt(), (syy / k - my * my).max(0.25).sqrt()))
 }
 
 /// Each part's region: pixels within a few pixels of the foreground, assigned to the
@@ -296,103 +360,187 @@ fn templates(region: &[(i32, i32)], levels: &[Level]) -> Vec<Template> {
             pos = pos.into_iter().step_by(step).collect();
         }
         let feat = pos.iter().map(|&(x, y)| *img.at(x, y)).collect();
-        out.push(Template { pos, feat });
+        out.push(Template { pos: pos.into_iter().map(|(x, y)| (x as f32, y as f32)).collect(), feat });
     }
     out
 }
 
-/// Best integer shift within `radius` of `centre`, with a small pull towards `prior`
-/// (both in the level's pixels).
-fn search(
-    t: &Template,
-    img: &Level,
-    centre: (i32, i32),
+/// How one template is searched for on a frame.
+struct Search<'a> {
+    tpl: &'a [Template],
+    /// Full-resolution point the template's linear map is centred on; the tracked
+    /// displacement is this point's.
+    anchor: (f64, f64),
+    /// Radius of the exhaustive shift search at the coarsest level.
     radius: i32,
-    prior: (f32, f32),
+    /// Displacement the search is pulled towards, and the pull's strength.
+    prior: (f64, f64),
     pull: f32,
-    kp: Option<(f32, f32)>,
-) -> ((i32, i32), f32) {
-    let mut best = ((centre.0, centre.1), f32::MAX);
-    for dy in -radius..=radius {
-        for dx in -radius..=radius {
-            let (x, y) = (centre.0 + dx, centre.1 + dy);
-            let pen = pull * ((x as f32 - prior.0).powi(2) + (y as f32 - prior.1).powi(2));
-            // The key point itself should stay on the character.
-            let off = kp.map_or(0.0, |kp| {
-                let m = img.at((kp.0 + x as f32).round() as i32, (kp.1 + y as f32).round() as i32)[3];
-                OUTSIDE_PENALTY * (1.0 - m / (255.0 * MASK_WEIGHT))
-            });
-            let c = t.cost(img, x, y) + pen + off;
-            if c < best.1 {
-                best = ((x, y), c);
+    /// Linear part the refinement is pulled towards, the pull's strength, and the
+    /// first step and the number of rounds; `None` keeps the starting linear part.
+    refine: Option<(Lin, f32, f64, usize)>,
+    /// Penalise the anchor landing off the character.
+    stay_inside: bool,
+}
+
+/// Outcome of a [`Search`]: displacement of the anchor (full-res px), linear part, cost.
+#[derive(Clone, Copy)]
+struct Found {
+    d: (f64, f64),
+    lin: Lin,
+    cost: f32,
+}
+
+impl Search<'_> {
+    /// Best integer shift within `radius` of `centre` at level `l` for a fixed linear part.
+    fn shifts(&self, pyr: &[Level], l: usize, lin: &Lin, centre: (i32, i32), radius: i32) -> ((i32, i32), f32) {
+        let s = f64::from(1u32 << l);
+        let img = &pyr[l];
+        let a = (self.anchor.0 / s, self.anchor.1 / s);
+        let warped = self.tpl[l].warp(lin, a);
+        let prior = ((self.prior.0 / s) as f32, (self.prior.1 / s) as f32);
+        let pull = self.pull / s as f32;
+        let mut best = (centre, f32::MAX);
+        for dy in -radius..=radius {
+            for dx in -radius..=radius {
+                let (x, y) = (centre.0 + dx, centre.1 + dy);
+                let pen = pull * ((x as f32 - prior.0).powi(2) + (y as f32 - prior.1).powi(2));
+                // The key point itself should stay on the character.
+                let off = if self.stay_inside {
+                    let m = img.at(round_i32(a.0 as f32 + x as f32), round_i32(a.1 as f32 + y as f32))[3];
+                    OUTSIDE_PENALTY * (1.0 - m / (255.0 * MASK_WEIGHT))
+                } else {
+                    0.0
+                };
+                let extra = pen + off;
+                if extra >= best.1 {
+                    continue;
+                }
+                let c = self.tpl[l].cost_below(&warped, img, x, y, best.1 - extra) + extra;
+                if c < best.1 {
+                    best = ((x, y), c);
+                }
             }
         }
+        best
     }
-    best
+
+    /// Coarse-to-fine search from candidate starts (displacement, linear part).
+    fn run(&self, pyr: &[Level], starts: &[((f64, f64), Lin)]) -> Found {
+        let top = LEVELS - 1;
+        let s = f64::from(1u32 << top);
+        let mut best = ((0, 0), IDENTITY, f32::MAX);
+        for (st, lin) in starts {
+            let c = ((st.0 / s).round() as i32, (st.1 / s).round() as i32);
+            let (d, cost) = self.shifts(pyr, top, lin, c, self.radius);
+            if cost < best.2 {
+                best = (d, *lin, cost);
+            }
+        }
+        let (mut d, mut lin) = (best.0, best.1);
+        for l in (0..top).rev() {
+            d = (d.0 * 2, d.1 * 2);
+            let (nd, mut cost) = self.shifts(pyr, l, &lin, d, 2);
+            d = nd;
+            // Refine the linear part at ½ resolution: enough samples, still cheap.
+            if let (Some((target, lambda, step0, rounds)), 1) = (self.refine, l) {
+                let reg = |m: &Lin| lambda * m.iter().zip(&target).map(|(a, b)| ((a - b) * (a - b)) as f32).sum::<f32>();
+                cost += reg(&lin);
+                let mut step = step0;
+                for _ in 0..rounds {
+                    let mut improved = false;
+                    let (c, sn) = (step.cos(), step.sin());
+                    let gens: [Lin; 8] = [
+                        [c, -sn, sn, c],
+                        [c, sn, -sn, c],
+                        [1.0 + step, 0.0, 0.0, 1.0],
+                        [1.0 - step, 0.0, 0.0, 1.0],
+                        [1.0, 0.0, 0.0, 1.0 + step],
+                        [1.0, 0.0, 0.0, 1.0 - step],
+                        [1.0, step, 0.0, 1.0],
+                        [1.0, 0.0, step, 1.0],
+                    ];
+                    for g in &gens {
+                        let cand = lin_mul(&lin, g);
+                        let (cd, cc) = self.shifts(pyr, l, &cand, d, 1);
+                        let cc = cc + reg(&cand);
+                        if cc < cost - 1e-3 {
+                            (d, lin, cost, improved) = (cd, cand, cc, true);
+                        }
+                    }
+                    if !improved {
+                        step *= 0.5;
+                        if step < 0.01 {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        // Sub-pixel refinement by a parabola through the neighbours on each axis.
+        let warped = self.tpl[0].warp(&lin, self.anchor);
+        let at = |dx: i32, dy: i32| self.tpl[0].cost(&warped, &pyr[0], d.0 + dx, d.1 + dy);
+        let c0 = at(0, 0);
+        let sub = |a: f32, b: f32| {
+            let den = a - 2.0 * c0 + b;
+            if den > 1e-6 {
+                f64::from(((a - b) / (2.0 * den)).clamp(-0.5, 0.5))
+            } else {
+                0.0
+            }
+        };
+        let fx = sub(at(-1, 0), at(1, 0));
+        let fy = sub(at(0, -1), at(0, 1));
+        Found { d: (f64::from(d.0) + fx, f64::from(d.1) + fy), lin, cost: c0 }
+    }
 }
 
-/// Coarse-to-fine translation of one template from candidate starts (full-res pixels).
-fn track_part(
-    tpl: &[Template],
-    pyr: &[Level],
-    starts: &[(f64, f64)],
-    radius: i32,
-    prior: (f64, f64),
-    kp: Option<Point>,
-) -> ((f64, f64), f32) {
-    let top = LEVELS - 1;
-    let s = f64::from(1u32 << top);
-    let mut best = ((0, 0), f32::MAX);
-    for &st in starts {
-        let c = ((st.0 / s).round() as i32, (st.1 / s).round() as i32);
-        let r = search(
-            &tpl[top],
-            &pyr[top],
-            c,
-            radius,
-            ((prior.0 / s) as f32, (prior.1 / s) as f32),
-            0.3,
-            kp.map(|kp| ((kp.x / s) as f32, (kp.y / s) as f32)),
-        );
-        if r.1 < best.1 {
-            best = r;
-        }
-    }
-    let mut d = best.0;
-    let mut cost = best.1;
-    for l in (0..top).rev() {
-        let s = f64::from(1u32 << l);
-        let kpl = kp.map(|kp| ((kp.x / s) as f32, (kp.y / s) as f32));
-        let r = search(
-            &tpl[l],
-            &pyr[l],
-            (d.0 * 2, d.1 * 2),
-            2,
-            ((prior.0 / s) as f32, (prior.1 / s) as f32),
-            0.3 / s as f32,
-            kpl,
-        );
-        d = r.0;
-        cost = r.1;
-    }
-    // Sub-pixel refinement by a parabola through the neighbours on each axis.
-    let c0 = tpl[0].cost(&pyr[0], d.0, d.1);
-    let sub = |a: f32, b: f32| {
-        let den = a - 2.0 * c0 + b;
-        if den > 1e-6 {
-            f64::from(((a - b) / (2.0 * den)).clamp(-0.5, 0.5))
-        } else {
-            0.0
-        }
-    };
-    let fx = sub(tpl[0].cost(&pyr[0], d.0 - 1, d.1), tpl[0].cost(&pyr[0], d.0 + 1, d.1));
-    let fy = sub(tpl[0].cost(&pyr[0], d.0, d.1 - 1), tpl[0].cost(&pyr[0], d.0, d.1 + 1));
-    ((f64::from(d.0) + fx, f64::from(d.1) + fy), cost.min(c0))
+/// Per-frame diagnostics of the built-in tracker, next to its [`KeypointTracks`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TrackReport {
+    /// `jumps[f][k]`: between frames f − 1 and f, key point k moved much more than the
+    /// whole character's motion explains (frame 0 is never flagged). Worth a look in the
+    /// correction view.
+    pub jumps: Vec<Vec<bool>>,
+    /// The whole character's affine motion per frame, `[a, b, c, d, e, f]`: a frame-1
+    /// point (x, y) goes to (a x + b y + e, c x + d y + f).
+    pub global: Vec<[f64; 6]>,
 }
 
-impl KeypointSource for Tracker {
-    fn keypoints(&self, gif: &DecodedGif) -> Result<KeypointTracks, MotionError> {
-        let n = self.params.count;
+impl Tracker {
+    /// Tracks the built-in key points (see [`initial_keypoints`]) and also returns the
+    /// jump flags.
+    pub fn track_with_report(&self, gif: &DecodedGif) -> Result<(KeypointTracks, TrackReport), MotionError> {
+        self.run(gif, None)
+    }
+
+    /// Tracks the given frame-1 points instead of the built-in ones (1 to 64 points,
+    /// inside the canvas); used for evaluation and by the correction view.
+    pub fn track_points(
+        &self,
+        gif: &DecodedGif,
+        initial: &[Point],
+    ) -> Result<(KeypointTracks, TrackReport), MotionError> {
+        if !(1..=64).contains(&initial.len()) {
+            return Err(MotionError::InvalidParams(format!(
+                "key point count must be 1 to 64, not {}",
+                initial.len()
+            )));
+        }
+        let inside = |p: &Point| {
+            p.x.is_finite()
+                && p.y.is_finite()
+                && (0.0..f64::from(gif.width)).contains(&p.x)
+                && (0.0..f64::from(gif.height)).contains(&p.y)
+        };
+        if let Some(p) = initial.iter().find(|p| !inside(p)) {
+            return Err(MotionError::InvalidParams(format!("the key point ({}, {}) is off the canvas", p.x, p.y)));
+        }
+        self.run(gif, Some(initial))
+    }
+
+    fn run(&self, gif: &DecodedGif, given: Option<&[Point]>) -> Result<(KeypointTracks, TrackReport), MotionError> {
+        let n = given.map_or(self.params.count, <[Point]>::len);
         if !(1..=64).contains(&n) {
             return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {n}")));
         }
@@ -405,7 +553,14 @@ impl KeypointSource for Tracker {
         let bg_opt = self.params.background;
         let mask1 = foreground_mask_rgba(&first.rgba, gif.width, gif.height, bg_opt);
         let subject = mask1.bounds().ok_or(MotionError::NoForeground)?;
-        let kps1 = place_keypoints(&mask1, n)?;
+        let mom1 = moments(&mask1).ok_or(MotionError::NoForeground)?;
+        let c1 = (mom1.0, mom1.1);
+        let kps1 = match given {
+            Some(p) => p.to_vec(),
+            None => place_keypoints(&mask1, n)?,
+        };
+        // Given points may sit on the outline; only points on the character are kept on it.
+        let on_char: Vec<bool> = kps1.iter().map(|p| mask1.get(p.x.round() as i64, p.y.round() as i64)).collect();
         let pyr1 = pyramid(&first.rgba, &mask1, bg);
         let regions = part_regions(&mask1, &kps1);
         let tpls: Vec<Vec<Template>> = regions.iter().map(|r| templates(r, &pyr1)).collect();
@@ -413,29 +568,75 @@ impl KeypointSource for Tracker {
         let whole_tpl = templates(&whole, &pyr1);
         // Cost of a part against background only: the scale for confidence.
         let empty = Level { w: 0, h: 0, feat: Vec::new(), outside: pyr1[0].outside };
-        let scale: Vec<f32> = tpls.iter().map(|t| t[0].cost(&empty, 0, 0).max(1.0)).collect();
+        let scale: Vec<f32> = tpls
+            .iter()
+            .map(|t| {
+                let w = t[0].warp(&IDENTITY, (0.0, 0.0));
+                t[0].cost(&w, &empty, 0, 0).max(1.0)
+            })
+            .collect();
+        let size = subject.width().max(subject.height());
+        // The built-in key points exist to drive the inverse-distance blend, so they
+        // are nudged to reproduce each frame's silhouette under it; given points are
+        // tracked as they are.
+        let fit = given.is_none().then(|| SilhouetteFit::new(&mask1, &kps1));
+        let jump_px = (0.12 * size).max(6.0);
 
         let mut frames = vec![kps1.clone()];
         let mut confidence = vec![vec![1.0f32; n]];
+        let mut jumps = vec![vec![false; n]];
+        let mut global = vec![[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]];
         let mut d_prev = vec![(0.0f64, 0.0f64); n];
-        let mut g_prev = (0.0f64, 0.0f64);
+        let mut lin_prev = vec![IDENTITY; n];
+        let (mut g_prev, mut glin_prev) = ((0.0f64, 0.0f64), IDENTITY);
+        let gmap = |g: (f64, f64), lin: &Lin, p: Point| {
+            let v = lin_apply(lin, (p.x - c1.0, p.y - c1.1));
+            (c1.0 + g.0 + v.0 - p.x, c1.1 + g.1 + v.1 - p.y)
+        };
         for f in &gif.frames[1..] {
             let mask = foreground_mask_rgba(&f.rgba, gif.width, gif.height, bg_opt);
             let pyr = pyramid(&f.rgba, &mask, bg);
-            // Whole-character shift first: it carries every part through big jumps.
-            // The mask's centroid shift is a cheap guess that survives any jump.
-            let shift = match (centroid(&mask1), centroid(&mask)) {
-                (Some(a), Some(b)) => (b.0 - a.0, b.1 - a.1),
-                _ => (0.0, 0.0),
+            // Whole-character affine motion first: it carries every part through big
+            // jumps, zooms and squashes. The mask's moments are a cheap guess that
+            // survives any jump.
+            let (shift, mlin) = match moments(&mask) {
+                Some(m) => ((m.0 - c1.0, m.1 - c1.1), [m.2 / mom1.2, 0.0, 0.0, m.3 / mom1.3]),
+                None => ((0.0, 0.0), IDENTITY),
             };
-            let (g, _) = track_part(&whole_tpl, &pyr, &[g_prev, shift, (0.0, 0.0)], 10, g_prev, None);
+            let whole_search = Search {
+                tpl: &whole_tpl,
+                anchor: c1,
+                radius: 10,
+                prior: g_prev,
+                pull: 0.3,
+                refine: Some((glin_prev, 2.0, 0.12, 6)),
+                stay_inside: false,
+            };
+            let gf = whole_search.run(
+                &pyr,
+                &[(g_prev, glin_prev), (shift, mlin), (shift, IDENTITY)],
+            );
+            let (g, glin) = (gf.d, gf.lin);
             let mut d = Vec::with_capacity(n);
+            let mut lins = Vec::with_capacity(n);
             let mut conf = Vec::with_capacity(n);
             for (k, t) in tpls.iter().enumerate() {
-                let carried = (d_prev[k].0 + g.0 - g_prev.0, d_prev[k].1 + g.1 - g_prev.1);
-                let (dk, cost) = track_part(t, &pyr, &[carried, d_prev[k], g], 6, carried, Some(kps1[k]));
-                d.push(dk);
-                conf.push((1.0 - cost / (0.6 * scale[k])).clamp(0.0, 1.0));
+                let pred = gmap(g, &glin, kps1[k]);
+                let pred_prev = gmap(g_prev, &glin_prev, kps1[k]);
+                let carried = (d_prev[k].0 + pred.0 - pred_prev.0, d_prev[k].1 + pred.1 - pred_prev.1);
+                let search = Search {
+                    tpl: t,
+                    anchor: (kps1[k].x, kps1[k].y),
+                    radius: 6,
+                    prior: carried,
+                    pull: 0.3,
+                    refine: Some((glin, 6.0, 0.08, 3)),
+                    stay_inside: on_char[k],
+                };
+                let r = search.run(&pyr, &[(carried, lin_prev[k]), (pred, glin)]);
+                d.push(r.d);
+                lins.push(r.lin);
+                conf.push((1.0 - r.cost / (0.6 * scale[k])).clamp(0.0, 1.0));
             }
             // Parts that match badly follow their confident neighbours (inverse distance).
             let d_fixed: Vec<(f64, f64)> = (0..n)
@@ -459,18 +660,42 @@ impl KeypointSource for Tracker {
                     (a * d[k].0 + (1.0 - a) * sx / sw, a * d[k].1 + (1.0 - a) * sy / sw)
                 })
                 .collect();
-            frames.push(kps1.iter().zip(&d_fixed).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect());
+            let jump: Vec<bool> = (0..n)
+                .map(|k| {
+                    let pred = gmap(g, &glin, kps1[k]);
+                    let pred_prev = gmap(g_prev, &glin_prev, kps1[k]);
+                    let rx = (d_fixed[k].0 - d_prev[k].0) - (pred.0 - pred_prev.0);
+                    let ry = (d_fixed[k].1 - d_prev[k].1) - (pred.1 - pred_prev.1);
+                    rx.hypot(ry) > jump_px
+                })
+                .collect();
+            let mut pts: Vec<Point> = kps1.iter().zip(&d_fixed).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect();
+            if let Some(fit) = &fit {
+                pts = fit.fit(&mask, &pts, &conf, size);
+            }
+            frames.push(pts);
             confidence.push(conf);
+            jumps.push(jump);
+            let t = (c1.0 + g.0 - glin[0] * c1.0 - glin[1] * c1.1, c1.1 + g.1 - glin[2] * c1.0 - glin[3] * c1.1);
+            global.push([glin[0], glin[1], glin[2], glin[3], t.0, t.1]);
             d_prev = d_fixed;
-            g_prev = g;
+            lin_prev = lins;
+            (g_prev, glin_prev) = (g, glin);
         }
-        Ok(KeypointTracks {
+        let tracks = KeypointTracks {
             width: gif.width,
             height: gif.height,
             frames,
             confidence: Some(confidence),
             subject: Some(subject),
-        })
+        };
+        Ok((tracks, TrackReport { jumps, global }))
+    }
+}
+
+impl KeypointSource for Tracker {
+    fn keypoints(&self, gif: &DecodedGif) -> Result<KeypointTracks, MotionError> {
+        self.run(gif, None).map(|r| r.0)
     }
 }
 
@@ -485,4 +710,180 @@ pub fn initial_keypoints(gif: &DecodedGif, params: &TrackerParams) -> Result<Vec
         return Err(MotionError::NoForeground);
     }
     place_keypoints(&mask, params.count)
+}
+
+/// Cell size (px) of the coarse grid the silhouette fit works on.
+const FIT_CELL: usize = 4;
+/// Weight of the squared deviation from the tracked position (in units of the
+/// character's size) against the IoU gain.
+const FIT_PULL: f64 = 0.3;
+
+/// The frame-1 silhouette on a coarse grid, moved by the inverse-distance blend
+/// (exponent 2) of key point displacements: the same field the text follows.
+struct SilhouetteFit {
+    gw: usize,
+    gh: usize,
+    /// Centres of the frame-1 silhouette's cells, full-res px.
+    cells: Vec<(f64, f64)>,
+    /// Normalised blend weights, `cells.len() × n`, row-major.
+    weights: Vec<f64>,
+    /// Per key point, the cells it moves noticeably (weight ≥ 2%); the others are
+    /// left in place when only that key point moves.
+    near: Vec<Vec<usize>>,
+    kps1: Vec<Point>,
+}
+
+/// A mask on the coarse grid: a cell is set when most of its pixels are.
+fn coarse(mask: &Mask) -> (usize, usize, Vec<bool>) {
+    let (w, h) = (mask.width as usize, mask.height as usize);
+    let (gw, gh) = (w.div_ceil(FIT_CELL), h.div_ceil(FIT_CELL));
+    let mut count = vec![0u16; gw * gh];
+    for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
+        count[(i / w / FIT_CELL) * gw + (i % w) / FIT_CELL] += 1;
+    }
+    let half = (FIT_CELL * FIT_CELL / 2) as u16;
+    (gw, gh, count.into_iter().map(|c| c >= half).collect())
+}
+
+impl SilhouetteFit {
+    fn new(mask1: &Mask, kps1: &[Point]) -> Self {
+        let (gw, gh, grid) = coarse(mask1);
+        let c = FIT_CELL as f64;
+        let cells: Vec<(f64, f64)> = grid
+            .iter()
+            .enumerate()
+            .filter(|(_, &b)| b)
+            .map(|(i, _)| ((i % gw) as f64 * c + (c - 1.0) / 2.0, (i / gw) as f64 * c + (c - 1.0) / 2.0))
+            .collect();
+        let n = kps1.len();
+        let mut weights = Vec::with_capacity(cells.len() * n);
+        for &(x, y) in &cells {
+            let w: Vec<f64> = kps1.iter().map(|k| 1.0 / ((k.x - x).powi(2) + (k.y - y).powi(2)).max(1e-6)).collect();
+            let s: f64 = w.iter().sum();
+            weights.extend(w.iter().map(|v| v / s));
+        }
+        let near = (0..n).map(|k| (0..cells.len()).filter(|&i| weights[i * n + k] >= 0.02).collect()).collect();
+        Self { gw, gh, cells, weights, near, kps1: kps1.to_vec() }
+    }
+
+    fn cell_of(&self, p: (f64, f64)) -> Option<usize> {
+        let c = FIT_CELL as f64;
+        if p.0 < -0.5 || p.1 < -0.5 {
+            return None;
+        }
+        // Truncation is floor here (non-negative), and avoids a libm call.
+        let (x, y) = (((p.0 + 0.5) / c) as usize, ((p.1 + 0.5) / c) as usize);
+        (x < self.gw && y < self.gh).then(|| y * self.gw + x)
+    }
+
+    /// Moves the tracked points (by coordinate search, at most a quarter of the
+    /// character's size) where the blend best reproduces `mask`'s silhouette.
+    fn fit(&self, mask: &Mask, tracked: &[Point], conf: &[f32], size: f64) -> Vec<Point> {
+        let n = self.kps1.len();
+        let (gw, gh, target) = coarse(mask);
+        if self.cells.is_empty() || (gw, gh) != (self.gw, self.gh) || !target.contains(&true) {
+            return tracked.to_vec();
+        }
+        let d0: Vec<(f64, f64)> = tracked.iter().zip(&self.kps1).map(|(p, k)| (p.x - k.x, p.y - k.y)).collect();
+        let mut d = d0.clone();
+        let mut pos: Vec<(f64, f64)> = self
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| {
+                let w = &self.weights[i * n..(i + 1) * n];
+                let (dx, dy) = w.iter().zip(&d).fold((0.0, 0.0), |s, (wk, dk)| (s.0 + wk * dk.0, s.1 + wk * dk.1));
+                (x + dx, y + dy)
+            })
+            .collect();
+        let mut count = vec![0u16; gw * gh];
+        let n_target = target.iter().filter(|&&b| b).count() as i64;
+        // Cells covered: in the target, and outside it.
+        let (mut hit, mut spill) = (0i64, 0i64);
+        let add = |count: &mut [u16], c: Option<usize>, up: bool, hit: &mut i64, spill: &mut i64| {
+            let Some(c) = c else { return };
+            let was = count[c] > 0;
+            if up {
+                count[c] += 1;
+            } else {
+                count[c] -= 1;
+            }
+            let now = count[c] > 0;
+            if was != now {
+                let s = if now { 1 } else { -1 };
+                if target[c] {
+                    *hit += s;
+                } else {
+                    *spill += s;
+                }
+            }
+        };
+        for &p in &pos {
+            add(&mut count, self.cell_of(p), true, &mut hit, &mut spill);
+        }
+        let size2 = size.max(1.0).powi(2);
+        // Points that match their frame-1 appearance well are trusted: the pull grows
+        // 30-fold from confidence 0.8 to 0.9, so clean tracks are left alone.
+        let pull: Vec<f64> = conf
+            .iter()
+            .map(|&c| FIT_PULL * 30f64.powf(((f64::from(c) - 0.8) / 0.1).clamp(0.0, 1.0)) / size2)
+            .collect();
+        let score = |hit: i64, spill: i64, d: &[(f64, f64)]| {
+            let iou = hit as f64 / (n_target + spill).max(1) as f64;
+            let dev: f64 =
+                d.iter().zip(&d0).zip(&pull).map(|((a, b), m)| m * ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2))).sum();
+            iou - dev
+        };
+        let mut best = score(hit, spill, &d);
+        let mut scratch = pos.clone();
+        let limit2 = (0.25 * size).powi(2);
+        for step in [12.0, 6.0, 3.0, 1.5] {
+            for _ in 0..3 {
+                let mut improved = false;
+                for k in 0..n {
+                    for (sx, sy) in [(step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)] {
+                        let nd = (d[k].0 + sx, d[k].1 + sy);
+                        if (nd.0 - d0[k].0).powi(2) + (nd.1 - d0[k].1).powi(2) > limit2 {
+                            continue;
+                        }
+                        let (h0, s0) = (hit, spill);
+                        for &i in &self.near[k] {
+                            let w = self.weights[i * n + k];
+                            let (p, q) = (pos[i], (pos[i].0 + w * sx, pos[i].1 + w * sy));
+                            scratch[i] = q;
+                            let (a, b) = (self.cell_of(p), self.cell_of(q));
+                            if a != b {
+                                add(&mut count, a, false, &mut hit, &mut spill);
+                                add(&mut count, b, true, &mut hit, &mut spill);
+                            }
+                        }
+                        let old = d[k];
+                        d[k] = nd;
+                        let s = score(hit, spill, &d);
+                        if s > best + 1e-9 {
+                            best = s;
+                            improved = true;
+                            for &i in &self.near[k] {
+                                pos[i] = scratch[i];
+                            }
+                        } else {
+                            d[k] = old;
+                            for &i in &self.near[k] {
+                                let (a, b) = (self.cell_of(pos[i]), self.cell_of(scratch[i]));
+                                if a != b {
+                                    add(&mut count, b, false, &mut hit, &mut spill);
+                                    add(&mut count, a, true, &mut hit, &mut spill);
+                                }
+                            }
+                            debug_assert_eq!((hit, spill), (h0, s0));
+                        }
+                    }
+                }
+                if !improved {
+                    break;
+                }
+            }
+        }
+        self.kps1.iter().zip(&d).map(|(k, dk)| Point::new(k.x + dk.0, k.y + dk.1)).collect()
+    }
 }

@@ -32,4 +32,8 @@ pub enum RenderError {
     Gif(String),
     #[error("PNG encoding failed: {0}")]
     Png(String),
+    #[error("WebP encoding failed: {0}")]
+    Webp(String),
+    #[error("writing the zip failed: {0}")]
+    Zip(String),
 }

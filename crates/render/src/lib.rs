@@ -2,27 +2,70 @@
 //!
 //! - [`Canvas`]: one pixel grid and transform for every frame of an animation;
 //! - [`render_frame`]: anti-aliased nonzero fill of each part, straight RGBA8 out;
-//! - [`encode_gif`], [`encode_png`], [`encode_svg`] / [`svg_frame`], [`contact_sheet`];
+//! - [`encode_gif`], [`encode_apng`], [`encode_webp`], [`encode_png`], [`contact_sheet`];
+//! - [`encode_svg`] (SMIL), [`encode_svg_css`] (CSS animations), [`svg_frame`];
+//! - [`encode_lottie`]: Lottie JSON shape layers, and [`encode_dotlottie`] (zipped);
+//! - [`encode_png_zip`] (PNG frames), [`sprite_sheet`] / [`encode_sprites_zip`] (sheet + atlas);
 //! - [`draw_keypoints`] and [`keypoint_color`] for debugging motion tracks.
 //!
 //! Nothing here touches the file system, so the crate builds for wasm32.
 
+mod apng;
 mod canvas;
 mod error;
+mod frames;
 mod gif_enc;
+mod lottie;
 mod raster;
 mod svg;
+mod webp;
 
+pub use apng::encode_apng;
 pub use canvas::{Background, Canvas, Rgba, Style};
 pub use error::RenderError;
+pub use frames::{encode_png_zip, encode_sprites_zip, sprite_sheet, SpriteSheet};
 pub use gif_enc::{encode_gif, GifOptions, Quantizer};
+pub use lottie::{encode_dotlottie, encode_lottie};
 pub use raster::{
     contact_sheet, draw_keypoints, encode_png, keypoint_color, render_all, render_frame,
     LOW_CONFIDENCE,
 };
-pub use svg::{encode_svg, svg_frame};
+pub use svg::{encode_svg, encode_svg_css, svg_frame};
+pub use webp::encode_webp;
 
 use wakey_core::Animation;
+
+/// Checks a frame sequence for the raster encoders: at least one frame, one delay per frame,
+/// every buffer well-formed and the size of the first. Returns that size.
+pub(crate) fn check_frames(frames: &[Rgba], delays_ms: &[u32]) -> Result<(u32, u32), RenderError> {
+    let first = frames.first().ok_or(RenderError::NoFrames)?;
+    if delays_ms.len() != frames.len() {
+        return Err(RenderError::DelayCount {
+            frames: frames.len(),
+            delays: delays_ms.len(),
+        });
+    }
+    let (w, h) = (first.width, first.height);
+    if w == 0 || h == 0 || w > canvas::MAX_SIDE || h > canvas::MAX_SIDE {
+        return Err(RenderError::BadCanvas {
+            width: w,
+            height: h,
+        });
+    }
+    for (index, f) in frames.iter().enumerate() {
+        f.check()?;
+        if (f.width, f.height) != (w, h) {
+            return Err(RenderError::SizeMismatch {
+                index,
+                got_w: f.width,
+                got_h: f.height,
+                want_w: w,
+                want_h: h,
+            });
+        }
+    }
+    Ok((w, h))
+}
 
 /// Checks what rendering indexes into, so malformed input gives an error instead of a panic.
 pub(crate) fn check_animation(anim: &Animation) -> Result<(), RenderError> {

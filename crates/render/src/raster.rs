@@ -147,7 +147,7 @@ pub fn encode_png(frame: &Rgba) -> Result<Vec<u8>, RenderError> {
     write_png(frame.width, frame.height, png::ColorType::Rgba, &frame.data)
 }
 
-fn write_png(w: u32, h: u32, ct: png::ColorType, data: &[u8]) -> Result<Vec<u8>, RenderError> {
+pub(crate) fn write_png(w: u32, h: u32, ct: png::ColorType, data: &[u8]) -> Result<Vec<u8>, RenderError> {
     let err = |e: png::EncodingError| RenderError::Png(e.to_string());
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);

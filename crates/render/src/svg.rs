@@ -56,6 +56,120 @@ pub fn encode_svg(
     Ok(out)
 }
 
+/// One self-contained animated SVG driven by CSS animations instead of SMIL: a `<g>` per
+/// frame (runs of identical frames merged) holding that frame's paths, each group shown only
+/// during its frame by a `@keyframes` rule on `visibility` with `step-end` timing.
+///
+/// Why groups and not `@keyframes` on `d: path(..)`: Safari parses the CSS `d` property but
+/// ignores it, whereas visibility toggling works in every browser, also in `<img>`. Groups after
+/// the first carry `visibility="hidden"` so that renderers without CSS animation (and readers
+/// asking for reduced motion) show the first frame, not every frame at once. Class and
+/// animation names carry a hash of the content, so several of these inlined in one HTML page
+/// do not clash. Parts that never move are drawn once, outside the groups, when paint order
+/// allows (a leading run of them).
+pub fn encode_svg_css(
+    anim: &Animation,
+    style: &Style,
+    canvas: &Canvas,
+    title: &str,
+) -> Result<String, RenderError> {
+    check_animation(anim)?;
+    if anim.frames.is_empty() {
+        return Err(RenderError::NoFrames);
+    }
+    let delays = effective_delays(anim);
+    let parts: Vec<usize> = parts_with_contours(anim).collect();
+    // Path data per part and frame, with the part's fill.
+    let paths: Vec<(String, Vec<String>)> = parts
+        .iter()
+        .map(|&part| {
+            let fill = fill_attrs(anim.outline.parts[part].fill.unwrap_or(style.color));
+            let ds = anim
+                .frames
+                .iter()
+                .map(|f| path_data(anim, part, f, canvas))
+                .collect();
+            (fill, ds)
+        })
+        .collect();
+    let moves = |(_, ds): &(String, Vec<String>)| ds.iter().any(|d| *d != ds[0]);
+    let fixed_prefix = paths.iter().take_while(|p| !moves(p)).count();
+
+    let mut out = header(style, canvas, title);
+    for (fill, ds) in &paths[..fixed_prefix] {
+        let _ = writeln!(out, "<path{fill} d=\"{}\"/>", ds[0]);
+    }
+    let animated = &paths[fixed_prefix..];
+    if animated.is_empty() {
+        out.push_str("</svg>\n");
+        return Ok(out);
+    }
+    // Runs of identical frames become one group: (first frame, summed delay).
+    let same = |a: usize, b: usize| animated.iter().all(|(_, ds)| ds[a] == ds[b]);
+    let mut runs: Vec<(usize, u64)> = Vec::new();
+    for (i, &d) in delays.iter().enumerate() {
+        match runs.last_mut() {
+            Some((first, total)) if same(*first, i) => *total += d as u64,
+            _ => runs.push((i, d as u64)),
+        }
+    }
+    let mut groups = String::new();
+    for (k, &(frame, _)) in runs.iter().enumerate() {
+        let hidden = if k > 0 { " visibility=\"hidden\"" } else { "" };
+        let _ = writeln!(groups, "<g class=\"PFX-{k}\"{hidden}>");
+        for (fill, ds) in animated {
+            let _ = writeln!(groups, "<path{fill} d=\"{}\"/>", ds[frame]);
+        }
+        groups.push_str("</g>\n");
+    }
+    let prefix = format!("wk{:08x}", fnv1a(groups.as_bytes()));
+    let groups = groups.replace("PFX", &prefix);
+
+    if runs.len() > 1 {
+        let total: u64 = runs.iter().map(|r| r.1).sum();
+        let mut dur = String::new();
+        push_num(&mut dur, total as f64 / 1000.0, 3);
+        let pct = |t: u64| {
+            let mut s = String::new();
+            push_num(&mut s, t as f64 * 100.0 / total as f64, 3);
+            s
+        };
+        out.push_str("<style>\n");
+        let mut start = 0u64;
+        for (k, &(_, d)) in runs.iter().enumerate() {
+            let end = start + d;
+            let _ = write!(
+                out,
+                ".{prefix}-{k}{{animation:{prefix}-{k} {dur}s step-end infinite}}@keyframes {prefix}-{k}{{"
+            );
+            if start > 0 {
+                out.push_str("0%{visibility:hidden}");
+            }
+            let _ = write!(out, "{}%{{visibility:visible}}", pct(start));
+            if end < total {
+                let _ = write!(out, "{}%,100%{{visibility:hidden}}", pct(end));
+            } else {
+                out.push_str("100%{visibility:visible}");
+            }
+            out.push_str("}\n");
+            start = end;
+        }
+        let _ = writeln!(
+            out,
+            "@media (prefers-reduced-motion:reduce){{[class^=\"{prefix}\"]{{animation:none}}}}"
+        );
+        out.push_str("</style>\n");
+    }
+    out.push_str(&groups);
+    out.push_str("</svg>\n");
+    Ok(out)
+}
+
+/// 32-bit FNV-1a: a short, stable name for a document's CSS.
+fn fnv1a(bytes: &[u8]) -> u32 {
+    bytes.iter().fold(0x811c_9dc5, |h, &b| (h ^ b as u32).wrapping_mul(0x0100_0193))
+}
+
 /// Frame `frame` as a static SVG.
 pub fn svg_frame(
     anim: &Animation,

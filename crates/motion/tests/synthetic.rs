@@ -1,0 +1,81 @@
+//! Regression guards on the synthetic characters of `wakey-synth` (known motion).
+//! Thresholds sit a little above the errors measured when they were set (see
+//! docs/motion.md); tighten them when the tracker improves.
+
+use wakey_core::Point;
+use wakey_motion::eval::{best_affine, point_error, silhouette_iou, warp_mask_affine};
+use wakey_motion::{foreground_mask, DecodedGif, Frame, KeypointSource, MotionError, Tracker};
+
+fn gif_of(s: &wakey_synth::SynthGif) -> DecodedGif {
+    DecodedGif {
+        width: s.width,
+        height: s.height,
+        frames: s.frames.iter().map(|f| Frame { rgba: f.rgba.clone(), delay_ms: f.delay_ms }).collect(),
+    }
+}
+
+/// (family, max mean px, max p95 px) for the 8 truth points tracked from frame 1.
+const GUARDS: [(&str, f64, f64); 7] = [
+    ("translate", 0.6, 1.5),
+    ("scale", 1.0, 2.5),
+    ("squash", 1.5, 4.0),
+    ("bend", 1.5, 5.0),
+    ("limbs", 3.5, 24.0),
+    ("rotate", 5.5, 28.0),
+    ("jump", 11.0, 60.0),
+];
+
+#[test]
+fn truth_points_are_tracked_within_the_guards() {
+    for (name, max_mean, max_p95) in GUARDS {
+        let s = wakey_synth::family(name).unwrap();
+        let gif = gif_of(&s);
+        let init: Vec<Point> = s.truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        let (t, rep) = Tracker::default().track_points(&gif, &init).unwrap();
+        t.validate().unwrap();
+        assert_eq!(rep.jumps.len(), gif.frames.len());
+        assert!(rep.jumps.iter().all(|j| j.len() == init.len()));
+        assert_eq!(t.frames[0], init, "{name}: frame 1 is the given points");
+        let (mean, p95) = point_error(&t.frames, &s.truth);
+        assert!(mean <= max_mean && p95 <= max_p95, "{name}: mean {mean:.2} px, p95 {p95:.2} px");
+    }
+}
+
+#[test]
+fn smooth_translation_raises_no_jump_flags() {
+    let s = wakey_synth::family("translate").unwrap();
+    let (_, rep) = Tracker::default().track_with_report(&gif_of(&s)).unwrap();
+    assert!(rep.jumps.iter().flatten().all(|&j| !j));
+    assert_eq!(rep.global.len(), s.frames.len());
+}
+
+#[test]
+fn default_key_points_reconstruct_the_scaling_silhouette() {
+    let s = wakey_synth::family("scale").unwrap();
+    let gif = gif_of(&s);
+    let masks: Vec<_> = (0..gif.frames.len()).map(|f| foreground_mask(&gif, f, None).unwrap()).collect();
+    let t = Tracker::default().keypoints(&gif).unwrap();
+    let r = silhouette_iou(&masks, &t, 2.0);
+    assert!(r.mean > 0.85 && r.mean > r.no_motion_mean + 0.05, "{r:?}");
+}
+
+#[test]
+fn track_points_checks_its_input() {
+    let gif = gif_of(&wakey_synth::family("translate").unwrap());
+    let t = Tracker::default();
+    assert!(matches!(t.track_points(&gif, &[]), Err(MotionError::InvalidParams(_))));
+    assert!(matches!(t.track_points(&gif, &vec![Point::new(10.0, 10.0); 65]), Err(MotionError::InvalidParams(_))));
+    assert!(matches!(t.track_points(&gif, &[Point::new(-1.0, 5.0)]), Err(MotionError::InvalidParams(_))));
+    assert!(matches!(t.track_points(&gif, &[Point::new(f64::NAN, 5.0)]), Err(MotionError::InvalidParams(_))));
+}
+
+#[test]
+fn best_affine_recovers_a_known_affine() {
+    let s = wakey_synth::family("translate").unwrap();
+    let gif = gif_of(&s);
+    let m = foreground_mask(&gif, 0, None).unwrap();
+    let truth = [1.1, 0.1, -0.05, 0.9, -6.0, 8.0];
+    let target = warp_mask_affine(&m, &truth);
+    let (_, iou) = best_affine(&m, &target);
+    assert!(iou > 0.93, "IoU {iou}");
+}

@@ -1,0 +1,178 @@
+//! Measures the deformation's quality on the real GIFs in ../shared (skipped when
+//! absent): shape distortion, temporal jerk and motion fidelity, per setting.
+//! `cargo test -p wakey --release --test deformation_quality -- --ignored --nocapture`
+//! prints the table of docs/deformation.md.
+
+use std::path::PathBuf;
+
+use wakey::core::metrics::{flipped_contours, motion_correlation, motion_ratio, shape_distortion, temporal_jerk};
+use wakey::core::{DeformParams, KeypointTracks, Outline};
+use wakey::motion::{decode_gif, DecodeLimits};
+use wakey::Job;
+
+fn driving_dir() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/driving");
+    p.exists().then_some(p)
+}
+
+struct Case {
+    name: String,
+    text: &'static str,
+    outline: Outline,
+    tracks: KeypointTracks,
+    delays: Vec<u32>,
+}
+
+fn cases(texts: &[&'static str], limit: usize, only: &[&str]) -> Vec<Case> {
+    let Some(dir) = driving_dir() else { return Vec::new() };
+    let mut names: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    names.retain(|p| p.extension().is_some_and(|e| e == "gif"));
+    names.sort();
+    if !only.is_empty() {
+        names.retain(|p| only.iter().any(|o| p.file_stem().is_some_and(|s| s == *o)));
+    }
+    names.truncate(limit);
+    let fonts = [wakey::text::bundled::sans()];
+    let mut out = Vec::new();
+    for path in &names {
+        let gif = decode_gif(&std::fs::read(path).unwrap(), &DecodeLimits::default()).unwrap();
+        let tracks = Job::new("x").track(&gif).unwrap();
+        let delays = wakey::pipeline::gif_delays(&gif);
+        for &text in texts {
+            let outline = Job::new(text).shape(&fonts).unwrap();
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            out.push(Case { name, text, outline, tracks: tracks.clone(), delays: delays.clone() });
+        }
+    }
+    out
+}
+
+#[derive(Default, Clone, Copy)]
+struct Stats {
+    distortion: f64,
+    worst_distortion: f64,
+    jerk: f64,
+    ratio: f64,
+    corr: f64,
+    ms_per_frame: f64,
+    /// Share of (frame, contour) pairs that turned inside out or collapsed.
+    flipped: f64,
+}
+
+fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point>>) {
+    let mut job = Job::new(case.text);
+    job.params.deform = *params;
+    let t = std::time::Instant::now();
+    let r = job.run_with_tracks(&case.outline, &case.tracks, &case.delays, None, &mut |_, _, _| {}).unwrap();
+    let ms = t.elapsed().as_secs_f64() * 1e3 / case.delays.len() as f64;
+    let a = &r.animation;
+    let d: Vec<f64> = a.frames.iter().map(|f| shape_distortion(&a.outline, f)).collect();
+    let stats = Stats {
+        distortion: d.iter().sum::<f64>() / d.len() as f64,
+        worst_distortion: d.iter().copied().fold(0.0, f64::max),
+        jerk: temporal_jerk(&a.frames),
+        ratio: motion_ratio(&a.outline.points, &a.frames, &r.deformed.aligned),
+        corr: motion_correlation(&a.outline.points, &a.frames, &r.deformed.aligned),
+        ms_per_frame: ms,
+        flipped: a.frames.iter().map(|f| flipped_contours(&a.outline, f)).sum::<usize>() as f64
+            / (a.frames.len() * a.outline.contours.len()) as f64,
+    };
+    (stats, a.frames.clone())
+}
+
+fn mean(v: &[Stats]) -> Stats {
+    let n = v.len() as f64;
+    let mut s = Stats::default();
+    for x in v {
+        s.distortion += x.distortion / n;
+        s.worst_distortion = s.worst_distortion.max(x.worst_distortion);
+        s.jerk += x.jerk / n;
+        s.ratio += x.ratio / n;
+        s.corr += x.corr / n;
+        s.ms_per_frame += x.ms_per_frame / n;
+        s.flipped += x.flipped / n;
+    }
+    s
+}
+
+fn settings() -> Vec<(String, DeformParams)> {
+    let amp: f64 = std::env::var("WAKEY_AMPLITUDE").map_or(1.0, |a| a.parse().unwrap());
+    let mut v = vec![("paper".to_string(), DeformParams { amplitude: amp, ..DeformParams::paper() })];
+    if let Ok(spec) = std::env::var("WAKEY_SETTINGS") {
+        // "densify,couple,smoothness[,alpha];..." e.g. "0.1,0,0;0.05,0,1"
+        for s in spec.split(';').filter(|s| !s.is_empty()) {
+            let f: Vec<&str> = s.split(',').collect();
+            let mut p = DeformParams { amplitude: amp, ..DeformParams::default() };
+            p.densify = f[0].parse().unwrap();
+            p.couple_glyphs = f[1] == "1";
+            p.smoothness = f[2].parse().unwrap();
+            if let Some(a) = f.get(3) {
+                p.alpha = a.parse().unwrap();
+            }
+            if let Some(a) = f.get(4) {
+                p.amplitude = a.parse().unwrap();
+            }
+            v.push((s.to_string(), p));
+        }
+    } else {
+        v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
+    }
+    v
+}
+
+#[test]
+#[ignore = "measurement; prints a table"]
+fn measure() {
+    let texts: Vec<&'static str> = match std::env::var("WAKEY_TEXTS") {
+        Ok(t) => t.split(',').map(|s| &*Box::leak(s.to_string().into_boxed_str())).collect(),
+        Err(_) => vec!["UIST", "wakey", "Hello"],
+    };
+    let all = cases(&texts, 100, &[]);
+    if all.is_empty() {
+        return;
+    }
+    println!("{} cases ({} texts)", all.len(), texts.len());
+    println!("| setting | distortion mean | worst | flipped % | jerk | motion ratio | motion corr | ms/frame |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, p) in settings() {
+        let stats: Vec<Stats> = all.iter().map(|c| run(c, &p).0).collect();
+        let m = mean(&stats);
+        println!(
+            "| {name} | {:.4} | {:.4} | {:.2} | {:.3} | {:.3} | {:.4} | {:.2} |",
+            m.distortion,
+            m.worst_distortion,
+            100.0 * m.flipped,
+            m.jerk,
+            m.ratio,
+            m.corr,
+            m.ms_per_frame
+        );
+    }
+}
+
+/// The default temporal smoothing must cut jerk by 30 % against the same settings
+/// solved frame by frame, and lose at most 5 % of the motion (mean over cases).
+#[test]
+fn default_smoothing_cuts_jerk_and_keeps_motion() {
+    let dir = driving_dir();
+    if dir.is_none() {
+        eprintln!("skipped: no driving GIFs");
+        return;
+    }
+    let all = cases(&["UIST", "wakey", "Hello"], 100, &["puppy-sticker", "pig-default", "mgif-train-00049"]);
+    assert!(!all.is_empty());
+    let smooth = DeformParams::default();
+    let per_frame = DeformParams { smoothness: 0.0, ..smooth };
+    let (mut jerk_ratio, mut motion_ratio_drop) = (0.0, 0.0);
+    for c in &all {
+        let (a, fa) = run(c, &smooth);
+        let (b, fb) = run(c, &per_frame);
+        jerk_ratio += a.jerk / b.jerk / all.len() as f64;
+        motion_ratio_drop += (1.0 - a.ratio / b.ratio) / all.len() as f64;
+        // Frame 1 stays the rest shape in relative mode.
+        assert_eq!(fa[0].len(), fb[0].len());
+        assert!(fa[0].iter().zip(&fb[0]).all(|(p, q)| (*p - *q).hypot() < 1e-6), "{}", c.name);
+    }
+    assert!(jerk_ratio <= 0.7, "jerk only down to {:.0} %", 100.0 * jerk_ratio);
+    assert!(motion_ratio_drop <= 0.05, "motion down by {:.1} %", 100.0 * motion_ratio_drop);
+}
