@@ -836,7 +836,7 @@ impl SilhouetteFit {
         };
         let mut best = score(hit, spill, &d);
         let mut scratch = pos.clone();
-        let limit2 = (0.25 * size).powi(2);
+        let limit2 = (0.4 * size).powi(2);
         for step in [12.0, 6.0, 3.0, 1.5] {
             for _ in 0..3 {
                 let mut improved = false;
