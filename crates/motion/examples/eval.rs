@@ -10,7 +10,8 @@ use std::time::Instant;
 use wakey_core::Point;
 use wakey_motion::eval::{best_affine, centroid_shift, point_error, silhouette_iou, warp_mask_affine};
 use wakey_motion::{
-    decode_gif, foreground_mask, initial_keypoints, DecodeLimits, DecodedGif, Frame, KeypointTracks, Tracker, TrackerParams,
+    decode_gif, foreground_mask, initial_keypoints, DecodeLimits, DecodedGif, Frame, KeypointTracks, Tracker,
+    TrackerParams,
 };
 
 fn main() {
@@ -81,7 +82,8 @@ fn real(data: &Path) {
         let (plain, _) = Tracker::default().track_points(&gif, &init).expect("track");
         let glob = silhouette_iou(&masks, &plain, 2.0).mean;
         let nf = masks.len() as f64;
-        let cen = masks.iter().map(|m| warp_mask_affine(&masks[0], &centroid_shift(&masks[0], m)).iou(m)).sum::<f64>() / nf;
+        let cen =
+            masks.iter().map(|m| warp_mask_affine(&masks[0], &centroid_shift(&masks[0], m)).iou(m)).sum::<f64>() / nf;
         let aff = masks.iter().map(|m| best_affine(&masks[0], m).1).sum::<f64>() / nf;
         let stem = p.file_stem().expect("stem").to_string_lossy().to_string();
         let fomm = std::fs::read_to_string(data.join("reference").join(format!("{stem}.fomm-driving-keypoints.json")))

@@ -312,8 +312,6 @@ fn argmax(v: &[f64]) -> usize {
     best.1
 }
 
-
-
 /// Centroid and per-axis standard deviations of the set pixels.
 fn moments(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
     let w = mask.width as usize;
@@ -444,7 +442,8 @@ impl Search<'_> {
             d = nd;
             // Refine the linear part at ½ resolution: enough samples, still cheap.
             if let (Some((target, lambda, step0, rounds)), 1) = (self.refine, l) {
-                let reg = |m: &Lin| lambda * m.iter().zip(&target).map(|(a, b)| ((a - b) * (a - b)) as f32).sum::<f32>();
+                let reg =
+                    |m: &Lin| lambda * m.iter().zip(&target).map(|(a, b)| ((a - b) * (a - b)) as f32).sum::<f32>();
                 cost += reg(&lin);
                 let mut step = step0;
                 for _ in 0..rounds {
@@ -522,10 +521,7 @@ impl Tracker {
         initial: &[Point],
     ) -> Result<(KeypointTracks, TrackReport), MotionError> {
         if !(1..=64).contains(&initial.len()) {
-            return Err(MotionError::InvalidParams(format!(
-                "key point count must be 1 to 64, not {}",
-                initial.len()
-            )));
+            return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {}", initial.len())));
         }
         let inside = |p: &Point| {
             p.x.is_finite()
@@ -612,10 +608,7 @@ impl Tracker {
                 refine: Some((glin_prev, 2.0, 0.12, 6)),
                 stay_inside: false,
             };
-            let gf = whole_search.run(
-                &pyr,
-                &[(g_prev, glin_prev), (shift, mlin), (shift, IDENTITY)],
-            );
+            let gf = whole_search.run(&pyr, &[(g_prev, glin_prev), (shift, mlin), (shift, IDENTITY)]);
             let (g, glin) = (gf.d, gf.lin);
             let mut d = Vec::with_capacity(n);
             let mut lins = Vec::with_capacity(n);
@@ -669,7 +662,8 @@ impl Tracker {
                     rx.hypot(ry) > jump_px
                 })
                 .collect();
-            let mut pts: Vec<Point> = kps1.iter().zip(&d_fixed).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect();
+            let mut pts: Vec<Point> =
+                kps1.iter().zip(&d_fixed).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect();
             if let Some(fit) = &fit {
                 pts = fit.fit(&mask, &pts, &conf, size);
             }
@@ -776,7 +770,7 @@ impl SilhouetteFit {
         (x < self.gw && y < self.gh).then(|| y * self.gw + x)
     }
 
-    /// Moves the tracked points (by coordinate search, at most a quarter of the
+    /// Moves the tracked points (by coordinate search, at most 40 % of the
     /// character's size) where the blend best reproduces `mask`'s silhouette.
     fn fit(&self, mask: &Mask, tracked: &[Point], conf: &[f32], size: f64) -> Vec<Point> {
         let n = self.kps1.len();
@@ -818,16 +812,16 @@ impl SilhouetteFit {
                 }
             }
         };
-        for &p in &pos {
-            add(&mut count, self.cell_of(p), true, &mut hit, &mut spill);
+        let mut cell: Vec<Option<usize>> = pos.iter().map(|&p| self.cell_of(p)).collect();
+        for &c in &cell {
+            add(&mut count, c, true, &mut hit, &mut spill);
         }
+        let mut scratch_cell = cell.clone();
         let size2 = size.max(1.0).powi(2);
         // Points that match their frame-1 appearance well are trusted: the pull grows
         // 30-fold from confidence 0.8 to 0.9, so clean tracks are left alone.
-        let pull: Vec<f64> = conf
-            .iter()
-            .map(|&c| FIT_PULL * 30f64.powf(((f64::from(c) - 0.8) / 0.1).clamp(0.0, 1.0)) / size2)
-            .collect();
+        let pull: Vec<f64> =
+            conf.iter().map(|&c| FIT_PULL * 30f64.powf(((f64::from(c) - 0.8) / 0.1).clamp(0.0, 1.0)) / size2).collect();
         let score = |hit: i64, spill: i64, d: &[(f64, f64)]| {
             let iou = hit as f64 / (n_target + spill).max(1) as f64;
             let dev: f64 =
@@ -849,9 +843,11 @@ impl SilhouetteFit {
                         let (h0, s0) = (hit, spill);
                         for &i in &self.near[k] {
                             let w = self.weights[i * n + k];
-                            let (p, q) = (pos[i], (pos[i].0 + w * sx, pos[i].1 + w * sy));
+                            let q = (pos[i].0 + w * sx, pos[i].1 + w * sy);
                             scratch[i] = q;
-                            let (a, b) = (self.cell_of(p), self.cell_of(q));
+                            // Each sample's cell is cached: one lookup per move.
+                            let (a, b) = (cell[i], self.cell_of(q));
+                            scratch_cell[i] = b;
                             if a != b {
                                 add(&mut count, a, false, &mut hit, &mut spill);
                                 add(&mut count, b, true, &mut hit, &mut spill);
@@ -865,11 +861,12 @@ impl SilhouetteFit {
                             improved = true;
                             for &i in &self.near[k] {
                                 pos[i] = scratch[i];
+                                cell[i] = scratch_cell[i];
                             }
                         } else {
                             d[k] = old;
                             for &i in &self.near[k] {
-                                let (a, b) = (self.cell_of(pos[i]), self.cell_of(scratch[i]));
+                                let (a, b) = (cell[i], scratch_cell[i]);
                                 if a != b {
                                     add(&mut count, b, false, &mut hit, &mut spill);
                                     add(&mut count, a, true, &mut hit, &mut spill);
