@@ -21,6 +21,8 @@ pub mod laplacian;
 pub mod metrics;
 pub mod neighbors;
 pub mod outline;
+#[cfg(test)]
+mod test_rng;
 
 pub use kurbo::{Point, Rect, Vec2};
 

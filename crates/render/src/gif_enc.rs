@@ -74,32 +74,8 @@ pub fn encode_gif(
     delays_ms: &[u32],
     opts: &GifOptions,
 ) -> Result<Vec<u8>, RenderError> {
-    let first = frames.first().ok_or(RenderError::NoFrames)?;
-    if delays_ms.len() != frames.len() {
-        return Err(RenderError::DelayCount {
-            frames: frames.len(),
-            delays: delays_ms.len(),
-        });
-    }
-    let (w, h) = (first.width, first.height);
-    if w == 0 || h == 0 || w > u16::MAX as u32 || h > u16::MAX as u32 {
-        return Err(RenderError::BadCanvas {
-            width: w,
-            height: h,
-        });
-    }
-    for (index, f) in frames.iter().enumerate() {
-        f.check()?;
-        if (f.width, f.height) != (w, h) {
-            return Err(RenderError::SizeMismatch {
-                index,
-                got_w: f.width,
-                got_h: f.height,
-                want_w: w,
-                want_h: h,
-            });
-        }
-    }
+    // The shared check's side limit (16384) is within GIF's 16-bit sizes.
+    let (w, h) = crate::check_frames(frames, delays_ms)?;
     let targets: Vec<Vec<u32>> = frames.iter().map(|f| flatten(f, opts)).collect();
     let plan = plan_rects(&targets, w as usize, h as usize, opts.optimize);
 

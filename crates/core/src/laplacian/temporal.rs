@@ -185,16 +185,7 @@ mod tests {
     use crate::laplacian::LaplacianParams;
     use crate::metrics::temporal_jerk;
     use kurbo::Vec2;
-
-    struct Rng(u64);
-    impl Rng {
-        fn next_f64(&mut self) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_rng::Rng;
 
     fn rest() -> Vec<Point> {
         let mut pts = Vec::new();
