@@ -96,27 +96,9 @@ pub fn warp_mask_affine(mask: &Mask, m: &Affine) -> Mask {
     out
 }
 
-fn mask_moments(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
-    let w = mask.width as usize;
-    let (mut sx, mut sy, mut sxx, mut syy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
-        let (x, y) = ((i % w) as f64, (i / w) as f64);
-        sx += x;
-        sy += y;
-        sxx += x * x;
-        syy += y * y;
-        n += 1.0;
-    }
-    if n == 0.0 {
-        return None;
-    }
-    let (mx, my) = (sx / n, sy / n);
-    Some((mx, my, (sxx / n - mx * mx).max(0.25).sqrt(), (syy / n - my * my).max(0.25).sqrt()))
-}
-
 /// The pure translation taking `from`'s centroid onto `to`'s.
 pub fn centroid_shift(from: &Mask, to: &Mask) -> Affine {
-    match (mask_moments(from), mask_moments(to)) {
+    match (from.moments(), to.moments()) {
         (Some(a), Some(b)) => [1.0, 0.0, 0.0, 1.0, b.0 - a.0, b.1 - a.1],
         _ => [1.0, 0.0, 0.0, 1.0, 0.0, 0.0],
     }
@@ -128,7 +110,7 @@ pub fn centroid_shift(from: &Mask, to: &Mask) -> Affine {
 /// per-axis spread), then climbs the IoU by coordinate search over the six parameters
 /// (steps halving from 4 px / 0.08), pivoting the linear part on `to`'s centroid.
 pub fn best_affine(from: &Mask, to: &Mask) -> (Affine, f64) {
-    let (Some(a), Some(b)) = (mask_moments(from), mask_moments(to)) else {
+    let (Some(a), Some(b)) = (from.moments(), to.moments()) else {
         return ([1.0, 0.0, 0.0, 1.0, 0.0, 0.0], from.iou(to));
     };
     // Parametrise as q = cb + L (p − ca) + t: then L and t are decoupled.

@@ -14,6 +14,26 @@ pub struct Mask {
 }
 
 impl Mask {
+    /// Centroid and per-axis standard deviations of the set pixels (at least 0.5 px).
+    pub fn moments(&self) -> Option<(f64, f64, f64, f64)> {
+        let w = self.width as usize;
+        let (mut sx, mut sy, mut sxx, mut syy, mut n) = (0.0, 0.0, 0.0, 0.0, 0usize);
+        for (i, _) in self.data.iter().enumerate().filter(|(_, &b)| b) {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            sx += x;
+            sy += y;
+            sxx += x * x;
+            syy += y * y;
+            n += 1;
+        }
+        if n == 0 {
+            return None;
+        }
+        let k = n as f64;
+        let (mx, my) = (sx / k, sy / k);
+        Some((mx, my, (sxx / k - mx * mx).max(0.25).sqrt(), (syy / k - my * my).max(0.25).sqrt()))
+    }
+
     pub fn new(width: u32, height: u32) -> Self {
         Self { width, height, data: vec![false; width as usize * height as usize] }
     }

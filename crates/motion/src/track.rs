@@ -312,26 +312,6 @@ fn argmax(v: &[f64]) -> usize {
     best.1
 }
 
-/// Centroid and per-axis standard deviations of the set pixels.
-fn moments(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
-    let w = mask.width as usize;
-    let (mut sx, mut sy, mut sxx, mut syy, mut n) = (0.0, 0.0, 0.0, 0.0, 0usize);
-    for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
-        let (x, y) = ((i % w) as f64, (i / w) as f64);
-        sx += x;
-        sy += y;
-        sxx += x * x;
-        syy += y * y;
-        n += 1;
-    }
-    if n == 0 {
-        return None;
-    }
-    let k = n as f64;
-    let (mx, my) = (sx / k, sy / k);
-    Some((mx, my, (sxx / k - mx * mx).max(0.25).sqrt(), (syy / k - my * my).max(0.25).sqrt()))
-}
-
 /// Each part's region: pixels within a few pixels of the foreground, assigned to the
 /// nearest key point (Voronoi), as full-resolution pixel lists.
 fn part_regions(mask: &Mask, kps: &[Point]) -> Vec<Vec<(i32, i32)>> {
@@ -549,7 +529,7 @@ impl Tracker {
         let bg_opt = self.params.background;
         let mask1 = foreground_mask_rgba(&first.rgba, gif.width, gif.height, bg_opt);
         let subject = mask1.bounds().ok_or(MotionError::NoForeground)?;
-        let mom1 = moments(&mask1).ok_or(MotionError::NoForeground)?;
+        let mom1 = mask1.moments().ok_or(MotionError::NoForeground)?;
         let c1 = (mom1.0, mom1.1);
         let kps1 = match given {
             Some(p) => p.to_vec(),
@@ -595,7 +575,7 @@ impl Tracker {
             // Whole-character affine motion first: it carries every part through big
             // jumps, zooms and squashes. The mask's moments are a cheap guess that
             // survives any jump.
-            let (shift, mlin) = match moments(&mask) {
+            let (shift, mlin) = match mask.moments() {
                 Some(m) => ((m.0 - c1.0, m.1 - c1.1), [m.2 / mom1.2, 0.0, 0.0, m.3 / mom1.3]),
                 None => ((0.0, 0.0), IDENTITY),
             };

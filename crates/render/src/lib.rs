@@ -67,6 +67,15 @@ pub(crate) fn check_frames(frames: &[Rgba], delays_ms: &[u32]) -> Result<(u32, u
     Ok((w, h))
 }
 
+/// [`check_animation`] for encoders of a whole animation, which need at least one frame.
+pub(crate) fn check_animated(anim: &Animation) -> Result<(), RenderError> {
+    check_animation(anim)?;
+    if anim.frames.is_empty() {
+        return Err(RenderError::NoFrames);
+    }
+    Ok(())
+}
+
 /// Checks what rendering indexes into, so malformed input gives an error instead of a panic.
 pub(crate) fn check_animation(anim: &Animation) -> Result<(), RenderError> {
     anim.outline

@@ -2,7 +2,7 @@ use serde_json::{json, Map, Value};
 use wakey_core::{Animation, Point, Verb};
 
 use crate::frames::Zipper;
-use crate::{check_animation, effective_delays, Background, Canvas, RenderError, Style};
+use crate::{check_animated, effective_delays, Background, Canvas, RenderError, Style};
 
 /// Encodes a Lottie (Bodymovin 5.x) animation: one shape layer per part (glyph), holding one
 /// path per contour and a nonzero fill in the part's colour, over a solid background layer
@@ -23,10 +23,7 @@ pub fn encode_lottie(
     canvas: &Canvas,
     title: &str,
 ) -> Result<String, RenderError> {
-    check_animation(anim)?;
-    if anim.frames.is_empty() {
-        return Err(RenderError::NoFrames);
-    }
+    check_animated(anim)?;
     let delays = effective_delays(anim);
     let g = delays.iter().fold(1000u64, |g, &d| gcd(g, d as u64));
     let fr = 1000 / g;

@@ -3,7 +3,7 @@ use std::fmt::Write;
 use kurbo::PathEl;
 use wakey_core::{Animation, Point};
 
-use crate::{check_animation, effective_delays, Background, Canvas, RenderError, Style};
+use crate::{check_animated, check_animation, effective_delays, Background, Canvas, RenderError, Style};
 
 /// One self-contained animated SVG (SMIL): a `<path>` per part whose `d` steps through the
 /// frames with `calcMode="discrete"`, timed by the frame delays, looping forever. Path data is
@@ -14,10 +14,7 @@ pub fn encode_svg(
     canvas: &Canvas,
     title: &str,
 ) -> Result<String, RenderError> {
-    check_animation(anim)?;
-    if anim.frames.is_empty() {
-        return Err(RenderError::NoFrames);
-    }
+    check_animated(anim)?;
     let delays = effective_delays(anim);
     let total: u64 = delays.iter().map(|&d| d as u64).sum();
     let mut key_times = String::new();
@@ -73,10 +70,7 @@ pub fn encode_svg_css(
     canvas: &Canvas,
     title: &str,
 ) -> Result<String, RenderError> {
-    check_animation(anim)?;
-    if anim.frames.is_empty() {
-        return Err(RenderError::NoFrames);
-    }
+    check_animated(anim)?;
     let delays = effective_delays(anim);
     let parts: Vec<usize> = parts_with_contours(anim).collect();
     // Path data per part and frame, with the part's fill.
