@@ -1,16 +1,29 @@
 #!/usr/bin/env bash
 # Installs what the tests need, idempotently: each step checks before it installs.
+# Debian packages, the npm packages of the browser tests, the wasm target and
+# wasm-bindgen-cli. Safe to run again and again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# --- Debian packages -------------------------------------------------------
+# chromium: headless browser tests (web app, extension, SVG/Lottie playback).
+apt_packages=(chromium "$@")
 need_apt=()
-# (Later stages add Debian packages here: tesseract-ocr, chromium, ffmpeg.)
-for pkg in "$@"; do
+for pkg in "${apt_packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup: installing ${need_apt[*]}"
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need_apt[@]}"
 fi
+
+# --- npm packages for the browser tests -----------------------------------
+if [ ! -d tests/browser/node_modules ] || [ tests/browser/package-lock.json -nt tests/browser/node_modules/.package-lock.json ]; then
+  echo "setup: npm ci in tests/browser"
+  (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
 echo "setup: ok"

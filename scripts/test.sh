@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# The project's test command: installs what the tests need, then runs every test.
+# The project's test command: installs what the tests need, then runs every test:
+# the Rust workspace, then the Node and headless-Chromium tests in tests/browser.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cargo test --workspace --locked "$@"
+cargo build --locked -p wakey-cli   # target/debug/wakey, used by the browser tests
+(cd tests/browser && npm test)
