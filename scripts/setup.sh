@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 
 # --- Debian packages -------------------------------------------------------
 # chromium: headless browser tests (web app, extension, SVG/Lottie playback).
-apt_packages=(chromium "$@")
+# tesseract-ocr: `wakey eval` legibility by OCR and its tests.
+# ffmpeg: MP4/WebM output (`-o x.mp4`) and its ffprobe tests.
+apt_packages=(chromium tesseract-ocr tesseract-ocr-eng ffmpeg "$@")
 need_apt=()
 for pkg in "${apt_packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")

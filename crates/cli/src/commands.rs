@@ -47,16 +47,28 @@ enum Command {
     #[command(after_help = "Examples:\n  wakey demo\n  wakey demo --text Hi --out-dir /tmp")]
     Demo(DemoArgs),
     /// Animate text with a driving GIF.
-    #[command(after_help = "Examples:\n  wakey animate --gif dog.gif --text Hello -o hello.gif\n  wakey animate --gif dog.gif --text Hello --alpha 0 --e 3 -o raw.svg\n  wakey animate --gif dog.gif --text Hi --background transparent --color '#0a84ff' -o hi.gif\n  wakey animate --gif puppy.gif --text UIST --keypoints-file puppy.fomm.json -o uist.gif")]
+    #[command(after_help = crate::output::ANIMATE_EXAMPLES)]
     Animate(AnimateArgs),
     /// Track motion key points on a GIF and write them as JSON.
-    #[command(after_help = "Examples:\n  wakey keypoints --gif dog.gif -o kp.json\n  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif --keypoints 16")]
+    #[command(after_help = "Examples:\n  wakey keypoints --gif dog.gif -o kp.json\n  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif --keypoints 16\n  wakey keypoints --gif dog.gif -o kp.json --detector fomm --weights kp.safetensors   # build with --features fomm")]
     Keypoints(KeypointsArgs),
     /// Re-render a saved project (.json) in another format.
-    #[command(after_help = "Examples:\n  wakey render hello.json -o hello.gif\n  wakey render hello.json -o hello.svg --color navy")]
+    #[command(after_help = crate::output::RENDER_EXAMPLES)]
     Render(RenderArgs),
     /// List the bundled fonts.
     Fonts,
+    /// Start the authoring web app on 127.0.0.1 (prints its URL first).
+    #[command(after_help = crate::serve::EXAMPLES)]
+    Serve(crate::serve::ServeArgs),
+    /// A word cloud whose words move with a GIF's character (the paper's "emordle").
+    #[command(after_help = crate::shapes_cmd::WORDCLOUD_EXAMPLES)]
+    Wordcloud(crate::shapes_cmd::WordcloudArgs),
+    /// Run many `animate` jobs from a CSV file in parallel (resumable).
+    #[command(after_help = crate::batch::EXAMPLES)]
+    Batch(crate::batch::BatchArgs),
+    /// Measure an animation's quality: OCR legibility, shape and motion fidelity, jerk, validity.
+    #[command(after_help = crate::eval::EVAL_EXAMPLES)]
+    Eval(crate::eval::EvalArgs),
     /// Write the bundled sample driving GIF (drawn by code).
     #[command(after_help = "Examples:\n  wakey sample -o blob.gif")]
     Sample {
@@ -79,7 +91,7 @@ struct DemoArgs {
 #[derive(Debug, Args)]
 struct TextArgs {
     /// The text to animate; `\n` starts a new line.
-    #[arg(long, short)]
+    #[arg(long, short, required_unless_present = "svg", default_value = "")]
     text: String,
     /// A font file: TTF, OTF, TTC, WOFF or WOFF2.
     #[arg(long, conflicts_with = "font_family")]
@@ -125,6 +137,8 @@ struct MotionArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
+    #[command(flatten)]
+    detector: crate::detector::DetectorArgs,
 }
 
 #[derive(Debug, Args)]
@@ -158,6 +172,10 @@ struct DeformArgs {
     /// Whether the GIF loops, for smoothing across the wrap; auto decides from the key points.
     #[arg(long, value_enum, default_value_t = LoopingArg::Auto)]
     looping: LoopingArg,
+    /// Turn off the geometry guard, which stiffens (then rigidifies) glyphs on frames
+    /// where their contours cross, flip, collapse or lose a counter.
+    #[arg(long)]
+    no_guard: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -174,6 +192,10 @@ struct AnimateArgs {
     gif: PathBuf,
     #[command(flatten)]
     text: TextArgs,
+    /// Animate the paths of this SVG instead of text, keeping fills and strokes (see
+    /// docs/wordcloud.md); `--densify 0.05` lets long straight edges bend.
+    #[arg(long, conflicts_with = "text")]
+    svg: Option<PathBuf>,
     #[command(flatten)]
     style: StyleArgs,
     #[command(flatten)]
@@ -189,6 +211,8 @@ struct AnimateArgs {
     /// webp, lottie, dotlottie, frames, sprites.
     #[arg(long)]
     format: Option<String>,
+    #[command(flatten)]
+    out: crate::output::OutputArgs,
 }
 
 #[derive(Debug, Args)]
@@ -208,6 +232,8 @@ struct KeypointsArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
+    #[command(flatten)]
+    detector: crate::detector::DetectorArgs,
 }
 
 #[derive(Debug, Args)]
@@ -227,6 +253,11 @@ struct RenderArgs {
     /// New background colour, or `transparent`.
     #[arg(long)]
     background: Option<String>,
+    /// The driving GIF, for --compose.
+    #[arg(long, short)]
+    gif: Option<PathBuf>,
+    #[command(flatten)]
+    out: crate::output::OutputArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -256,6 +287,10 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Serve(a) => crate::serve::serve(a),
+        Command::Wordcloud(a) => crate::shapes_cmd::wordcloud(&ui, a),
+        Command::Batch(a) => crate::batch::batch(&ui, a),
+        Command::Eval(a) => crate::eval::eval(&ui, a),
         Command::Sample { output } => {
             let path = write_atomic(&output, &sample_gif_bytes()?)?;
             ui.note(&format!("wrote {}", path.display()));
@@ -264,18 +299,30 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-struct Ui {
+pub(crate) struct Ui {
     quiet: bool,
 }
 
+/// One `animate` from its command line, quietly (`wakey batch` runs rows this way).
+pub(crate) fn animate_argv(argv: &[std::ffi::OsString]) -> Result<()> {
+    match Cli::try_parse_from(argv)?.command {
+        Command::Animate(a) => animate(&Ui { quiet: true }, a),
+        _ => bail!("not an animate command"),
+    }
+}
+
 impl Ui {
-    fn note(&self, s: &str) {
+    pub(crate) fn quiet(&self) -> bool {
+        self.quiet
+    }
+
+    pub(crate) fn note(&self, s: &str) {
         if !self.quiet {
             eprintln!("{s}");
         }
     }
 
-    fn bar(&self, len: u64, msg: &'static str) -> ProgressBar {
+    pub(crate) fn bar(&self, len: u64, msg: &'static str) -> ProgressBar {
         if self.quiet {
             return ProgressBar::hidden();
         }
@@ -289,7 +336,7 @@ impl Ui {
         bar
     }
 
-    fn spinner(&self, msg: &'static str) -> ProgressBar {
+    pub(crate) fn spinner(&self, msg: &'static str) -> ProgressBar {
         if self.quiet {
             return ProgressBar::hidden();
         }
@@ -359,7 +406,21 @@ fn generate(
     keypoints: Option<KeypointTracks>,
     gif_name: Option<String>,
 ) -> Result<Project> {
-    let outline = job.shape(fonts)?;
+    generate_from(ui, job, &job.shape(fonts)?, gif, font_ref, style, keypoints, gif_name)
+}
+
+/// [`generate`] for an outline at hand (an SVG's).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn generate_from(
+    ui: &Ui,
+    job: &Job,
+    outline: &wakey::core::Outline,
+    gif: &DecodedGif,
+    font_ref: wakey::FontRef,
+    style: StyleSettings,
+    keypoints: Option<KeypointTracks>,
+    gif_name: Option<String>,
+) -> Result<Project> {
     let tracks = match keypoints {
         Some(t) => wakey::motion::FileKeypoints(t).keypoints(gif)?,
         None => {
@@ -370,7 +431,7 @@ fn generate(
         }
     };
     let bar = ui.bar(tracks.frame_count() as u64, "deforming");
-    let result = job.run_with_tracks(&outline, &tracks, &gif_delays(gif), None, &mut |stage, done, _| {
+    let result = job.run_with_tracks(outline, &tracks, &gif_delays(gif), None, &mut |stage, done, _| {
         if stage == Progress::Deforming {
             bar.set_position(done as u64)
         }
@@ -396,6 +457,7 @@ fn format_for(path: &Path, explicit: Option<&str>) -> Result<Format> {
 
 fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     let format = format_for(&a.output, a.format.as_deref())?;
+    a.out.validate(format)?;
     let gif = load_gif(&a.gif)?;
     let (fonts, font_ref) = fonts::resolve(a.text.font.as_deref(), a.text.font_family.as_deref())?;
     let mut job = Job::new(&a.text.text.replace("\\n", "\n"));
@@ -416,6 +478,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.densify = a.deform.densify;
     job.params.deform.couple_glyphs = a.deform.couple_glyphs;
     job.params.deform.smoothness = a.deform.smoothness;
+    job.params.deform.guard = !a.deform.no_guard;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),
@@ -440,9 +503,25 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
         None => None,
     };
     let gif_name = a.gif.file_name().map(|n| n.to_string_lossy().into_owned());
-    let project = generate(ui, &job, &gif, &fonts, font_ref, style, keypoints, gif_name)?;
+    let fomm = a.motion.detector.fomm()?;
+    if fomm.is_some() && keypoints.is_some() {
+        bail!("--keypoints-file and --detector fomm are two sources of key points; give one");
+    }
+    let project = match &a.svg {
+        Some(svg) => {
+            let (outline, svg_ref) = crate::shapes_cmd::load_svg(ui, svg)?;
+            match &fomm {
+                Some(f) => f.project(&job, &outline, &gif, svg_ref, style, gif_name)?,
+                None => generate_from(ui, &job, &outline, &gif, svg_ref, style, keypoints, gif_name)?,
+            }
+        }
+        None => match &fomm {
+            Some(f) => f.project(&job, &job.shape(&fonts)?, &gif, font_ref, style, gif_name)?,
+            None => generate(ui, &job, &gif, &fonts, font_ref, style, keypoints, gif_name)?,
+        },
+    };
     let s = ui.spinner("encoding");
-    let bytes = export(&project, format)?;
+    let bytes = crate::output::export_file(&project, format, &a.out, Some(&gif))?;
     s.finish_and_clear();
     let path = write_atomic(&a.output, &bytes)?;
     println!("{}", path.display());
@@ -456,10 +535,18 @@ fn keypoints(ui: &Ui, a: KeypointsArgs) -> Result<()> {
     job.params.keypoints = a.keypoints;
     job.params.gif_background = a.gif_background.as_deref().map(parse_rgb).transpose()?;
     job.validate()?;
+    let fomm = a.detector.fomm()?;
     let s = ui.spinner("tracking");
-    let tracks = job.track(&gif)?;
+    let (tracks, json) = match &fomm {
+        Some(f) => f.tracks_json(&gif)?,
+        None => {
+            let t = job.track(&gif)?;
+            let json = t.to_json();
+            (t, json)
+        }
+    };
     s.finish_and_clear();
-    let path = write_atomic(&a.output, tracks.to_json().as_bytes())?;
+    let path = write_atomic(&a.output, json.as_bytes())?;
     println!("{}", path.display());
     if let Some(overlay) = &a.overlay {
         let bar = ui.bar(gif.frames.len() as u64, "drawing");
@@ -493,7 +580,8 @@ fn render(ui: &Ui, a: RenderArgs) -> Result<()> {
     if let Some(b) = a.background {
         project.style.background = to_hex(parse_color(&b)?);
     }
-    let bytes = export(&project, format)?;
+    let gif = a.gif.as_deref().map(load_gif).transpose()?;
+    let bytes = crate::output::export_file(&project, format, &a.out, gif.as_ref())?;
     let path = write_atomic(&a.output, &bytes)?;
     println!("{}", path.display());
     ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), bytes.len().div_ceil(1024)));

@@ -1,8 +1,14 @@
 //! `wakey`: animate text by mimicking a character in a GIF.
 
+mod batch;
 mod commands;
+mod detector;
+mod eval;
 mod fonts;
 mod io;
+mod output;
+mod shapes_cmd;
+mod serve;
 
 use std::process::ExitCode;
 

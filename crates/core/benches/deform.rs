@@ -40,7 +40,7 @@ fn word() -> Outline {
             let point_count = o.points.len() as u32 - first;
             o.contours.push(Contour { part: g, verbs, first_point: first, point_count });
         }
-        o.parts.push(Part { text: "o".into(), cluster: g, line: 0, glyph_id: None, fill: None });
+        o.parts.push(Part { text: "o".into(), cluster: g, ..Part::default() });
     }
     o
 }

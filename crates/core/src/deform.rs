@@ -4,6 +4,7 @@ use kurbo::Point;
 use serde::{Deserialize, Serialize};
 
 use crate::align::{text_keypoints, Aligner, LayoutMap, MotionMode, TextKeypoints};
+use crate::geometry::{Defect, GeometryCheck};
 use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
 use crate::{neighbors, Animation, CoreError, KeypointTracks, Outline, Verb};
 
@@ -39,7 +40,23 @@ pub struct DeformParams {
     /// first. `None` decides from the key points: it loops when the last frame's are
     /// about as close to the first's as consecutive frames' are to each other.
     pub looping: Option<bool>,
+    /// Geometry guard: where a frame's contours cross, flip or collapse
+    /// ([`crate::geometry`]), raise α on those contours of that frame and solve again,
+    /// up to [`GUARD_ROUNDS`] times; then blend what is still wrong towards the
+    /// glyph's best rigid fit, as little as needed. Anything left is reported in
+    /// [`Deformed::defects`]. Off in the paper's method.
+    pub guard: bool,
 }
+
+/// Most re-solves of the geometry guard; each multiplies the stiffness of the
+/// offending contours by [`GUARD_FACTOR`], so α reaches 4⁶ ≈ 4000× locally, where a
+/// glyph is all but rigid.
+pub const GUARD_ROUNDS: usize = 6;
+/// Stiffness multiplier per guard round.
+pub const GUARD_FACTOR: f64 = 4.0;
+/// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
+/// enough; 1 is the rigid glyph itself, which is always valid.
+const GUARD_BLEND: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
 
 /// Serialisable twin of [`MotionMode`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -71,6 +88,7 @@ impl Default for DeformParams {
             couple_glyphs: false,
             smoothness: DEFAULT_SMOOTHNESS,
             looping: None,
+            guard: true,
         }
     }
 }
@@ -87,7 +105,7 @@ impl DeformParams {
     /// The paper's method exactly: no densification, K nearest over the whole text,
     /// frames solved one by one.
     pub fn paper() -> Self {
-        DeformParams { densify: 0.0, couple_glyphs: true, smoothness: 0.0, ..DeformParams::default() }
+        DeformParams { densify: 0.0, couple_glyphs: true, smoothness: 0.0, guard: false, ..DeformParams::default() }
     }
 }
 
@@ -127,6 +145,10 @@ pub struct Deformed {
     /// Per frame, the contours of `animation.outline` that turned inside out or
     /// collapsed ([`crate::metrics::flipped_contours`]): where a user should look.
     pub flipped: Vec<Vec<u32>>,
+    /// Per frame, the geometry defects left in the result (after the guard, when on).
+    pub defects: Vec<Vec<Defect>>,
+    /// Guard rounds that ran (0: every frame was valid at once, or the guard is off).
+    pub guard_rounds: usize,
 }
 
 /// Deforms `outline` on every frame of `tracks`.
@@ -183,34 +205,108 @@ pub fn deform(
         LaplacianSolver::with_neighbors(&node_rest, nb, lap_params)?
     };
     let total = tk.frames.len();
-    let mut frames = Vec::with_capacity(total);
     let mut aligned_all = Vec::with_capacity(total);
-    if params.smoothness == 0.0 || params.alpha == 0.0 {
-        for (f, kps) in tk.frames.iter().enumerate() {
-            let aligned = aligner.apply(rest, kps)?;
-            let node_aligned: Vec<Point> = nodes.iter().map(|&j| aligned[j]).collect();
-            let solved = solver.solve_frame(&node_aligned)?;
-            frames.push(node_of.iter().map(|&n| solved[n]).collect());
-            aligned_all.push(aligned);
+    let mut node_aligned = Vec::with_capacity(total);
+    for kps in &tk.frames {
+        let aligned = aligner.apply(rest, kps)?;
+        node_aligned.push(nodes.iter().map(|&j| aligned[j]).collect::<Vec<Point>>());
+        aligned_all.push(aligned);
+    }
+    let joint = params.smoothness > 0.0 && params.alpha > 0.0;
+    let temporal = TemporalParams {
+        smoothness: if joint { params.smoothness } else { 0.0 },
+        looping: params.looping.unwrap_or_else(|| loops(&tk.frames)),
+        // Relative mode promises that frame 1 is the rest shape.
+        pin_first: params.mode == Mode::Relative,
+    };
+    let to_points = |solved: &[Point]| -> Vec<Point> { node_of.iter().map(|&n| solved[n]).collect() };
+    let solved = if joint {
+        solver.solve_sequence(&node_aligned, &temporal)?
+    } else {
+        let mut out = Vec::with_capacity(total);
+        for (f, a) in node_aligned.iter().enumerate() {
+            out.push(solver.solve_frame(a)?);
             progress(f + 1, total);
         }
-    } else {
-        let mut node_aligned = Vec::with_capacity(total);
-        for kps in &tk.frames {
-            let aligned = aligner.apply(rest, kps)?;
-            node_aligned.push(nodes.iter().map(|&j| aligned[j]).collect::<Vec<Point>>());
-            aligned_all.push(aligned);
+        out
+    };
+    let mut frames: Vec<Vec<Point>> = solved.iter().map(|s| to_points(s)).collect();
+    let check = GeometryCheck::new(outline);
+    let mut defects: Vec<Vec<Defect>> = frames.iter().map(|f| check.check(f)).collect();
+    let mut guard_rounds = 0;
+    if params.guard && params.alpha > 0.0 && defects.iter().any(|d| !d.is_empty()) {
+        let m = nodes.len();
+        let contour_nodes = contour_nodes(outline, &node_of);
+        let mut stiffness = vec![1.0; total * m];
+        while guard_rounds < GUARD_ROUNDS && defects.iter().any(|d| !d.is_empty()) {
+            guard_rounds += 1;
+            for (f, d) in defects.iter().enumerate() {
+                let mut touched = vec![false; m];
+                for c in d.iter().flat_map(Defect::contours) {
+                    for &n in &contour_nodes[c as usize] {
+                        touched[n] = true;
+                    }
+                }
+                for (n, _) in touched.iter().enumerate().filter(|(_, t)| **t) {
+                    stiffness[f * m + n] *= GUARD_FACTOR;
+                }
+            }
+            if joint {
+                let solved = solver.solve_sequence_stiffened(&node_aligned, &temporal, Some(&stiffness))?;
+                frames = solved.iter().map(|s| to_points(s)).collect();
+                defects = frames.iter().map(|f| check.check(f)).collect();
+            } else {
+                // Frames are independent: only the ones with defects need solving again.
+                for f in 0..total {
+                    if defects[f].is_empty() {
+                        continue;
+                    }
+                    solver.set_stiffness(Some(&stiffness[f * m..(f + 1) * m]))?;
+                    let s = solver.solve_frame(&node_aligned[f]);
+                    solver.set_stiffness(None)?;
+                    frames[f] = to_points(&s?);
+                    defects[f] = check.check(&frames[f]);
+                }
+            }
         }
-        let temporal = TemporalParams {
-            smoothness: params.smoothness,
-            looping: params.looping.unwrap_or_else(|| loops(&tk.frames)),
-            // Relative mode promises that frame 1 is the rest shape.
-            pin_first: params.mode == Mode::Relative,
-        };
-        let solved = solver.solve_sequence(&node_aligned, &temporal)?;
-        for s in &solved {
-            frames.push(node_of.iter().map(|&n| s[n]).collect());
+    }
+    if params.guard && defects.iter().any(|d| !d.is_empty()) {
+        // Stiffness alone did not do it (the Laplacian's weights follow the aligned
+        // frame, so even a huge α keeps some of its squash). Blend the offending glyphs
+        // towards their best rigid fit — a similarity of a valid rest glyph, so valid —
+        // as little as makes the frame valid.
+        let point_parts = outline.point_parts();
+        for f in 0..total {
+            if defects[f].is_empty() {
+                continue;
+            }
+            let mut parts: Vec<u32> =
+                defects[f].iter().flat_map(Defect::contours).map(|c| outline.contours[c as usize].part).collect();
+            parts.sort_unstable();
+            parts.dedup();
+            for part in parts {
+                let Some(fit) = crate::metrics::similarity_fit(outline, part as usize, &frames[f]) else { continue };
+                let solved = frames[f].clone();
+                for t in GUARD_BLEND {
+                    for (j, p) in frames[f].iter_mut().enumerate() {
+                        if point_parts[j] == part {
+                            *p = solved[j].lerp(fit.transform * rest[j], t);
+                        }
+                    }
+                    let d = check.check(&frames[f]);
+                    let part_ok = !d
+                        .iter()
+                        .flat_map(Defect::contours)
+                        .any(|c| outline.contours[c as usize].part == part);
+                    if part_ok {
+                        break;
+                    }
+                }
+            }
+            defects[f] = check.check(&frames[f]);
         }
+    }
+    if joint {
         progress(total, total);
     }
     let flipped = frames.iter().map(|f: &Vec<Point>| crate::metrics::flipped_contour_list(outline, f)).collect();
@@ -219,7 +315,24 @@ pub fn deform(
         text_keypoints: tk,
         aligned: aligned_all,
         flipped,
+        defects,
+        guard_rounds,
     })
+}
+
+/// The distinct nodes of each contour.
+fn contour_nodes(outline: &Outline, node_of: &[usize]) -> Vec<Vec<usize>> {
+    outline
+        .contours
+        .iter()
+        .map(|c| {
+            let s = c.first_point as usize;
+            let mut v: Vec<usize> = node_of[s..s + c.point_count as usize].to_vec();
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect()
 }
 
 /// Whether key point frames loop: the jump from the last frame back to the first is
@@ -349,7 +462,7 @@ mod tests {
                 first_point: 0,
                 point_count: 9,
             }],
-            parts: vec![Part { text: "o".into(), cluster: 0, line: 0, glyph_id: None, fill: None }],
+            parts: vec![Part { text: "o".into(), ..Part::default() }],
             layout_box: kurbo::Rect::new(0.0, 0.0, 20.0, 20.0),
         };
         let tracks = KeypointTracks {
@@ -370,6 +483,72 @@ mod tests {
             assert_eq!(f[0], f[last]);
             assert!((f[0] - pts[0]).hypot() > 0.1, "the frame should move");
             assert_eq!(d.flipped, vec![Vec::<u32>::new(); 2]);
+        }
+    }
+
+    /// An "o" whose counter is dragged out through its side by one key point.
+    fn torn_ring() -> (Outline, KeypointTracks) {
+        let p = Point::new;
+        let square = |x: f64, s: f64, cw: bool| {
+            let mut c = vec![p(x, x), p(x + s, x), p(x + s, x + s), p(x, x + s)];
+            if !cw {
+                c.reverse();
+            }
+            c.push(c[0]);
+            c
+        };
+        let mut points = square(0.0, 20.0, true);
+        points.extend(square(7.0, 6.0, false));
+        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+        let outline = Outline {
+            points,
+            contours: vec![
+                Contour { part: 0, verbs: verbs.clone(), first_point: 0, point_count: 5 },
+                Contour { part: 0, verbs, first_point: 5, point_count: 5 },
+            ],
+            parts: vec![Part { text: "o".into(), ..Part::default() }],
+            layout_box: kurbo::Rect::new(0.0, 0.0, 20.0, 20.0),
+        };
+        let still = [p(0.0, 0.0), p(100.0, 0.0), p(0.0, 100.0), p(100.0, 100.0)];
+        let frame = |dx: f64| {
+            let mut f = still.to_vec();
+            f.push(p(50.0 + dx, 50.0));
+            f
+        };
+        let tracks = KeypointTracks {
+            width: 100,
+            height: 100,
+            frames: vec![frame(0.0), frame(40.0), frame(80.0), frame(40.0)],
+            confidence: None,
+            subject: Some(kurbo::Rect::new(0.0, 0.0, 100.0, 100.0)),
+        };
+        (outline, tracks)
+    }
+
+    #[test]
+    fn the_guard_repairs_a_counter_torn_through_its_glyph() {
+        let (outline, tracks) = torn_ring();
+        let delays = [100; 4];
+        // Amplitude 2 drags the counter through the glyph's side; 3 pulls it right out.
+        for (amplitude, smoothness) in [(2.0, 0.0), (2.0, DEFAULT_SMOOTHNESS), (3.0, 0.0), (3.0, DEFAULT_SMOOTHNESS)] {
+            let off = DeformParams { guard: false, smoothness, amplitude, ..DeformParams::default() };
+            let d = deform(&outline, &tracks, &delays, &off, None, &mut |_, _| {}).unwrap();
+            let torn = |x: &Defect| {
+                matches!(x, Defect::Crossing { .. }) && amplitude == 2.0
+                    || matches!(x, Defect::Escaped { contour: 1, of: 0 }) && amplitude == 3.0
+            };
+            assert!(d.defects[2].iter().any(torn), "{amplitude}: {:?}", d.defects);
+            assert_eq!(d.guard_rounds, 0);
+
+            let on = DeformParams { smoothness, amplitude, ..DeformParams::default() };
+            let d = deform(&outline, &tracks, &delays, &on, None, &mut |_, _| {}).unwrap();
+            assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
+            assert!(d.guard_rounds > 0);
+            let check = GeometryCheck::new(&outline);
+            assert!(d.animation.frames.iter().all(|f| check.check(f).is_empty()));
+            // Repaired, not frozen: the glyph still moves with the key point.
+            let moved = (d.animation.frames[2][5] - outline.points[5]).hypot();
+            assert!(moved > 1.0, "{moved}");
         }
     }
 }

@@ -97,6 +97,9 @@ pub struct LaplacianSolver {
     frame_w: Vec<f64>,
     glyph_w: Vec<f64>,
     motion_w: Vec<f64>,
+    /// Per-point multiplier of α (1 everywhere unless the geometry guard stiffened
+    /// a region): see [`LaplacianSolver::set_stiffness`].
+    stiffness: Vec<f64>,
 }
 
 /// The normal matrix in a fixed upper-triangular CSC pattern, its symbolic factor
@@ -232,6 +235,7 @@ impl LaplacianSolver {
             frame_w: Vec::new(),
             glyph_w: vec![1.0; n],
             motion_w: vec![1.0; n],
+            stiffness: vec![1.0; n],
         };
         let mut w = Vec::new();
         solver.weights_into(rest, &mut w);
@@ -328,6 +332,29 @@ impl LaplacianSolver {
             slots.push(j);
             slots.extend(nb.iter().map(|&k| k as usize));
         }
+    }
+
+    /// Multiplies α point by point for the following solves (`None`: 1 everywhere).
+    /// The geometry guard raises it where a frame folds, so that region keeps its
+    /// rest shape more firmly while the rest of the text moves freely.
+    pub fn set_stiffness(&mut self, stiffness: Option<&[f64]>) -> Result<(), CoreError> {
+        match stiffness {
+            None => self.stiffness.fill(1.0),
+            Some(s) => {
+                if s.len() != self.len() {
+                    return Err(CoreError::InvalidParameter(format!(
+                        "{} stiffness values for {} points",
+                        s.len(),
+                        self.len()
+                    )));
+                }
+                if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(CoreError::InvalidParameter("stiffness must be finite and > 0".into()));
+                }
+                self.stiffness.copy_from_slice(s);
+            }
+        }
+        Ok(())
     }
 
     /// The parameters the solver was built with.
@@ -482,7 +509,7 @@ impl LaplacianSolver {
             if range.is_empty() {
                 continue;
             }
-            let g = alpha * self.glyph_w[j];
+            let g = alpha * self.stiffness[j] * self.glyph_w[j];
             let nb = &self.nbr_idx[range.clone()];
             let w = &self.frame_w[range];
             // Row j of W: −1 at j, ω_jk at each neighbour.
@@ -511,7 +538,8 @@ impl LaplacianSolver {
     /// `α Σ ‖L_j − L⁰_j‖^e + Σ ‖C'_j − C^f_j‖^e` with the frozen frame weights.
     fn objective(&self, aligned: &[Point], c: &[Point], e: f64) -> f64 {
         let lap = self.apply(&self.frame_w, c);
-        let glyph: f64 = lap.iter().zip(&self.rest_lap).map(|(l, l0)| pow_norm(*l - *l0, e)).sum();
+        let glyph: f64 =
+            lap.iter().zip(&self.rest_lap).zip(&self.stiffness).map(|((l, l0), k)| k * pow_norm(*l - *l0, e)).sum();
         let motion: f64 = c.iter().zip(aligned).map(|(p, a)| pow_norm(*p - *a, e)).sum();
         self.params.alpha * glyph + motion
     }

@@ -73,59 +73,78 @@ pub fn shape_distortion(outline: &Outline, frame: &[Point]) -> f64 {
     if frame.len() != outline.len() || outline.parts.is_empty() {
         return 0.0;
     }
-    let mut total = 0.0;
-    let mut parts = 0usize;
-    for part in 0..outline.parts.len() {
-        let rest_path = outline.part_path(part, &outline.points);
-        let size = {
-            let b = kurbo::Shape::bounding_box(&rest_path);
-            (b.width().hypot(b.height())).max(1e-12)
-        };
-        let h = size / 64.0;
-        let frame_path = outline.part_path(part, frame);
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
-        for (r, f) in rest_path.segments().zip(frame_path.segments()) {
-            let n = ((r.arclen(1e-3) / h).ceil() as usize).clamp(1, 1000);
-            for i in 0..n {
-                let t = i as f64 / n as f64;
-                xs.push(r.eval(t).to_vec2());
-                ys.push(f.eval(t).to_vec2());
-            }
-        }
-        if xs.len() < 2 {
-            continue;
-        }
-        let k = xs.len() as f64;
-        let cx = xs.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
-        let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
-        // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
-        let (mut re, mut im, mut xx) = (0.0, 0.0, 0.0);
-        for (x, y) in xs.iter().zip(&ys) {
-            let (x, y) = (*x - cx, *y - cy);
-            re += x.x * y.x + x.y * y.y;
-            im += x.x * y.y - x.y * y.x;
-            xx += x.hypot2();
-        }
-        if xx <= 0.0 {
-            continue;
-        }
-        let (ar, ai) = (re / xx, im / xx);
-        let resid: f64 = xs
-            .iter()
-            .zip(&ys)
-            .map(|(x, y)| {
-                let (x, y) = (*x - cx, *y - cy);
-                (y - Vec2::new(ar * x.x - ai * x.y, ai * x.x + ar * x.y)).hypot2()
-            })
-            .sum();
-        total += (resid / xx).sqrt();
-        parts += 1;
-    }
-    if parts == 0 {
+    let fits: Vec<SimilarityFit> = (0..outline.parts.len()).filter_map(|p| similarity_fit(outline, p, frame)).collect();
+    if fits.is_empty() {
         0.0
     } else {
-        total / parts as f64
+        fits.iter().map(|f| f.residual).sum::<f64>() / fits.len() as f64
     }
+}
+
+/// The best similarity transform from a part's rest shape to its shape on a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimilarityFit {
+    /// Maps rest coordinates onto the frame (least squares over curve samples).
+    pub transform: kurbo::Affine,
+    /// RMS residual over the RMS radius of the rest samples: 0 for a pure similarity.
+    pub residual: f64,
+}
+
+/// Fits [`SimilarityFit`] for `part` on `frame` (positions in outline order), from
+/// points sampled along its curves at the same parameters on both shapes. `None` for
+/// a part without extent or a frame of the wrong length.
+pub fn similarity_fit(outline: &Outline, part: usize, frame: &[Point]) -> Option<SimilarityFit> {
+    if frame.len() != outline.len() || part >= outline.parts.len() {
+        return None;
+    }
+    let rest_path = outline.part_path(part, &outline.points);
+    let size = {
+        let b = kurbo::Shape::bounding_box(&rest_path);
+        (b.width().hypot(b.height())).max(1e-12)
+    };
+    let h = size / 64.0;
+    let frame_path = outline.part_path(part, frame);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for (r, f) in rest_path.segments().zip(frame_path.segments()) {
+        let n = ((r.arclen(1e-3) / h).ceil() as usize).clamp(1, 1000);
+        for i in 0..n {
+            let t = i as f64 / n as f64;
+            xs.push(r.eval(t).to_vec2());
+            ys.push(f.eval(t).to_vec2());
+        }
+    }
+    if xs.len() < 2 {
+        return None;
+    }
+    let k = xs.len() as f64;
+    let cx = xs.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
+    let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
+    // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
+    let (mut re, mut im, mut xx) = (0.0, 0.0, 0.0);
+    for (x, y) in xs.iter().zip(&ys) {
+        let (x, y) = (*x - cx, *y - cy);
+        re += x.x * y.x + x.y * y.y;
+        im += x.x * y.y - x.y * y.x;
+        xx += x.hypot2();
+    }
+    if xx <= 0.0 {
+        return None;
+    }
+    let (ar, ai) = (re / xx, im / xx);
+    let resid: f64 = xs
+        .iter()
+        .zip(&ys)
+        .map(|(x, y)| {
+            let (x, y) = (*x - cx, *y - cy);
+            (y - Vec2::new(ar * x.x - ai * x.y, ai * x.x + ar * x.y)).hypot2()
+        })
+        .sum();
+    // y ≈ a (x − cx) + cy as an affine map.
+    let t = cy - Vec2::new(ar * cx.x - ai * cx.y, ai * cx.x + ar * cx.y);
+    Some(SimilarityFit {
+        transform: kurbo::Affine::new([ar, ai, -ai, ar, t.x, t.y]),
+        residual: (resid / xx).sqrt(),
+    })
 }
 
 /// Geometry validity of one frame: how many contours turned inside out, i.e. whose
@@ -188,13 +207,17 @@ mod tests {
                 first_point: 0,
                 point_count: 5,
             }],
-            parts: vec![Part { text: "x".into(), cluster: 0, line: 0, glyph_id: None, fill: None }],
+            parts: vec![Part { text: "x".into(), ..Part::default() }],
             layout_box: Rect::new(0.0, 0.0, 10.0, 25.0),
         };
         let (c, s) = (0.3f64.cos(), 0.3f64.sin());
         let sim: Vec<Point> =
             outline.points.iter().map(|q| p(2.0 * (c * q.x - s * q.y) + 5.0, 2.0 * (s * q.x + c * q.y))).collect();
         assert!(shape_distortion(&outline, &sim) < 1e-9);
+        let fit = similarity_fit(&outline, 0, &sim).unwrap();
+        for (q, r) in outline.points.iter().zip(&sim) {
+            assert!((fit.transform * *q - *r).hypot() < 1e-9);
+        }
         let shear: Vec<Point> = outline.points.iter().map(|q| p(q.x + 0.5 * q.y, q.y)).collect();
         assert!(shape_distortion(&outline, &shear) > 0.05);
         assert_eq!(flipped_contours(&outline, &shear), 0);

@@ -58,6 +58,103 @@ pub struct Part {
     pub glyph_id: Option<u16>,
     /// Fill colour as RGBA, or `None` for the animation's default colour.
     pub fill: Option<[u8; 4]>,
+    /// Whether the part is filled at all: SVG `fill="none"` clears it. Files written before
+    /// strokes existed lack the field and are filled.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub filled: bool,
+    /// Which points count as inside when filling.
+    #[serde(default, skip_serializing_if = "FillRule::is_nonzero")]
+    pub fill_rule: FillRule,
+    /// An outline drawn over the fill, as SVG paths have.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke: Option<Stroke>,
+}
+
+impl Default for Part {
+    /// A filled part in the default colour with no text and no stroke.
+    fn default() -> Self {
+        Part {
+            text: String::new(),
+            cluster: 0,
+            line: 0,
+            glyph_id: None,
+            fill: None,
+            filled: true,
+            fill_rule: FillRule::NonZero,
+            stroke: None,
+        }
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// The fill rule of a part (SVG `fill-rule`). Glyphs use nonzero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FillRule {
+    #[default]
+    NonZero,
+    EvenOdd,
+}
+
+impl FillRule {
+    fn is_nonzero(&self) -> bool {
+        *self == FillRule::NonZero
+    }
+}
+
+/// How a stroke's segments meet (SVG `stroke-linejoin`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LineJoin {
+    #[default]
+    Miter,
+    Round,
+    Bevel,
+}
+
+/// How a stroke's open ends look (SVG `stroke-linecap`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LineCap {
+    #[default]
+    Butt,
+    Round,
+    Square,
+}
+
+/// A part's stroke. The width is in outline units and stays the same on every frame:
+/// deformation moves the path, not the pen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stroke {
+    /// Colour as RGBA, or `None` for the animation's default colour.
+    #[serde(default)]
+    pub color: Option<[u8; 4]>,
+    pub width: f64,
+    #[serde(default)]
+    pub join: LineJoin,
+    #[serde(default)]
+    pub cap: LineCap,
+    /// SVG's `stroke-miterlimit`: miter joins longer than this many widths are bevelled.
+    #[serde(default = "default_miter_limit")]
+    pub miter_limit: f64,
+}
+
+impl Stroke {
+    /// A solid stroke with SVG's default joins and caps (miter, butt, limit 4).
+    pub fn new(color: Option<[u8; 4]>, width: f64) -> Self {
+        Stroke { color, width, join: LineJoin::Miter, cap: LineCap::Butt, miter_limit: 4.0 }
+    }
+}
+
+fn default_miter_limit() -> f64 {
+    4.0
 }
 
 /// Control points and topology of a whole text (or shape), in output units:
@@ -132,6 +229,13 @@ impl Outline {
             }
             if c.verbs.first().is_some_and(|v| *v != Verb::Move) {
                 return err(format!("contour {i} does not start with a move"));
+            }
+        }
+        for (i, p) in self.parts.iter().enumerate() {
+            if let Some(s) = &p.stroke {
+                if !(s.width.is_finite() && s.width >= 0.0 && s.miter_limit.is_finite() && s.miter_limit >= 1.0) {
+                    return err(format!("part {i} has a stroke width {} or miter limit {}", s.width, s.miter_limit));
+                }
             }
         }
         if self.points.iter().any(|p| !p.x.is_finite() || !p.y.is_finite()) {
@@ -316,7 +420,7 @@ mod tests {
     use kurbo::{ParamCurve, PathSeg};
 
     fn part(text: &str) -> Part {
-        Part { text: text.into(), cluster: 0, line: 0, glyph_id: None, fill: None }
+        Part { text: text.into(), ..Default::default() }
     }
 
     /// Two parts: an "I"-like box of four lines (closed by `Close` alone), and a

@@ -12,13 +12,18 @@ pub(crate) type PixelRect = (u32, u32, u32, u32);
 /// After the first frame only the rectangle that changed is stored; it replaces that region
 /// (`BlendOp::Source`, `DisposeOp::None`), so the result is pixel-exact with any alpha.
 pub fn encode_apng(frames: &[Rgba], delays_ms: &[u32]) -> Result<Vec<u8>, RenderError> {
+    encode_apng_loops(frames, delays_ms, 0)
+}
+
+/// [`encode_apng`] played `loops` times (0 = forever, the acTL `num_plays`).
+pub fn encode_apng_loops(frames: &[Rgba], delays_ms: &[u32], loops: u32) -> Result<Vec<u8>, RenderError> {
     let (w, h) = check_frames(frames, delays_ms)?;
     let err = |e: png::EncodingError| RenderError::Png(e.to_string());
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgba);
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_animated(frames.len() as u32, 0).map_err(err)?;
+    enc.set_animated(frames.len() as u32, loops).map_err(err)?;
     let mut writer = enc.write_header().map_err(err)?;
     for (i, f) in frames.iter().enumerate() {
         let (num, den) = delay_fraction(delays_ms[i]);
@@ -53,12 +58,7 @@ fn delay_fraction(ms: u32) -> (u16, u16) {
 pub(crate) fn changed_rect(a: &Rgba, b: &Rgba) -> Option<PixelRect> {
     let w = a.width as usize;
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for (y, (ra, rb)) in a
-        .data
-        .chunks_exact(w * 4)
-        .zip(b.data.chunks_exact(w * 4))
-        .enumerate()
-    {
+    for (y, (ra, rb)) in a.data.chunks_exact(w * 4).zip(b.data.chunks_exact(w * 4)).enumerate() {
         if ra == rb {
             continue;
         }

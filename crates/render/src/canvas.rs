@@ -192,7 +192,15 @@ impl Canvas {
 
 /// `Animation::bounds` made safe: non-finite boxes (from bad input) collapse to zero.
 fn content_bounds(anim: &Animation) -> Rect {
-    let b = anim.bounds();
+    // Strokes reach half their width beyond the path.
+    let pad = anim
+        .outline
+        .parts
+        .iter()
+        .filter_map(|p| p.stroke.map(|s| s.width / 2.0))
+        .filter(|w| w.is_finite())
+        .fold(0.0, f64::max);
+    let b = anim.bounds().inflate(pad, pad);
     if [b.x0, b.y0, b.x1, b.y1].iter().all(|v| v.is_finite()) {
         b
     } else {

@@ -34,6 +34,12 @@ pub enum RenderError {
     Png(String),
     #[error("WebP encoding failed: {0}")]
     Webp(String),
+    #[error("video encoding failed: {0}")]
+    Video(String),
+    #[error("invalid timing: {0}")]
+    InvalidTiming(String),
+    #[error("cannot compose with the GIF: {0}")]
+    Compose(String),
     #[error("writing the zip failed: {0}")]
     Zip(String),
 }

@@ -23,6 +23,11 @@ fn play_ms(d: u32) -> u32 {
 /// (they already are); the JSON is deflated. Entries carry the zip epoch as their time, so the
 /// same frames always give the same bytes.
 pub fn encode_png_zip(frames: &[Rgba], delays_ms: &[u32]) -> Result<Vec<u8>, RenderError> {
+    encode_png_zip_loops(frames, delays_ms, 0)
+}
+
+/// [`encode_png_zip`] with `loops` in `frames.json` (0 = forever).
+pub fn encode_png_zip_loops(frames: &[Rgba], delays_ms: &[u32], loops: u32) -> Result<Vec<u8>, RenderError> {
     let (w, h) = check_frames(frames, delays_ms)?;
     let mut zip = Zipper::new();
     let mut list = Vec::with_capacity(frames.len());
@@ -31,7 +36,7 @@ pub fn encode_png_zip(frames: &[Rgba], delays_ms: &[u32]) -> Result<Vec<u8>, Ren
         zip.add(&file, &encode_png(f)?, false)?;
         list.push(json!({"file": file, "duration": play_ms(delays_ms[i])}));
     }
-    let index = json!({"width": w, "height": h, "loop": 0, "frames": list});
+    let index = json!({"width": w, "height": h, "loop": loops, "frames": list});
     zip.add("frames.json", index.to_string().as_bytes(), true)?;
     zip.finish()
 }
@@ -107,11 +112,7 @@ pub fn sprite_sheet(
 }
 
 /// A [`sprite_sheet`] as one zip: `sprites.png` and `sprites.json`.
-pub fn encode_sprites_zip(
-    frames: &[Rgba],
-    delays_ms: &[u32],
-    columns: u32,
-) -> Result<Vec<u8>, RenderError> {
+pub fn encode_sprites_zip(frames: &[Rgba], delays_ms: &[u32], columns: u32) -> Result<Vec<u8>, RenderError> {
     let sheet = sprite_sheet(frames, delays_ms, columns, "sprites.png")?;
     let mut zip = Zipper::new();
     zip.add("sprites.png", &sheet.png, false)?;
@@ -127,31 +128,15 @@ impl Zipper {
         Zipper(ZipWriter::new(Cursor::new(Vec::new())))
     }
 
-    pub(crate) fn add(
-        &mut self,
-        name: &str,
-        data: &[u8],
-        deflate: bool,
-    ) -> Result<(), RenderError> {
-        let method = if deflate {
-            CompressionMethod::Deflated
-        } else {
-            CompressionMethod::Stored
-        };
-        let opts = SimpleFileOptions::default()
-            .compression_method(method)
-            .unix_permissions(0o644);
+    pub(crate) fn add(&mut self, name: &str, data: &[u8], deflate: bool) -> Result<(), RenderError> {
+        let method = if deflate { CompressionMethod::Deflated } else { CompressionMethod::Stored };
+        let opts = SimpleFileOptions::default().compression_method(method).unix_permissions(0o644);
         let err = |e: zip::result::ZipError| RenderError::Zip(e.to_string());
         self.0.start_file(name, opts).map_err(err)?;
-        self.0
-            .write_all(data)
-            .map_err(|e| RenderError::Zip(e.to_string()))
+        self.0.write_all(data).map_err(|e| RenderError::Zip(e.to_string()))
     }
 
     pub(crate) fn finish(self) -> Result<Vec<u8>, RenderError> {
-        self.0
-            .finish()
-            .map(Cursor::into_inner)
-            .map_err(|e| RenderError::Zip(e.to_string()))
+        self.0.finish().map(Cursor::into_inner).map_err(|e| RenderError::Zip(e.to_string()))
     }
 }

@@ -6,32 +6,40 @@
 //! - [`encode_svg`] (SMIL), [`encode_svg_css`] (CSS animations), [`svg_frame`];
 //! - [`encode_lottie`]: Lottie JSON shape layers, and [`encode_dotlottie`] (zipped);
 //! - [`encode_png_zip`] (PNG frames), [`sprite_sheet`] / [`encode_sprites_zip`] (sheet + atlas);
+//! - [`compose`]: the driving GIF beside or behind the text; [`timing`]: trim, speed, fps, loops;
+//! - [`prepare_video`]: frames for an MP4/WebM [`VideoEncoder`] (the encoder itself is the caller's);
 //! - [`draw_keypoints`] and [`keypoint_color`] for debugging motion tracks.
 //!
 //! Nothing here touches the file system, so the crate builds for wasm32.
 
 mod apng;
 mod canvas;
+mod compose;
 mod error;
 mod frames;
 mod gif_enc;
 mod lottie;
 mod raster;
 mod svg;
+pub mod quality;
+pub mod timing;
+mod video;
 mod webp;
 
-pub use apng::encode_apng;
+pub use apng::{encode_apng, encode_apng_loops};
+pub use compose::{compose, compose_all, resize, Side};
 pub use canvas::{Background, Canvas, Rgba, Style};
 pub use error::RenderError;
-pub use frames::{encode_png_zip, encode_sprites_zip, sprite_sheet, SpriteSheet};
-pub use gif_enc::{encode_gif, GifOptions, Quantizer};
+pub use frames::{encode_png_zip, encode_png_zip_loops, encode_sprites_zip, sprite_sheet, SpriteSheet};
+pub use gif_enc::{encode_gif, Dither, GifOptions, PaletteMode, Quantizer};
 pub use lottie::{encode_dotlottie, encode_lottie};
 pub use raster::{
     contact_sheet, draw_keypoints, encode_png, keypoint_color, render_all, render_frame,
     LOW_CONFIDENCE,
 };
 pub use svg::{encode_svg, encode_svg_css, svg_frame};
-pub use webp::encode_webp;
+pub use video::{constant_rate, prepare_video, VideoCodec, VideoEncoder, VideoInput};
+pub use webp::{encode_webp, encode_webp_custom, encode_webp_loops, StillEncoder};
 
 use wakey_core::Animation;
 

@@ -5,7 +5,7 @@ use crate::frames::Zipper;
 use crate::{check_animated, effective_delays, Background, Canvas, RenderError, Style};
 
 /// Encodes a Lottie (Bodymovin 5.x) animation: one shape layer per part (glyph), holding one
-/// path per contour and a nonzero fill in the part's colour, over a solid background layer
+/// path per contour, a fill in the part's colour (when filled) and its stroke (if any), over a solid background layer
 /// (none when transparent). No text layers, so no fonts are needed to play it.
 ///
 /// Each path is animated with one hold keyframe per frame and has the same vertex count in
@@ -51,12 +51,37 @@ pub fn encode_lottie(
             .filter(|(_, c)| c.part as usize == part)
             .flat_map(|(ci, _)| contour_shapes(anim, ci, canvas, &starts))
             .collect();
-        let [r, gr, b, a] = anim.outline.parts[part].fill.unwrap_or(style.color);
-        items.push(json!({
-            "ty": "fl", "nm": "Fill", "r": 1,
-            "c": {"a": 0, "k": [unit(r), unit(gr), unit(b), 1]},
-            "o": {"a": 0, "k": round(a as f64 * 100.0 / 255.0, 2)},
-        }));
+        let p = &anim.outline.parts[part];
+        // Earlier items paint on top, so the stroke comes before the fill.
+        if let Some(st) = p.stroke.filter(|st| st.width > 0.0) {
+            use wakey_core::{LineCap, LineJoin};
+            let [r, gr, b, a] = st.color.unwrap_or(style.color);
+            let lc = match st.cap {
+                LineCap::Butt => 1,
+                LineCap::Round => 2,
+                LineCap::Square => 3,
+            };
+            let lj = match st.join {
+                LineJoin::Miter => 1,
+                LineJoin::Round => 2,
+                LineJoin::Bevel => 3,
+            };
+            items.push(json!({
+                "ty": "st", "nm": "Stroke", "lc": lc, "lj": lj, "ml": round(st.miter_limit, 3),
+                "c": {"a": 0, "k": [unit(r), unit(gr), unit(b), 1]},
+                "o": {"a": 0, "k": round(a as f64 * 100.0 / 255.0, 2)},
+                "w": {"a": 0, "k": round(st.width * canvas.scale, 3)},
+            }));
+        }
+        if p.filled {
+            let [r, gr, b, a] = p.fill.unwrap_or(style.color);
+            let rule = if p.fill_rule == wakey_core::FillRule::EvenOdd { 2 } else { 1 };
+            items.push(json!({
+                "ty": "fl", "nm": "Fill", "r": rule,
+                "c": {"a": 0, "k": [unit(r), unit(gr), unit(b), 1]},
+                "o": {"a": 0, "k": round(a as f64 * 100.0 / 255.0, 2)},
+            }));
+        }
         items.push(group_transform());
         let name = match anim.outline.parts[part].text.as_str() {
             "" => format!("part {part}"),

@@ -69,10 +69,40 @@ fn render_positions(
         let Some(path) = to_skia(&outline.part_path(i, positions)) else {
             continue;
         };
-        paint.set_color(color(part.fill.unwrap_or(style.color)));
-        pixmap.fill_path(&path, &paint, FillRule::Winding, transform, None);
+        if part.filled {
+            paint.set_color(color(part.fill.unwrap_or(style.color)));
+            let rule = match part.fill_rule {
+                wakey_core::FillRule::NonZero => FillRule::Winding,
+                wakey_core::FillRule::EvenOdd => FillRule::EvenOdd,
+            };
+            pixmap.fill_path(&path, &paint, rule, transform, None);
+        }
+        if let Some(s) = part.stroke.filter(|s| s.width > 0.0) {
+            paint.set_color(color(s.color.unwrap_or(style.color)));
+            pixmap.stroke_path(&path, &paint, &skia_stroke(&s), transform, None);
+        }
     }
     Ok(from_pixmap(&pixmap))
+}
+
+/// The pen of a part's stroke; its width is in outline units, scaled by the transform.
+fn skia_stroke(s: &wakey_core::Stroke) -> Stroke {
+    use wakey_core::{LineCap, LineJoin};
+    Stroke {
+        width: s.width as f32,
+        miter_limit: s.miter_limit as f32,
+        line_cap: match s.cap {
+            LineCap::Butt => tiny_skia::LineCap::Butt,
+            LineCap::Round => tiny_skia::LineCap::Round,
+            LineCap::Square => tiny_skia::LineCap::Square,
+        },
+        line_join: match s.join {
+            LineJoin::Miter => tiny_skia::LineJoin::Miter,
+            LineJoin::Round => tiny_skia::LineJoin::Round,
+            LineJoin::Bevel => tiny_skia::LineJoin::Bevel,
+        },
+        dash: None,
+    }
 }
 
 pub(crate) fn new_pixmap(width: u32, height: u32) -> Result<Pixmap, RenderError> {

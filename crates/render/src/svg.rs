@@ -36,7 +36,7 @@ pub fn encode_svg(
             .iter()
             .map(|f| path_data(anim, part, f, canvas))
             .collect();
-        let fill = fill_attrs(anim.outline.parts[part].fill.unwrap_or(style.color));
+        let fill = paint_attrs(&anim.outline.parts[part], style, canvas);
         if ds.iter().all(|d| *d == ds[0]) {
             let _ = writeln!(out, "<path{fill} d=\"{}\"/>", ds[0]);
             continue;
@@ -77,7 +77,7 @@ pub fn encode_svg_css(
     let paths: Vec<(String, Vec<String>)> = parts
         .iter()
         .map(|&part| {
-            let fill = fill_attrs(anim.outline.parts[part].fill.unwrap_or(style.color));
+            let fill = paint_attrs(&anim.outline.parts[part], style, canvas);
             let ds = anim
                 .frames
                 .iter()
@@ -179,7 +179,7 @@ pub fn svg_frame(
     })?;
     let mut out = header(style, canvas, title);
     for part in parts_with_contours(anim) {
-        let fill = fill_attrs(anim.outline.parts[part].fill.unwrap_or(style.color));
+        let fill = paint_attrs(&anim.outline.parts[part], style, canvas);
         let _ = writeln!(
             out,
             "<path{fill} d=\"{}\"/>",
@@ -206,6 +206,47 @@ fn header(style: &Style, canvas: &Canvas, title: &str) -> String {
 fn parts_with_contours(anim: &Animation) -> impl Iterator<Item = usize> + '_ {
     (0..anim.outline.parts.len())
         .filter(|&i| anim.outline.contours.iter().any(|c| c.part as usize == i))
+}
+
+/// Fill and stroke attributes of a part; stroke widths go from outline units to canvas pixels.
+fn paint_attrs(part: &wakey_core::Part, style: &Style, canvas: &Canvas) -> String {
+    use wakey_core::{FillRule, LineCap, LineJoin};
+    let mut s = if part.filled {
+        fill_attrs(part.fill.unwrap_or(style.color))
+    } else {
+        " fill=\"none\"".to_string()
+    };
+    if part.filled && part.fill_rule == FillRule::EvenOdd {
+        s.push_str(" fill-rule=\"evenodd\"");
+    }
+    if let Some(st) = part.stroke.filter(|st| st.width > 0.0) {
+        let c = st.color.unwrap_or(style.color);
+        let _ = write!(s, " stroke=\"#{:02x}{:02x}{:02x}\"", c[0], c[1], c[2]);
+        if c[3] < 255 {
+            s.push_str(" stroke-opacity=\"");
+            push_num(&mut s, c[3] as f64 / 255.0, 3);
+            s.push('"');
+        }
+        s.push_str(" stroke-width=\"");
+        push_num(&mut s, st.width * canvas.scale, 3);
+        s.push('"');
+        match st.join {
+            LineJoin::Miter => {}
+            LineJoin::Round => s.push_str(" stroke-linejoin=\"round\""),
+            LineJoin::Bevel => s.push_str(" stroke-linejoin=\"bevel\""),
+        }
+        match st.cap {
+            LineCap::Butt => {}
+            LineCap::Round => s.push_str(" stroke-linecap=\"round\""),
+            LineCap::Square => s.push_str(" stroke-linecap=\"square\""),
+        }
+        if st.join == LineJoin::Miter && st.miter_limit != 4.0 {
+            s.push_str(" stroke-miterlimit=\"");
+            push_num(&mut s, st.miter_limit, 3);
+            s.push('"');
+        }
+    }
+    s
 }
 
 fn fill_attrs(c: [u8; 4]) -> String {

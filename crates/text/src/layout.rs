@@ -197,7 +197,7 @@ fn layout_unguarded(
                     cluster: g.cluster,
                     line: line_no as u32,
                     glyph_id: Some(g.glyph),
-                    fill: None,
+                    ..Part::default()
                 });
             }
         }

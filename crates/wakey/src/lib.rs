@@ -29,14 +29,20 @@
 
 pub mod color;
 pub mod export;
+pub mod ffmpeg;
 pub mod pipeline;
 pub mod project;
+pub mod quality;
+mod webp_lossy;
 
 pub use wakey_core as core;
 pub use wakey_motion as motion;
 pub use wakey_render as render;
+/// SVG input ([`shapes::svg_outline`]) and word clouds ([`shapes::wordcloud`]); see
+/// `docs/wordcloud.md`. Their outlines go through [`Job::run_with_tracks`] like text.
+pub use wakey_shapes as shapes;
 pub use wakey_text as text;
 
 pub use pipeline::{Error, Job, JobResult, Params, Progress, TextSettings};
-pub use export::{export, Format};
-pub use project::{FontRef, GifRef, Project, StyleSettings};
+pub use export::{export, export_with, Composition, ExportOptions, Format};
+pub use project::{FontRef, GifRef, PointOffset, Project, StyleSettings};

@@ -197,3 +197,39 @@ impl Job {
 pub fn gif_delays(gif: &DecodedGif) -> Vec<u32> {
     gif.frames.iter().map(|f| f.delay_ms).collect()
 }
+
+/// Checks hand edits against an animation: frame and point in range, finite offsets.
+pub fn check_point_offsets(anim: &Animation, offsets: &[crate::project::PointOffset]) -> Result<(), Error> {
+    let m = anim.outline.len();
+    for o in offsets {
+        if o.frame >= anim.frames.len() {
+            return Err(Error::Invalid(format!(
+                "a control point edit is on frame {} but the animation has {} frames",
+                o.frame,
+                anim.frames.len()
+            )));
+        }
+        if o.point >= m {
+            return Err(Error::Invalid(format!(
+                "a control point edit moves point {} but the outline has {m} points (the text or densification changed?)",
+                o.point
+            )));
+        }
+        if !(o.dx.is_finite() && o.dy.is_finite() && o.dx.abs() <= 1e5 && o.dy.abs() <= 1e5) {
+            return Err(Error::Invalid("a control point edit is not a finite offset within ±100000".into()));
+        }
+    }
+    Ok(())
+}
+
+/// Adds hand edits of glyph control points after the optimisation. All or nothing: on
+/// an error the animation is unchanged.
+pub fn apply_point_offsets(anim: &mut Animation, offsets: &[crate::project::PointOffset]) -> Result<(), Error> {
+    check_point_offsets(anim, offsets)?;
+    for o in offsets {
+        let p = &mut anim.frames[o.frame][o.point];
+        p.x += o.dx;
+        p.y += o.dy;
+    }
+    Ok(())
+}

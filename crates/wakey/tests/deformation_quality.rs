@@ -6,7 +6,9 @@
 use std::path::PathBuf;
 
 use wakey::core::metrics::{flipped_contours, motion_correlation, motion_ratio, shape_distortion, temporal_jerk};
+use wakey::core::geometry::GeometryCheck;
 use wakey::core::{DeformParams, KeypointTracks, Outline};
+use wakey::render::quality::shape_iou;
 use wakey::motion::{decode_gif, DecodeLimits};
 use wakey::Job;
 
@@ -57,6 +59,11 @@ struct Stats {
     ms_per_frame: f64,
     /// Share of (frame, contour) pairs that turned inside out or collapsed.
     flipped: f64,
+    /// Share of frames with any geometry defect (crossing, flip, collapse).
+    invalid: f64,
+    /// Glyph IoU against the rest glyph after the best similarity: mean and worst.
+    iou: f64,
+    worst_iou: f64,
 }
 
 fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point>>) {
@@ -66,6 +73,11 @@ fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point
     let r = job.run_with_tracks(&case.outline, &case.tracks, &case.delays, None, &mut |_, _, _| {}).unwrap();
     let ms = t.elapsed().as_secs_f64() * 1e3 / case.delays.len() as f64;
     let a = &r.animation;
+    if std::env::var("WAKEY_DEBUG_DEFECTS").is_ok() {
+        for (f, d) in r.deformed.defects.iter().enumerate().filter(|(_, d)| !d.is_empty()) {
+            println!("{} {:?} frame {f}: {d:?} after {} rounds", case.name, case.text, r.deformed.guard_rounds);
+        }
+    }
     let d: Vec<f64> = a.frames.iter().map(|f| shape_distortion(&a.outline, f)).collect();
     let stats = Stats {
         distortion: d.iter().sum::<f64>() / d.len() as f64,
@@ -76,13 +88,25 @@ fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point
         ms_per_frame: ms,
         flipped: a.frames.iter().map(|f| flipped_contours(&a.outline, f)).sum::<usize>() as f64
             / (a.frames.len() * a.outline.contours.len()) as f64,
+        invalid: {
+            let check = GeometryCheck::new(&a.outline);
+            a.frames.iter().filter(|f| !check.check(f).is_empty()).count() as f64 / a.frames.len() as f64
+        },
+        iou: 0.0,
+        worst_iou: 1.0,
+    };
+    let ious: Vec<f64> = a.frames.iter().flat_map(|f| shape_iou(&a.outline, f)).collect();
+    let stats = Stats {
+        iou: ious.iter().sum::<f64>() / ious.len().max(1) as f64,
+        worst_iou: ious.iter().copied().fold(1.0, f64::min),
+        ..stats
     };
     (stats, a.frames.clone())
 }
 
 fn mean(v: &[Stats]) -> Stats {
     let n = v.len() as f64;
-    let mut s = Stats::default();
+    let mut s = Stats { worst_iou: 1.0, ..Stats::default() };
     for x in v {
         s.distortion += x.distortion / n;
         s.worst_distortion = s.worst_distortion.max(x.worst_distortion);
@@ -91,6 +115,9 @@ fn mean(v: &[Stats]) -> Stats {
         s.corr += x.corr / n;
         s.ms_per_frame += x.ms_per_frame / n;
         s.flipped += x.flipped / n;
+        s.invalid += x.invalid / n;
+        s.iou += x.iou / n;
+        s.worst_iou = s.worst_iou.min(x.worst_iou);
     }
     s
 }
@@ -115,6 +142,7 @@ fn settings() -> Vec<(String, DeformParams)> {
             v.push((s.to_string(), p));
         }
     } else {
+        v.push(("default, guard off".into(), DeformParams { amplitude: amp, guard: false, ..DeformParams::default() }));
         v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
     }
     v
@@ -132,16 +160,19 @@ fn measure() {
         return;
     }
     println!("{} cases ({} texts)", all.len(), texts.len());
-    println!("| setting | distortion mean | worst | flipped % | jerk | motion ratio | motion corr | ms/frame |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| setting | distortion mean | worst | flipped % | invalid frames % | glyph IoU mean | worst | jerk | motion ratio | motion corr | ms/frame |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, p) in settings() {
         let stats: Vec<Stats> = all.iter().map(|c| run(c, &p).0).collect();
         let m = mean(&stats);
         println!(
-            "| {name} | {:.4} | {:.4} | {:.2} | {:.3} | {:.3} | {:.4} | {:.2} |",
+            "| {name} | {:.4} | {:.4} | {:.2} | {:.2} | {:.4} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} |",
             m.distortion,
             m.worst_distortion,
             100.0 * m.flipped,
+            100.0 * m.invalid,
+            m.iou,
+            m.worst_iou,
             m.jerk,
             m.ratio,
             m.corr,

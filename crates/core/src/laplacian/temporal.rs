@@ -44,11 +44,42 @@ impl LaplacianSolver {
     /// frame. With λ = 0, α = 0 or fewer than 3 frames this is
     /// [`solve_frame`](Self::solve_frame) on each frame, exactly.
     pub fn solve_sequence(&mut self, aligned: &[Vec<Point>], t: &TemporalParams) -> Result<Vec<Vec<Point>>, CoreError> {
+        self.solve_sequence_stiffened(aligned, t, None)
+    }
+
+    /// [`solve_sequence`](Self::solve_sequence) with α multiplied per frame and point
+    /// by `stiffness[f * M + j]` (see [`set_stiffness`](Self::set_stiffness)).
+    pub fn solve_sequence_stiffened(
+        &mut self,
+        aligned: &[Vec<Point>],
+        t: &TemporalParams,
+        stiffness: Option<&[f64]>,
+    ) -> Result<Vec<Vec<Point>>, CoreError> {
+        let result = self.solve_sequence_inner(aligned, t, stiffness);
+        self.set_stiffness(None)?;
+        result
+    }
+
+    fn solve_sequence_inner(
+        &mut self,
+        aligned: &[Vec<Point>],
+        t: &TemporalParams,
+        stiffness: Option<&[f64]>,
+    ) -> Result<Vec<Vec<Point>>, CoreError> {
         if !(t.smoothness.is_finite() && t.smoothness >= 0.0) {
             return Err(CoreError::InvalidParameter(format!("smoothness must be a number ≥ 0, got {}", t.smoothness)));
         }
         let frames = aligned.len();
         let n = self.len();
+        if let Some(s) = stiffness {
+            if s.len() != frames * n {
+                return Err(CoreError::InvalidParameter(format!(
+                    "{} stiffness values for {frames} frames of {n} points",
+                    s.len()
+                )));
+            }
+        }
+        let stiff_of = |f: usize| stiffness.map(|s| &s[f * n..(f + 1) * n]);
         let joint = !(t.smoothness == 0.0 || self.params.alpha == 0.0 || frames < 3 || n == 0);
         let e = self.params.exponent;
         // Per-frame solutions: the answer without smoothing, the pinned frame, and the
@@ -56,6 +87,7 @@ impl LaplacianSolver {
         let mut per_frame = Vec::with_capacity(frames);
         for (f, a) in aligned.iter().enumerate() {
             if !joint || e != 2.0 || (f == 0 && t.pin_first) {
+                self.set_stiffness(stiff_of(f))?;
                 per_frame.push(self.solve_frame(a)?);
             } else {
                 self.check_frame(a)?;
@@ -112,7 +144,7 @@ impl LaplacianSolver {
                 if range.is_empty() {
                     continue;
                 }
-                let g = alpha * glyph_w[j];
+                let g = alpha * stiff_of(f).map_or(1.0, |s| s[j]) * glyph_w[j];
                 let nb = &self.nbr_idx[range.clone()];
                 let wj = &w[range];
                 let coef = |p: usize| if p == 0 { -1.0 } else { wj[p - 1] };

@@ -18,12 +18,7 @@ pub fn ellipse(o: &mut Outline, part: u32, c: Point, rx: f64, ry: f64, clockwise
         verbs.push(Verb::Quad);
     }
     verbs.push(Verb::Close);
-    o.contours.push(Contour {
-        part,
-        verbs,
-        first_point: first,
-        point_count: 17,
-    });
+    o.contours.push(Contour { part, verbs, first_point: first, point_count: 17 });
 }
 
 /// Appends a polygon contour.
@@ -33,34 +28,18 @@ pub fn polygon(o: &mut Outline, part: u32, pts: &[(f64, f64)]) {
     let mut verbs = vec![Verb::Move];
     verbs.extend(std::iter::repeat_n(Verb::Line, pts.len() - 1));
     verbs.push(Verb::Close);
-    o.contours.push(Contour {
-        part,
-        verbs,
-        first_point: first,
-        point_count: pts.len() as u32,
-    });
+    o.contours.push(Contour { part, verbs, first_point: first, point_count: pts.len() as u32 });
 }
 
 pub fn part(text: &str, fill: Option<[u8; 4]>) -> Part {
-    Part {
-        text: text.into(),
-        cluster: 0,
-        line: 0,
-        glyph_id: None,
-        fill,
-    }
+    Part { text: text.into(), cluster: 0, line: 0, glyph_id: None, fill, ..Part::default() }
 }
 
 /// "OIO·" in a 480×200 box: rings (with holes), a bar and a dot; glyph-like quads.
 pub fn text_outline(colors: bool) -> Outline {
     let mut o = Outline::default();
     let fills: [Option<[u8; 4]>; 4] = if colors {
-        [
-            Some([220, 40, 60, 255]),
-            Some([30, 120, 200, 255]),
-            Some([250, 170, 20, 255]),
-            None,
-        ]
+        [Some([220, 40, 60, 255]), Some([30, 120, 200, 255]), Some([250, 170, 20, 255]), None]
     } else {
         [None; 4]
     };
@@ -69,11 +48,7 @@ pub fn text_outline(colors: bool) -> Outline {
     }
     ellipse(&mut o, 0, Point::new(80.0, 100.0), 70.0, 90.0, true);
     ellipse(&mut o, 0, Point::new(80.0, 100.0), 40.0, 60.0, false);
-    polygon(
-        &mut o,
-        1,
-        &[(180.0, 10.0), (220.0, 10.0), (220.0, 190.0), (180.0, 190.0)],
-    );
+    polygon(&mut o, 1, &[(180.0, 10.0), (220.0, 10.0), (220.0, 190.0), (180.0, 190.0)]);
     ellipse(&mut o, 2, Point::new(320.0, 100.0), 70.0, 90.0, true);
     ellipse(&mut o, 2, Point::new(320.0, 100.0), 40.0, 60.0, false);
     ellipse(&mut o, 3, Point::new(440.0, 170.0), 20.0, 20.0, true);
@@ -89,18 +64,9 @@ pub fn wobble(outline: Outline, frames: usize) -> Animation {
             outline
                 .points
                 .iter()
-                .map(|p| {
-                    Point::new(
-                        p.x + 8.0 * (t + p.x / 60.0).sin(),
-                        p.y + 10.0 * (t + p.x / 80.0).cos(),
-                    )
-                })
+                .map(|p| Point::new(p.x + 8.0 * (t + p.x / 60.0).sin(), p.y + 10.0 * (t + p.x / 80.0).cos()))
                 .collect()
         })
         .collect();
-    Animation {
-        outline,
-        frames: fs,
-        delays_ms: vec![80; frames],
-    }
+    Animation { outline, frames: fs, delays_ms: vec![80; frames] }
 }

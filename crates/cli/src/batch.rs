@@ -1,0 +1,358 @@
+//! `wakey batch jobs.csv`: many `animate` jobs from a CSV file, in parallel on every core,
+//! with one progress bar, a summary, failures reported without stopping the others, and
+//! resumption after an interruption.
+//!
+//! Resumption: a job is skipped when its output exists and a state file beside the CSV
+//! (`.jobs.csv.wakey-done`) records the job's fingerprint (its whole command line plus the
+//! size and modification time of its GIF). Outputs are written atomically, so an interrupted
+//! job leaves no output behind and simply runs again; a changed row or GIF runs again too.
+
+use std::collections::HashSet;
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::commands::Ui;
+
+pub const EXAMPLES: &str = "\
+Examples:
+  wakey batch jobs.csv
+  wakey batch jobs.csv --jobs 2 --force
+
+jobs.csv has a header row naming its columns: gif, text, output, then any option of
+`wakey animate` without its dashes (size, color, font-family, format, compose, speed, loop,
+ping-pong, trim, ...). An empty cell leaves the option out; flags take true/false. Relative
+paths are relative to the CSV's folder.
+
+  gif,text,output,color,compose,ping-pong
+  dog.gif,Hello,out/hello.gif,tomato,,
+  dog.gif,Bye,out/bye.mp4,,left,true";
+
+#[derive(Debug, Args)]
+pub struct BatchArgs {
+    /// The CSV file of jobs.
+    pub csv: PathBuf,
+    /// Jobs run at once (default: one per core).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Run every job, also those already done.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// One row turned into an `animate` command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobLine {
+    /// 1-based line in the CSV, for messages.
+    pub line: usize,
+    pub output: PathBuf,
+    pub gif: PathBuf,
+    pub argv: Vec<OsString>,
+}
+
+/// Parses CSV (RFC 4180: quoted fields may hold commas, quotes doubled, and newlines) into
+/// rows, each with the line it starts on.
+pub fn parse_csv(text: &str) -> Result<Vec<(usize, Vec<String>)>> {
+    let mut rows = Vec::new();
+    let (mut row, mut field) = (Vec::new(), String::new());
+    let (mut line, mut start_line) = (1usize, 1usize);
+    let mut chars = text.strip_prefix('\u{feff}').unwrap_or(text).chars().peekable();
+    let mut quoted = false;
+    let mut any = false;
+    while let Some(c) = chars.next() {
+        if quoted {
+            match c {
+                '"' if chars.peek() == Some(&'"') => {
+                    chars.next();
+                    field.push('"');
+                }
+                '"' => quoted = false,
+                '\n' => {
+                    line += 1;
+                    field.push('\n');
+                }
+                c => field.push(c),
+            }
+            continue;
+        }
+        match c {
+            '"' if field.is_empty() => quoted = true,
+            ',' => row.push(std::mem::take(&mut field)),
+            '\r' => {}
+            '\n' => {
+                row.push(std::mem::take(&mut field));
+                if row.iter().any(|f| !f.trim().is_empty()) {
+                    rows.push((start_line, std::mem::take(&mut row)));
+                }
+                row.clear();
+                line += 1;
+                start_line = line;
+                any = false;
+                continue;
+            }
+            c => field.push(c),
+        }
+        any = true;
+    }
+    if quoted {
+        bail!("line {start_line}: a quoted field is not closed");
+    }
+    if any || !field.is_empty() || !row.is_empty() {
+        row.push(field);
+        if row.iter().any(|f| !f.trim().is_empty()) {
+            rows.push((start_line, row));
+        }
+    }
+    Ok(rows)
+}
+
+fn truthy(v: &str) -> Option<bool> {
+    match v.trim().to_ascii_lowercase().as_str() {
+        "" | "false" | "no" | "0" | "off" => Some(false),
+        "true" | "yes" | "1" | "on" => Some(true),
+        _ => None,
+    }
+}
+
+/// Flags of `animate` that take no value.
+const FLAGS: [&str; 2] = ["ping-pong", "couple-glyphs"];
+/// Options whose values are paths, resolved against the CSV's folder.
+const PATHS: [&str; 4] = ["font", "keypoints-file", "svg", "gif"];
+
+/// The jobs of a CSV: each row as an `animate` command line.
+pub fn jobs_from_csv(text: &str, base: &Path) -> Result<Vec<JobLine>> {
+    let rows = parse_csv(text)?;
+    let Some(((_, header), rows)) = rows.split_first() else {
+        bail!("the CSV is empty: it needs a header row (gif,text,output,...) and one row per job");
+    };
+    let names: Vec<String> =
+        header.iter().map(|h| h.trim().trim_start_matches('-').to_ascii_lowercase().replace('_', "-")).collect();
+    for need in ["gif", "output"] {
+        if !names.iter().any(|n| n == need) {
+            bail!("the CSV header has no '{need}' column (it needs gif, text, output)");
+        }
+    }
+    let mut seen = HashSet::new();
+    for n in &names {
+        if !n.is_empty() && !seen.insert(n.clone()) {
+            bail!("the CSV header names '{n}' twice");
+        }
+    }
+    let resolve = |v: &str| {
+        let p = Path::new(v.trim());
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        }
+    };
+    let mut jobs = Vec::new();
+    let mut outputs = HashSet::new();
+    for (line, row) in rows {
+        if row.len() > names.len() {
+            bail!("line {line}: {} fields, but the header has {}", row.len(), names.len());
+        }
+        let mut argv: Vec<OsString> = vec!["wakey".into(), "animate".into()];
+        let (mut gif, mut output) = (None, None);
+        for (name, value) in names.iter().zip(row) {
+            if name.is_empty() || value.trim().is_empty() {
+                continue;
+            }
+            if FLAGS.contains(&name.as_str()) {
+                match truthy(value) {
+                    Some(true) => argv.push(format!("--{name}").into()),
+                    Some(false) => {}
+                    None => bail!("line {line}: '{name}' takes true or false, got '{value}'"),
+                }
+                continue;
+            }
+            argv.push(format!("--{name}").into());
+            if name == "output" {
+                let p = resolve(value);
+                output = Some(p.clone());
+                argv.push(p.into());
+            } else if PATHS.contains(&name.as_str()) {
+                let p = resolve(value);
+                if name == "gif" {
+                    gif = Some(p.clone());
+                }
+                argv.push(p.into());
+            } else {
+                // As given: text keeps its spaces.
+                argv.push(value.into());
+            }
+        }
+        let (Some(gif), Some(output)) = (gif, output) else {
+            bail!("line {line}: the gif and output cells must not be empty");
+        };
+        if !outputs.insert(output.clone()) {
+            bail!("line {line}: the output '{}' is written by an earlier row too", output.display());
+        }
+        jobs.push(JobLine { line: *line, output, gif, argv });
+    }
+    Ok(jobs)
+}
+
+/// The fingerprint that marks a job as done: its command line and its GIF's size and time.
+fn fingerprint(job: &JobLine) -> String {
+    let meta = std::fs::metadata(&job.gif).ok();
+    let stamp = meta
+        .map(|m| {
+            let t = m.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok());
+            format!("{}:{}", m.len(), t.map(|d| d.as_nanos()).unwrap_or(0))
+        })
+        .unwrap_or_default();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for a in &job.argv {
+        for b in a.as_encoded_bytes().iter().chain(b"\0") {
+            h = (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}-{stamp}")
+}
+
+fn state_path(csv: &Path) -> PathBuf {
+    let name = csv.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "jobs.csv".into());
+    csv.with_file_name(format!(".{name}.wakey-done"))
+}
+
+pub fn batch(ui: &Ui, a: BatchArgs) -> Result<()> {
+    let text = String::from_utf8(crate::io::read_input(&a.csv, "job list")?)
+        .with_context(|| format!("the job list '{}' is not UTF-8 text", a.csv.display()))?;
+    let base = a.csv.parent().map(Path::to_path_buf).unwrap_or_default();
+    let jobs = jobs_from_csv(&text, &base).with_context(|| format!("cannot read the jobs in '{}'", a.csv.display()))?;
+    let state = state_path(&a.csv);
+    let done: HashSet<String> = match (a.force, std::fs::read_to_string(&state)) {
+        (false, Ok(s)) => s.lines().map(str::to_string).collect(),
+        _ => HashSet::new(),
+    };
+    let (todo, skipped): (Vec<&JobLine>, Vec<&JobLine>) =
+        jobs.iter().partition(|j| !(j.output.exists() && done.contains(&fingerprint(j))));
+    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let workers = workers.clamp(1, todo.len().max(1));
+
+    let bar = if ui.quiet() { ProgressBar::hidden() } else { ProgressBar::new(todo.len() as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message("batch");
+    let state_file = Mutex::new(
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&state)
+            .with_context(|| format!("cannot write the batch state '{}'", state.display()))?,
+    );
+    let next = AtomicUsize::new(0);
+    let failures: Mutex<Vec<(usize, String)>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(job) = todo.get(i) else { break };
+                // A panic in one job must not take the others down.
+                let r = std::panic::catch_unwind(|| crate::commands::animate_argv(&job.argv))
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("the job crashed (a bug: please report it)")));
+                match r {
+                    Ok(()) => {
+                        let mut f = state_file.lock().unwrap_or_else(|e| e.into_inner());
+                        let _ = writeln!(f, "{}", fingerprint(job));
+                        let _ = f.flush();
+                    }
+                    Err(e) => {
+                        let msg = format!("{e:#}");
+                        bar.suspend(|| eprintln!("line {}: {}: {msg}", job.line, job.output.display()));
+                        failures.lock().unwrap_or_else(|e| e.into_inner()).push((job.line, msg));
+                    }
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let failures = failures.into_inner().unwrap_or_else(|e| e.into_inner());
+    let ok = todo.len() - failures.len();
+    eprintln!(
+        "batch: {ok} done, {} skipped (already done), {} failed, of {} jobs",
+        skipped.len(),
+        failures.len(),
+        jobs.len()
+    );
+    if !failures.is_empty() {
+        let mut lines: Vec<usize> = failures.iter().map(|f| f.0).collect();
+        lines.sort_unstable();
+        bail!(
+            "{} of {} jobs failed (CSV lines {}); run the same command again to retry only those",
+            failures.len(),
+            jobs.len(),
+            lines.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_quotes_commas_and_newlines() {
+        let rows = parse_csv("a,b\r\n\"x, y\",\"say \"\"hi\"\"\"\n\n\"two\nlines\",z").unwrap();
+        assert_eq!(rows.len(), 3);
+        assert_eq!(rows[1], (2, vec!["x, y".to_string(), "say \"hi\"".to_string()]));
+        assert_eq!(rows[2], (4, vec!["two\nlines".to_string(), "z".to_string()]));
+        assert!(parse_csv("a,\"b").is_err());
+        assert_eq!(parse_csv("\u{feff}gif\n").unwrap()[0].1, ["gif"]);
+    }
+
+    #[test]
+    fn rows_become_animate_command_lines() {
+        let csv = "gif,text,output,--color,ping_pong,Size\n\
+                   dog.gif,Hello world,out/a.gif,tomato,true,\n\
+                   /abs/cat.gif,Bye,b.mp4,,no,80\n";
+        let jobs = jobs_from_csv(csv, Path::new("/base")).unwrap();
+        assert_eq!(jobs.len(), 2);
+        let argv: Vec<String> = jobs[0].argv.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+        assert_eq!(
+            argv,
+            [
+                "wakey",
+                "animate",
+                "--gif",
+                "/base/dog.gif",
+                "--text",
+                "Hello world",
+                "--output",
+                "/base/out/a.gif",
+                "--color",
+                "tomato",
+                "--ping-pong"
+            ]
+        );
+        assert_eq!(jobs[1].gif, Path::new("/abs/cat.gif"));
+        assert!(jobs[1].argv.iter().any(|a| a == "--size") && !jobs[1].argv.iter().any(|a| a == "--ping-pong"));
+        assert_eq!(jobs[1].line, 3);
+    }
+
+    #[test]
+    fn bad_csvs_are_refused_with_the_line() {
+        let base = Path::new(".");
+        assert!(jobs_from_csv("", base).is_err());
+        assert!(jobs_from_csv("text,output\nhi,a.gif\n", base).unwrap_err().to_string().contains("gif"));
+        let e = jobs_from_csv("gif,text,output\na.gif,hi,\n", base).unwrap_err().to_string();
+        assert!(e.contains("line 2"), "{e}");
+        let e = jobs_from_csv("gif,text,output\na.gif,hi,x.gif\nb.gif,yo,x.gif\n", base).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("earlier"), "{e}");
+        assert!(jobs_from_csv("gif,output,ping-pong\na.gif,x.gif,maybe\n", base).is_err());
+        assert!(jobs_from_csv("gif,output\na.gif,x.gif,extra\n", base).is_err());
+        assert!(jobs_from_csv("gif,output,gif\n", base).is_err());
+    }
+}

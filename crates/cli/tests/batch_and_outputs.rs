@@ -1,0 +1,117 @@
+//! `wakey batch` and the output options of `animate`/`render`, run as a user would.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+fn wakey() -> Command {
+    Command::cargo_bin("wakey").unwrap()
+}
+
+fn frames_of(path: &Path) -> usize {
+    wakey::motion::decode_gif(&std::fs::read(path).unwrap(), &Default::default()).unwrap().frames.len()
+}
+
+fn mtime(p: &Path) -> std::time::SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
+}
+
+#[test]
+fn batch_runs_jobs_reports_failures_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    wakey().args(["sample", "-q", "-o"]).arg(d.join("s.gif")).assert().success();
+    std::fs::create_dir(d.join("out")).unwrap();
+    let csv = "gif,text,output,color,ping-pong,size,trim\n\
+               s.gif,Hi,out/hi.gif,tomato,true,48,\n\
+               s.gif,\"Yo, you\",out/yo.apng,,,40,0..6\n\
+               missing.gif,Nope,out/nope.gif,,,48,\n\
+               s.gif,Bad,out/bad.gif,notacolour,,48,\n";
+    std::fs::write(d.join("jobs.csv"), csv).unwrap();
+    let out = wakey().arg("batch").arg(d.join("jobs.csv")).args(["--jobs", "2"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "two jobs fail: {err}");
+    assert!(err.contains("2 done, 0 skipped") && err.contains("2 failed"), "{err}");
+    assert!(err.contains("line 4") && err.contains("missing.gif"), "{err}");
+    assert!(err.contains("lines 4, 5"), "{err}");
+    // Ping-pong over 24 frames: 24 + 22.
+    assert_eq!(frames_of(&d.join("out/hi.gif")), 46);
+    assert!(d.join("out/yo.apng").exists());
+    assert!(!d.join("out/nope.gif").exists());
+
+    // Fix one row and run again: only the failed rows run; the done ones are skipped.
+    let before = mtime(&d.join("out/hi.gif"));
+    std::fs::write(d.join("jobs.csv"), csv.replace("notacolour", "navy")).unwrap();
+    let out = wakey().arg("batch").arg(d.join("jobs.csv")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("1 done, 2 skipped") && err.contains("1 failed"), "{err}");
+    assert_eq!(mtime(&d.join("out/hi.gif")), before, "a finished job is not redone");
+    assert!(d.join("out/bad.gif").exists());
+
+    // An output removed (or a row changed) runs again; --force runs everything.
+    std::fs::remove_file(d.join("out/yo.apng")).unwrap();
+    let csv2 = "gif,text,output,size\ns.gif,Hi,out/hi.gif,48\ns.gif,Yo,out/yo.apng,40\n";
+    std::fs::write(d.join("jobs.csv"), csv2).unwrap();
+    let out = wakey().arg("batch").arg(d.join("jobs.csv")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("2 done, 0 skipped"), "the first row changed (no more ping-pong): {err}");
+    assert_eq!(frames_of(&d.join("out/hi.gif")), 24);
+    let out = wakey().arg("batch").arg(d.join("jobs.csv")).arg("--force").output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("2 done, 0 skipped"));
+}
+
+#[test]
+fn batch_refuses_a_malformed_csv_before_running_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("j.csv"), "text,output\nHi,a.gif\n").unwrap();
+    let out = wakey().arg("batch").arg(dir.path().join("j.csv")).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no 'gif' column"));
+}
+
+#[test]
+fn output_options_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    wakey().args(["sample", "-q", "-o"]).arg(d.join("s.gif")).assert().success();
+    wakey()
+        .args(["animate", "-q", "--size", "48", "--text", "Hi", "--gif"])
+        .arg(d.join("s.gif"))
+        .arg("-o")
+        .arg(d.join("p.json"))
+        .assert()
+        .success();
+    // --format overrides the extension; timing and composition apply.
+    wakey()
+        .args(["render", "-q", "--format", "gif", "--trim", "2..8", "--compose", "left", "--gif"])
+        .arg(d.join("s.gif"))
+        .arg(d.join("p.json"))
+        .arg("-o")
+        .arg(d.join("x.bin"))
+        .assert()
+        .success();
+    assert_eq!(frames_of(&d.join("x.bin")), 6);
+    // Clear errors for options that do not fit.
+    let err = |args: &[&str]| {
+        let out = wakey().args(["render", "-q"]).arg(d.join("p.json")).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    assert!(err(&["-o", "/tmp/never.svg", "--compose", "left"]).contains("raster"));
+    assert!(err(&["-o", "/tmp/never.gif", "--compose", "left"]).contains("--gif"));
+    assert!(err(&["-o", "/tmp/never.gif", "--quality", "50"]).contains("WebP"));
+    assert!(err(&["-o", "/tmp/never.gif", "--trim", "9..3"]).contains("empty"));
+    assert!(err(&["-o", "/tmp/never.gif", "--speed", "0"]).contains("speed"));
+    assert!(err(&["-o", "/tmp/never.gif", "--matte", "nope"]).contains("nope"));
+    // Without ffmpeg on the PATH, video output says how to install it.
+    let out = wakey()
+        .env("WAKEY_FFMPEG", "/nonexistent/ffmpeg")
+        .args(["render", "-q"])
+        .arg(d.join("p.json"))
+        .arg("-o")
+        .arg(d.join("v.mp4"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("apt install ffmpeg"));
+}

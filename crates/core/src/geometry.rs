@@ -1,0 +1,442 @@
+//! Geometry validity of a deformed outline (DESIGN.md §4): contours that cross
+//! themselves or each other, turn inside out, or collapse.
+//!
+//! Curves are flattened at fixed parameters (the same on the rest shape and on every
+//! frame), so a frame's polyline is a fixed linear combination of its control points:
+//! cheap to evaluate, and a defect is always measured against the same rest polyline.
+//! Only changes from the rest shape count: fonts whose contours overlap at rest (many
+//! variable and display fonts) are not flagged for what the designer drew.
+
+use std::collections::HashSet;
+
+use kurbo::Point;
+use serde::{Deserialize, Serialize};
+
+use crate::{Outline, Verb};
+
+/// Pieces a quadratic or cubic segment is flattened into. Eight keeps a bend's
+/// sagitta under 1 % of a glyph-sized curve, which is far below what a fold is.
+const CURVE_PIECES: usize = 8;
+
+/// A contour whose area falls below this fraction of its rest area has collapsed
+/// (a counter closed up, a stroke squashed flat). Same threshold as
+/// [`crate::metrics::flipped_contours`].
+pub const COLLAPSE_FRACTION: f64 = 0.1;
+
+/// One thing wrong with a frame's geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Defect {
+    /// Contour `a` crosses contour `b` (`a == b`: itself), which it did not at rest.
+    Crossing { a: u32, b: u32 },
+    /// The contour's signed area changed sign: it turned inside out.
+    Flipped { contour: u32 },
+    /// The contour's area fell below [`COLLAPSE_FRACTION`] of its rest area.
+    Collapsed { contour: u32 },
+    /// The contour lay inside contour `of` at rest (a counter in its glyph) and now
+    /// lies outside it without crossing it: the hole escaped.
+    Escaped { contour: u32, of: u32 },
+}
+
+impl Defect {
+    /// The contours involved (one or two).
+    pub fn contours(&self) -> impl Iterator<Item = u32> {
+        let (a, b) = match *self {
+            Defect::Crossing { a, b } => (a, Some(b).filter(|&b| b != a)),
+            Defect::Flipped { contour } | Defect::Collapsed { contour } => (contour, None),
+            Defect::Escaped { contour, of } => (contour, Some(of)),
+        };
+        std::iter::once(a).chain(b)
+    }
+}
+
+/// A flattened vertex: a weighted sum of at most four control points.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    idx: [u32; 4],
+    w: [f64; 4],
+}
+
+#[derive(Debug, Clone)]
+struct FlatContour {
+    part: u32,
+    closed: bool,
+    samples: Vec<Sample>,
+    rest_area: f64,
+}
+
+/// Checks frames of one outline; built once from the rest shape.
+#[derive(Debug, Clone)]
+pub struct GeometryCheck {
+    contours: Vec<FlatContour>,
+    /// Contour pairs (a ≤ b) that already cross at rest.
+    rest_crossings: HashSet<(u32, u32)>,
+    /// Contours grouped by part, for the crossing tests.
+    by_part: Vec<Vec<u32>>,
+    /// (inner, outer) contour pairs of one part where inner lies inside outer at rest.
+    nested: Vec<(u32, u32)>,
+}
+
+impl GeometryCheck {
+    pub fn new(outline: &Outline) -> Self {
+        let contours: Vec<FlatContour> = (0..outline.contours.len()).map(|c| flatten(outline, c)).collect();
+        let parts = outline.parts.len().max(contours.iter().map(|c| c.part as usize + 1).max().unwrap_or(0));
+        let mut by_part = vec![Vec::new(); parts];
+        for (i, c) in contours.iter().enumerate() {
+            by_part[c.part as usize].push(i as u32);
+        }
+        let mut check = GeometryCheck { contours, rest_crossings: HashSet::new(), by_part, nested: Vec::new() };
+        let rest = check.polylines(&outline.points);
+        for (i, c) in check.contours.iter_mut().enumerate() {
+            c.rest_area = signed_area(&rest[i]);
+        }
+        check.rest_crossings = check.crossings(&rest);
+        for members in &check.by_part {
+            for &a in members {
+                for &b in members {
+                    let key = (a.min(b), a.max(b));
+                    let closed = check.contours[b as usize].closed && !rest[b as usize].is_empty();
+                    if a != b && closed && !check.rest_crossings.contains(&key) {
+                        if let Some(&p) = rest[a as usize].first() {
+                            if winding(&rest[b as usize], p) != 0 {
+                                check.nested.push((a, b));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        check
+    }
+
+    /// The defects of one frame (control points in outline order), each reported once.
+    /// A frame of the wrong length is reported as having none.
+    pub fn check(&self, frame: &[Point]) -> Vec<Defect> {
+        let n = self.contours.iter().flat_map(|c| &c.samples).flat_map(|s| s.idx).max();
+        if n.is_some_and(|n| n as usize >= frame.len()) {
+            return Vec::new();
+        }
+        let lines = self.polylines(frame);
+        let mut out = Vec::new();
+        for (i, c) in self.contours.iter().enumerate() {
+            if !c.closed || c.rest_area.abs() < 1e-12 {
+                continue;
+            }
+            let a = signed_area(&lines[i]) * c.rest_area.signum();
+            if a < 0.0 {
+                out.push(Defect::Flipped { contour: i as u32 });
+            } else if a < COLLAPSE_FRACTION * c.rest_area.abs() {
+                out.push(Defect::Collapsed { contour: i as u32 });
+            }
+        }
+        let crossing = self.crossings(&lines);
+        for &(a, b) in &self.nested {
+            let key = (a.min(b), a.max(b));
+            if crossing.contains(&key) {
+                continue;
+            }
+            if let Some(&p) = lines[a as usize].first() {
+                if winding(&lines[b as usize], p) == 0 {
+                    out.push(Defect::Escaped { contour: a, of: b });
+                }
+            }
+        }
+        let mut pairs: Vec<(u32, u32)> = crossing.into_iter().filter(|p| !self.rest_crossings.contains(p)).collect();
+        pairs.sort_unstable();
+        out.extend(pairs.into_iter().map(|(a, b)| Defect::Crossing { a, b }));
+        out
+    }
+
+    fn polylines(&self, points: &[Point]) -> Vec<Vec<Point>> {
+        self.contours
+            .iter()
+            .map(|c| {
+                c.samples
+                    .iter()
+                    .map(|s| {
+                        let mut p = Point::ZERO;
+                        for k in 0..4 {
+                            if s.w[k] != 0.0 {
+                                let q = points[s.idx[k] as usize];
+                                p.x += s.w[k] * q.x;
+                                p.y += s.w[k] * q.y;
+                            }
+                        }
+                        p
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Contour pairs (a ≤ b) of one part whose polylines properly cross, found by a
+    /// sweep over the segments' x extents.
+    fn crossings(&self, lines: &[Vec<Point>]) -> HashSet<(u32, u32)> {
+        struct Seg {
+            contour: u32,
+            index: usize,
+            len: usize,
+            closed: bool,
+            p: Point,
+            q: Point,
+            x0: f64,
+            x1: f64,
+        }
+        let mut found = HashSet::new();
+        let mut segs = Vec::new();
+        for members in &self.by_part {
+            segs.clear();
+            for &c in members {
+                let line = &lines[c as usize];
+                let closed = self.contours[c as usize].closed;
+                let count = if closed { line.len() } else { line.len().saturating_sub(1) };
+                if line.len() < 2 {
+                    continue;
+                }
+                for i in 0..count {
+                    let (p, q) = (line[i], line[(i + 1) % line.len()]);
+                    if p == q {
+                        continue;
+                    }
+                    segs.push(Seg { contour: c, index: i, len: count, closed, p, q, x0: p.x.min(q.x), x1: p.x.max(q.x) });
+                }
+            }
+            segs.sort_by(|a, b| a.x0.total_cmp(&b.x0));
+            for i in 0..segs.len() {
+                let s = &segs[i];
+                for t in &segs[i + 1..] {
+                    if t.x0 > s.x1 {
+                        break;
+                    }
+                    let key = (s.contour.min(t.contour), s.contour.max(t.contour));
+                    if found.contains(&key) {
+                        continue;
+                    }
+                    if s.contour == t.contour {
+                        // Neighbouring segments share an end point; that is no crossing.
+                        let d = s.index.abs_diff(t.index);
+                        if d <= 1 || (s.closed && d == s.len - 1) {
+                            continue;
+                        }
+                    }
+                    if segments_cross(s.p, s.q, t.p, t.q) {
+                        found.insert(key);
+                    }
+                }
+            }
+        }
+        found
+    }
+}
+
+fn flatten(outline: &Outline, contour: usize) -> FlatContour {
+    let c = &outline.contours[contour];
+    let mut samples = Vec::new();
+    let one = |i: usize| Sample { idx: [i as u32, 0, 0, 0], w: [1.0, 0.0, 0.0, 0.0] };
+    let mut k = c.first_point as usize;
+    let mut current: Option<usize> = None;
+    let mut start: Option<usize> = None;
+    let mut closed = false;
+    for v in &c.verbs {
+        match v {
+            Verb::Move => {
+                samples.push(one(k));
+                current = Some(k);
+                start = Some(k);
+            }
+            Verb::Line => {
+                samples.push(one(k));
+                current = Some(k);
+            }
+            Verb::Quad | Verb::Cubic => {
+                let p0 = current.unwrap_or(k);
+                let cubic = *v == Verb::Cubic;
+                for piece in 1..=CURVE_PIECES {
+                    let t = piece as f64 / CURVE_PIECES as f64;
+                    let u = 1.0 - t;
+                    samples.push(if cubic {
+                        Sample {
+                            idx: [p0 as u32, k as u32, (k + 1) as u32, (k + 2) as u32],
+                            w: [u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t],
+                        }
+                    } else {
+                        Sample { idx: [p0 as u32, k as u32, (k + 1) as u32, 0], w: [u * u, 2.0 * u * t, t * t, 0.0] }
+                    });
+                }
+                current = Some(k + v.arity() - 1);
+            }
+            Verb::Close => closed = true,
+        }
+        k += v.arity();
+    }
+    // A closed contour that ends on its start point repeats it; drop the repeat so the
+    // wrap-around segment is not a zero-length one.
+    if closed && samples.len() > 1 {
+        if let (Some(s), Some(&last)) = (start, samples.last()) {
+            if last.w == [1.0, 0.0, 0.0, 0.0] && outline.points[last.idx[0] as usize] == outline.points[s] {
+                samples.pop();
+            }
+        }
+    }
+    FlatContour { part: c.part, closed, samples, rest_area: 0.0 }
+}
+
+fn signed_area(line: &[Point]) -> f64 {
+    if line.len() < 3 {
+        return 0.0;
+    }
+    let mut a = 0.0;
+    for i in 0..line.len() {
+        let (p, q) = (line[i], line[(i + 1) % line.len()]);
+        a += p.x * q.y - q.x * p.y;
+    }
+    0.5 * a
+}
+
+/// Winding number of the closed polyline around `p` (0 = outside).
+fn winding(line: &[Point], p: Point) -> i32 {
+    let mut w = 0;
+    for i in 0..line.len() {
+        let (a, b) = (line[i], line[(i + 1) % line.len()]);
+        let side = (b - a).cross(p - a);
+        if a.y <= p.y {
+            if b.y > p.y && side > 0.0 {
+                w += 1;
+            }
+        } else if b.y <= p.y && side < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+/// Whether segments pq and rs cross at a point inside both (touching and collinear
+/// overlaps do not count: they are not folds).
+fn segments_cross(p: Point, q: Point, r: Point, s: Point) -> bool {
+    let orient = |a: Point, b: Point, c: Point| (b - a).cross(c - a);
+    if p.y.max(q.y) < r.y.min(s.y) || r.y.max(s.y) < p.y.min(q.y) {
+        return false;
+    }
+    let (d1, d2) = (orient(r, s, p), orient(r, s, q));
+    let (d3, d4) = (orient(p, q, r), orient(p, q, s));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Contour, Part, Rect};
+
+    fn square(points: &mut Vec<Point>, x: f64, y: f64, size: f64, clockwise: bool) -> (u32, u32) {
+        let first = points.len() as u32;
+        let mut corners = vec![(x, y), (x + size, y), (x + size, y + size), (x, y + size)];
+        if !clockwise {
+            corners.reverse();
+        }
+        points.extend(corners.iter().map(|&(a, b)| Point::new(a, b)));
+        points.push(Point::new(corners[0].0, corners[0].1));
+        (first, 5)
+    }
+
+    /// An "o": an outer square and a counter wound the other way, in one part.
+    fn ring() -> Outline {
+        let mut points = Vec::new();
+        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+        let (a, na) = square(&mut points, 0.0, 0.0, 10.0, true);
+        let (b, nb) = square(&mut points, 3.0, 3.0, 4.0, false);
+        Outline {
+            points,
+            contours: vec![
+                Contour { part: 0, verbs: verbs.clone(), first_point: a, point_count: na },
+                Contour { part: 0, verbs, first_point: b, point_count: nb },
+            ],
+            parts: vec![Part { text: "o".into(), ..Default::default() }],
+            layout_box: Rect::new(0.0, 0.0, 10.0, 10.0),
+        }
+    }
+
+    #[test]
+    fn the_rest_shape_and_a_similarity_are_valid() {
+        let o = ring();
+        let check = GeometryCheck::new(&o);
+        assert!(check.check(&o.points).is_empty());
+        let moved: Vec<Point> = o.points.iter().map(|p| Point::new(2.0 * p.y + 5.0, -2.0 * p.x)).collect();
+        assert!(check.check(&moved).is_empty(), "{:?}", check.check(&moved));
+    }
+
+    #[test]
+    fn a_counter_pushed_through_the_outer_contour_crosses_it() {
+        let o = ring();
+        let mut f = o.points.clone();
+        for p in &mut f[5..] {
+            p.x += 5.0; // the counter now pokes out of the right side
+        }
+        assert_eq!(GeometryCheck::new(&o).check(&f), vec![Defect::Crossing { a: 0, b: 1 }]);
+    }
+
+    #[test]
+    fn a_bow_tie_crosses_itself_and_a_mirror_flips() {
+        let o = ring();
+        let check = GeometryCheck::new(&o);
+        let mut f = o.points.clone();
+        f.swap(1, 2); // outer square becomes a bow tie (area ~0)
+        let d = check.check(&f);
+        assert!(d.contains(&Defect::Crossing { a: 0, b: 0 }), "{d:?}");
+        let mirrored: Vec<Point> = o.points.iter().map(|p| Point::new(-p.x, p.y)).collect();
+        let d = check.check(&mirrored);
+        assert!(d.contains(&Defect::Flipped { contour: 0 }) && d.contains(&Defect::Flipped { contour: 1 }), "{d:?}");
+    }
+
+    #[test]
+    fn a_counter_moved_out_of_its_glyph_escapes() {
+        let o = ring();
+        let mut f = o.points.clone();
+        for p in &mut f[5..] {
+            p.x += 20.0;
+        }
+        assert_eq!(GeometryCheck::new(&o).check(&f), vec![Defect::Escaped { contour: 1, of: 0 }]);
+    }
+
+    #[test]
+    fn a_squashed_counter_collapses() {
+        let o = ring();
+        let mut f = o.points.clone();
+        for p in &mut f[5..] {
+            p.y = 5.0 + (p.y - 5.0) * 0.05;
+        }
+        assert_eq!(GeometryCheck::new(&o).check(&f), vec![Defect::Collapsed { contour: 1 }]);
+    }
+
+    #[test]
+    fn overlaps_drawn_at_rest_are_not_defects() {
+        // Two overlapping squares in one glyph, as variable fonts draw them.
+        let mut o = ring();
+        for p in &mut o.points[5..] {
+            p.x += 5.0;
+        }
+        let check = GeometryCheck::new(&o);
+        assert!(check.check(&o.points).is_empty());
+    }
+
+    #[test]
+    fn curves_are_flattened() {
+        // A quad bulging across a line of the same contour: only the curve crosses.
+        let p = Point::new;
+        let o = Outline {
+            points: vec![p(0.0, 0.0), p(10.0, 0.0), p(10.0, 10.0), p(5.0, 4.0), p(0.0, 10.0)],
+            contours: vec![Contour {
+                part: 0,
+                verbs: vec![Verb::Move, Verb::Line, Verb::Line, Verb::Quad, Verb::Close],
+                first_point: 0,
+                point_count: 5,
+            }],
+            parts: vec![Part { text: "x".into(), ..Default::default() }],
+            layout_box: Rect::new(0.0, 0.0, 10.0, 10.0),
+        };
+        let check = GeometryCheck::new(&o);
+        assert!(check.check(&o.points).is_empty());
+        let mut f = o.points.clone();
+        f[3] = p(5.0, -12.0); // the control point pulls the curve through the bottom edge
+        assert!(check.check(&f).contains(&Defect::Crossing { a: 0, b: 0 }), "{:?}", check.check(&f));
+    }
+}

@@ -1,0 +1,232 @@
+//! Wakey's authoring web app: one process that serves the frontend (embedded from `web/`)
+//! and a JSON API over the [`wakey`] facade, with uploads and projects in SQLite.
+//!
+//! Pipeline work runs on blocking threads behind a bounded queue ([`Pool`]); when the
+//! queue is full, requests get HTTP 503 `{"error": "busy"}` at once instead of waiting.
+//! The API is described in `docs/webapp.md`.
+//!
+//! ```no_run
+//! let config = wakey_server::Config { data_dir: "/tmp/wakey-data".into(), ..Default::default() };
+//! wakey_server::serve(config).unwrap(); // prints "http://127.0.0.1:8080/" first
+//! ```
+
+mod api;
+mod assets;
+pub mod error;
+pub mod store;
+
+use std::collections::HashMap;
+use std::hash::Hash;
+use std::io::Write;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use axum::Router;
+use tokio::sync::Semaphore;
+
+pub use error::{ApiError, ApiResult};
+pub use store::Store;
+
+/// Limits on what clients may send.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Largest upload (GIF or font), in bytes.
+    pub max_upload_bytes: usize,
+    /// Largest JSON request body, in bytes.
+    pub max_json_bytes: usize,
+    /// Largest GIF width and height, in pixels.
+    pub max_dimension: u32,
+    /// Most GIF frames.
+    pub max_frames: usize,
+    /// Most pixels over all frames of a GIF (width × height × frames).
+    pub max_total_pixels: u64,
+    /// Most characters of text.
+    pub max_text_chars: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_upload_bytes: 20 << 20,
+            max_json_bytes: 16 << 20,
+            max_dimension: 1024,
+            max_frames: 300,
+            max_total_pixels: 150_000_000,
+            max_text_chars: 500,
+        }
+    }
+}
+
+/// How to run the server.
+#[derive(Debug, Clone)]
+pub struct Config {
+    pub host: String,
+    /// 0 picks a free port.
+    pub port: u16,
+    /// Where the database and uploaded files live.
+    pub data_dir: PathBuf,
+    /// Pipeline jobs that run at once.
+    pub workers: usize,
+    /// Pipeline jobs that may wait for a worker; more get "busy".
+    pub queue: usize,
+    pub limits: Limits,
+    /// Origins allowed to call the API from another site (the browser extension's,
+    /// e.g. `chrome-extension://<id>`). Empty: same origin only.
+    pub allow_origins: Vec<String>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            host: "127.0.0.1".into(),
+            port: 8080,
+            data_dir: PathBuf::from("wakey-data"),
+            workers: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(1, 8),
+            queue: 16,
+            limits: Limits::default(),
+            allow_origins: Vec::new(),
+        }
+    }
+}
+
+/// A bounded queue in front of a fixed number of blocking workers.
+pub struct Pool {
+    workers: Arc<Semaphore>,
+    /// Jobs admitted (running or waiting).
+    admitted: AtomicUsize,
+    capacity: usize,
+}
+
+struct Admission<'a>(&'a AtomicUsize);
+
+impl Drop for Admission<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+impl Pool {
+    pub fn new(workers: usize, queue: usize) -> Pool {
+        let workers = workers.max(1);
+        Pool { workers: Arc::new(Semaphore::new(workers)), admitted: AtomicUsize::new(0), capacity: workers + queue }
+    }
+
+    /// Runs `f` on a blocking thread once a worker is free, or answers "busy" at once
+    /// when `workers + queue` jobs are already admitted.
+    pub async fn run<T: Send + 'static>(&self, f: impl FnOnce() -> ApiResult<T> + Send + 'static) -> ApiResult<T> {
+        if self.admitted.fetch_add(1, Ordering::SeqCst) >= self.capacity {
+            self.admitted.fetch_sub(1, Ordering::SeqCst);
+            return Err(ApiError::busy());
+        }
+        let _admission = Admission(&self.admitted);
+        let permit = self.workers.clone().acquire_owned().await.map_err(|_| ApiError::busy())?;
+        // The permit moves into the thread: a client that hangs up does not free a
+        // worker that is still busy.
+        tokio::task::spawn_blocking(move || {
+            let r = f();
+            drop(permit);
+            r
+        })
+        .await
+        .map_err(|e| ApiError::internal(format!("the job failed: {e}")))?
+    }
+
+    /// Jobs admitted right now.
+    pub fn load(&self) -> usize {
+        self.admitted.load(Ordering::SeqCst)
+    }
+}
+
+/// A small cache that forgets everything when full: the working set is one or two
+/// animations being edited, and this never grows without bound.
+pub(crate) struct Cache<K, V> {
+    map: Mutex<HashMap<K, V>>,
+    cap: usize,
+}
+
+impl<K: Eq + Hash, V: Clone> Cache<K, V> {
+    pub fn new(cap: usize) -> Self {
+        Cache { map: Mutex::new(HashMap::new()), cap }
+    }
+    pub fn get(&self, k: &K) -> Option<V> {
+        self.map.lock().unwrap_or_else(|e| e.into_inner()).get(k).cloned()
+    }
+    pub fn put(&self, k: K, v: V) {
+        let mut m = self.map.lock().unwrap_or_else(|e| e.into_inner());
+        if m.len() >= self.cap {
+            m.clear();
+        }
+        m.insert(k, v);
+    }
+}
+
+/// GIF id, number of key points, background colour.
+pub(crate) type TrackKey = (String, usize, Option<[u8; 3]>);
+
+/// Everything the handlers share.
+pub struct AppState {
+    pub config: Config,
+    pub store: Store,
+    pub pool: Pool,
+    pub(crate) gifs: Cache<String, Arc<wakey::motion::DecodedGif>>,
+    pub(crate) tracks: Cache<TrackKey, Arc<api::Tracked>>,
+    pub(crate) fonts: Cache<String, Arc<(Vec<wakey::text::Font>, wakey::FontRef)>>,
+    pub(crate) outlines: Cache<String, Arc<wakey::core::Outline>>,
+}
+
+impl AppState {
+    pub fn new(config: Config) -> ApiResult<Arc<AppState>> {
+        let store = Store::open(&config.data_dir)?;
+        let pool = Pool::new(config.workers, config.queue);
+        Ok(Arc::new(AppState {
+            config,
+            store,
+            pool,
+            gifs: Cache::new(4),
+            tracks: Cache::new(32),
+            fonts: Cache::new(16),
+            outlines: Cache::new(64),
+        }))
+    }
+}
+
+/// The whole app: frontend, API, CORS and body limits.
+pub fn router(state: Arc<AppState>) -> Router {
+    api::router(state)
+}
+
+/// Builds the runtime, binds, prints `http://host:port/` as the first line on stdout
+/// and serves until Ctrl+C.
+pub fn serve(config: Config) -> std::io::Result<()> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .max_blocking_threads(config.workers.max(1) + 8)
+        .enable_all()
+        .build()?;
+    rt.block_on(async move {
+        let addr: SocketAddr = format!("{}:{}", bracket(&config.host), config.port)
+            .parse()
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("bad --host: {e}")))?;
+        let state = AppState::new(config).map_err(|e| std::io::Error::other(e.message))?;
+        let listener = tokio::net::TcpListener::bind(addr).await?;
+        let local = listener.local_addr()?;
+        let mut out = std::io::stdout();
+        writeln!(out, "http://{local}/")?;
+        out.flush()?;
+        axum::serve(listener, router(state))
+            .with_graceful_shutdown(async {
+                let _ = tokio::signal::ctrl_c().await;
+            })
+            .await
+    })
+}
+
+fn bracket(host: &str) -> String {
+    if host.contains(':') && !host.starts_with('[') {
+        format!("[{host}]")
+    } else {
+        host.to_string()
+    }
+}

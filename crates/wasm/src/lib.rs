@@ -1,0 +1,323 @@
+//! Wakey in the browser: the pipeline as a WebAssembly module (wasm-bindgen).
+//!
+//! The JS API, documented in `docs/wasm.md` (wasm-bindgen writes the `.d.ts`):
+//!
+//! ```js
+//! import init, { Gif, track, animate, generate } from './wakey_wasm.js';
+//! await init();
+//! const gif = new Gif(bytes);                       // decode: gif.frameCount, gif.width, gif.delays()
+//! const tracks = track(gif, { keypoints: 10 });     // built-in tracker
+//! const anim = animate(gif, tracks, { text: 'Hi', font: 'akronim', color: 'tomato' });
+//! const rgba = anim.renderFrame(0);                 // anim.width × anim.height straight RGBA
+//! const out = anim.encode('gif');                   // or 'svg', 'lottie', 'apng', 'webp', …
+//! const quick = generate(bytes, { text: 'Hi' }, 'gif'); // all of it in one call
+//! ```
+//!
+//! The pipeline logic lives in the `wakey` facade; [`engine`] adapts it to plain values and
+//! this file only converts to and from JS. Panics: `wasm32-unknown-unknown` cannot unwind,
+//! so the `catch_unwind` that `wakey-text` puts around rustybuzz does not catch there; a
+//! panic aborts the module (a `RuntimeError: unreachable` in JS, logged to the console by
+//! the hook set in [`start`]) and the module must be re-instantiated. Inputs are checked
+//! up front, so this needs a bug or a font that breaks the shaper.
+
+pub mod engine;
+
+use engine::Options;
+use wasm_bindgen::prelude::*;
+
+#[wasm_bindgen(typescript_custom_section)]
+const TS_TYPES: &'static str = r##"
+/** Settings of a job. Every field is optional; a missing one keeps the CLI's default. */
+export interface WakeyOptions {
+  /** The text; `\n` breaks lines. Needed by `animate` and `generate`. */
+  text?: string;
+  /** A bundled font: "inter" (default, Inter Bold), "akronim" or "noto-sans". */
+  font?: string;
+  /** Pixels per em (96). */
+  size?: number;
+  align?: "left" | "center" | "right";
+  letterSpacing?: number;
+  /** Multiple of the size (1.2). */
+  lineHeight?: number;
+  /** CSS colour of the text ("#1d1d1f"). */
+  color?: string;
+  /** CSS colour of the background, or "transparent" ("#ffffff"). */
+  background?: string;
+  /** Pixels around the animation (16). */
+  margin?: number;
+  /** Number of motion key points N (10). */
+  keypoints?: number;
+  /** The GIF's background colour, when the automatic guess fails. */
+  gifBackground?: string;
+  /** Shape preservation α (2); 0 turns the optimisation off. */
+  alpha?: number;
+  /** Inverse-distance exponent e (2). */
+  e?: number;
+  /** Laplacian neighbours K (3). */
+  neighbors?: number;
+  mode?: "relative" | "absolute";
+  /** Scales all motion (1). */
+  amplitude?: number;
+  /** Temporal smoothness λ (0.06); 0 solves frames one by one. */
+  smoothness?: number;
+  /** Whether the animation loops; null or missing decides from the key points. */
+  looping?: boolean | null;
+  coupleGlyphs?: boolean;
+  densify?: number;
+}
+
+/** Output format names (`formats()` lists them); file extensions such as "lottie.json" work too. */
+export type WakeyFormat =
+  | "gif" | "svg" | "svg-css" | "lottie" | "dotlottie" | "apng" | "webp" | "png" | "json" | "frames" | "sprites";
+"##;
+
+#[wasm_bindgen]
+extern "C" {
+    #[wasm_bindgen(typescript_type = "WakeyOptions | undefined")]
+    pub type OptionsArg;
+
+    #[wasm_bindgen(typescript_type = "WakeyFormat | string")]
+    pub type FormatArg;
+
+    #[wasm_bindgen(js_namespace = console, js_name = error)]
+    fn console_error(s: &str);
+}
+
+/// Runs when the module is instantiated: panics go to the console before the trap.
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| console_error(&format!("wakey-wasm panicked: {info}"))));
+}
+
+fn err(e: String) -> JsError {
+    JsError::new(&e)
+}
+
+fn options(v: &OptionsArg) -> Result<Options, JsError> {
+    let v: &JsValue = v.as_ref();
+    if v.is_undefined() || v.is_null() {
+        return Ok(Options::default());
+    }
+    if !v.is_object() {
+        return Err(JsError::new("options must be an object such as { text: 'Hi', color: 'tomato' }"));
+    }
+    let json = js_sys::JSON::stringify(v)
+        .map_err(|_| JsError::new("options cannot be converted to JSON"))?
+        .as_string()
+        .unwrap_or_default();
+    Options::from_json(&json).map_err(err)
+}
+
+fn format_name(v: &FormatArg) -> Result<String, JsError> {
+    let v: &JsValue = v.as_ref();
+    v.as_string().ok_or_else(|| JsError::new("the format must be a string such as 'gif', 'svg' or 'lottie'"))
+}
+
+/// A decoded GIF: every frame composited to the full canvas.
+#[wasm_bindgen]
+pub struct Gif {
+    inner: wakey::motion::DecodedGif,
+}
+
+#[wasm_bindgen]
+impl Gif {
+    /// Decodes GIF bytes. Throws on anything that is not a usable GIF.
+    #[wasm_bindgen(constructor)]
+    pub fn new(bytes: &[u8]) -> Result<Gif, JsError> {
+        Ok(Gif { inner: engine::decode(bytes).map_err(err)? })
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn width(&self) -> u32 {
+        self.inner.width
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn height(&self) -> u32 {
+        self.inner.height
+    }
+
+    #[wasm_bindgen(getter, js_name = frameCount)]
+    pub fn frame_count(&self) -> usize {
+        self.inner.frames.len()
+    }
+
+    /// Each frame's display time in milliseconds.
+    pub fn delays(&self) -> Vec<u32> {
+        wakey::pipeline::gif_delays(&self.inner)
+    }
+
+    /// Frame `i` as straight RGBA, `width × height × 4` bytes (for `new ImageData(...)`).
+    pub fn frame(&self, i: usize) -> Result<js_sys::Uint8ClampedArray, JsError> {
+        let f = self.inner.frames.get(i).ok_or_else(|| {
+            JsError::new(&format!("frame {i} does not exist: the GIF has {} frames", self.inner.frames.len()))
+        })?;
+        Ok(js_sys::Uint8ClampedArray::from(&f.rgba[..]))
+    }
+}
+
+/// Key point tracks: N points on every frame, in GIF pixels.
+#[wasm_bindgen]
+pub struct Tracks {
+    inner: wakey::core::KeypointTracks,
+}
+
+#[wasm_bindgen]
+impl Tracks {
+    /// Reads key point JSON (the CLI's key point file, or `toJSON()`), checked against the GIF.
+    #[wasm_bindgen(js_name = fromJSON)]
+    pub fn from_json(json: &str, gif: &Gif) -> Result<Tracks, JsError> {
+        Ok(Tracks { inner: engine::tracks_from_json(json, &gif.inner).map_err(err)? })
+    }
+
+    /// The key point JSON layout of the CLI.
+    #[wasm_bindgen(js_name = toJSON)]
+    pub fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// Number of key points N.
+    #[wasm_bindgen(getter)]
+    pub fn count(&self) -> usize {
+        self.inner.count()
+    }
+
+    #[wasm_bindgen(getter, js_name = frameCount)]
+    pub fn frame_count(&self) -> usize {
+        self.inner.frame_count()
+    }
+
+    /// Key points of frame `f` as `[x0, y0, x1, y1, …]`.
+    pub fn points(&self, f: usize) -> Result<Vec<f64>, JsError> {
+        let pts = self.inner.frames.get(f).ok_or_else(|| {
+            JsError::new(&format!("frame {f} does not exist: the tracks have {} frames", self.inner.frame_count()))
+        })?;
+        Ok(pts.iter().flat_map(|p| [p.x, p.y]).collect())
+    }
+}
+
+/// Tracks key points on a GIF with the built-in tracker (`keypoints` and `gifBackground`
+/// of the options count).
+#[wasm_bindgen]
+pub fn track(gif: &Gif, options: &OptionsArg) -> Result<Tracks, JsError> {
+    Ok(Tracks { inner: engine::track(&gif.inner, &self::options(options)?).map_err(err)? })
+}
+
+/// An animation: the text deformed on every frame of the GIF, with its style.
+#[wasm_bindgen]
+pub struct Animation {
+    project: wakey::Project,
+}
+
+/// Shapes the text and deforms it by the tracks. `fontData` (TTF, OTF, WOFF, WOFF2 bytes)
+/// replaces the bundled `font`.
+#[wasm_bindgen]
+pub fn animate(
+    gif: &Gif,
+    tracks: &Tracks,
+    options: &OptionsArg,
+    #[wasm_bindgen(js_name = fontData)] font_data: Option<Vec<u8>>,
+) -> Result<Animation, JsError> {
+    let o = self::options(options)?;
+    let project = engine::animate(&gif.inner, &tracks.inner, &o, font_data.as_deref(), None).map_err(err)?;
+    Ok(Animation { project })
+}
+
+#[wasm_bindgen]
+impl Animation {
+    /// Reopens a project file (`toJSON()`, or one saved by `wakey animate -o x.json`).
+    #[wasm_bindgen(js_name = fromJSON)]
+    pub fn from_json(json: &str) -> Result<Animation, JsError> {
+        Ok(Animation { project: wakey::Project::from_json(json).map_err(|e| err(e.to_string()))? })
+    }
+
+    /// The project file: text, font, parameters, style, key points and every frame.
+    #[wasm_bindgen(js_name = toJSON)]
+    pub fn to_json(&self) -> String {
+        self.project.to_json()
+    }
+
+    #[wasm_bindgen(getter, js_name = frameCount)]
+    pub fn frame_count(&self) -> usize {
+        self.project.animation.frames.len()
+    }
+
+    /// Canvas width in pixels, shared by every frame.
+    #[wasm_bindgen(getter)]
+    pub fn width(&self) -> u32 {
+        engine::canvas_size(&self.project).0
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn height(&self) -> u32 {
+        engine::canvas_size(&self.project).1
+    }
+
+    pub fn delays(&self) -> Vec<u32> {
+        self.project.animation.delays_ms.clone()
+    }
+
+    /// Changes `color`, `background` and `margin` without deforming again; other fields
+    /// are ignored.
+    #[wasm_bindgen(js_name = setStyle)]
+    pub fn set_style(&mut self, options: &OptionsArg) -> Result<(), JsError> {
+        self.project.style = self::options(options)?.style(&self.project.style).map_err(err)?;
+        Ok(())
+    }
+
+    /// Frame `i` as straight RGBA, `width × height × 4` bytes (for `new ImageData(...)`).
+    #[wasm_bindgen(js_name = renderFrame)]
+    pub fn render_frame(&self, i: usize) -> Result<js_sys::Uint8ClampedArray, JsError> {
+        let (_, _, px) = engine::render_frame(&self.project, i).map_err(err)?;
+        Ok(js_sys::Uint8ClampedArray::from(&px[..]))
+    }
+
+    /// Encodes the animation: "gif", "svg", "svg-css", "lottie", "dotlottie", "apng",
+    /// "webp", "png" (contact sheet), "json" (project), "frames" or "sprites" (zips).
+    pub fn encode(&self, format: &FormatArg) -> Result<Vec<u8>, JsError> {
+        let f = engine::format(&format_name(format)?).map_err(err)?;
+        engine::encode(&self.project, f).map_err(err)
+    }
+}
+
+/// The whole pipeline in one call: GIF bytes in, encoded bytes out.
+#[wasm_bindgen]
+pub fn generate(
+    #[wasm_bindgen(js_name = gifBytes)] gif_bytes: &[u8],
+    options: &OptionsArg,
+    format: &FormatArg,
+    #[wasm_bindgen(js_name = fontData)] font_data: Option<Vec<u8>>,
+) -> Result<Vec<u8>, JsError> {
+    let o = self::options(options)?;
+    engine::generate(gif_bytes, &o, &format_name(format)?, font_data.as_deref()).map_err(err)
+}
+
+/// The MIME type of a format ("image/gif", "image/svg+xml", "video/lottie+json", …).
+#[wasm_bindgen]
+pub fn mime(format: &FormatArg) -> Result<String, JsError> {
+    Ok(engine::format(&format_name(format)?).map_err(err)?.mime().to_string())
+}
+
+/// The file extension of a format, without the dot ("gif", "lottie.json", …).
+#[wasm_bindgen]
+pub fn extension(format: &FormatArg) -> Result<String, JsError> {
+    Ok(engine::format(&format_name(format)?).map_err(err)?.extension().to_string())
+}
+
+/// The bundled font names the `font` option takes, default first.
+#[wasm_bindgen]
+pub fn fonts() -> Vec<String> {
+    wakey::text::bundled::NAMES.iter().map(|s| s.to_string()).collect()
+}
+
+/// The output format names `encode` and `generate` take.
+#[wasm_bindgen]
+pub fn formats() -> Vec<String> {
+    wakey::Format::ALL.iter().map(|f| f.name().to_string()).collect()
+}
+
+/// This build's version (the workspace version).
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}

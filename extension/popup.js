@@ -1,0 +1,275 @@
+// The popup (also opened as a tab by the context menu). Everything runs here, in
+// WebAssembly: decode, track, deform, render and encode. No network, no server.
+import init, { Gif, track, animate, extension, mime } from './pkg/wakey_wasm.js';
+
+const $ = (id) => document.getElementById(id);
+const ui = {
+  drop: $('drop'), file: $('file'), thumb: $('thumb'), dropText: $('drop-text'),
+  text: $('text'), font: $('font'), color: $('color'), background: $('background'),
+  canvas: $('preview'), placeholder: $('placeholder'),
+  generate: $('generate'), download: $('download'), copy: $('copy'), status: $('status'),
+};
+const SETTINGS = ['text', 'font', 'color', 'background', 'format'];
+// The last GIF is remembered too, when small enough to keep in storage.
+const MAX_REMEMBERED_GIF = 4 * 1024 * 1024;
+
+const state = { gif: null, gifName: '', tracks: null, anim: null, frames: [], timer: 0, busy: false, output: null };
+const storage = globalThis.chrome?.storage?.local;
+
+function setStatus(text, kind = 'ready') {
+  ui.status.textContent = text;
+  document.body.dataset.state = kind;
+}
+
+function format() {
+  return document.querySelector('input[name=format]:checked').value;
+}
+
+function options() {
+  return {
+    text: ui.text.value.replace(/\r\n?/g, '\n'),
+    font: ui.font.value,
+    color: ui.color.value,
+    background: ui.background.value,
+  };
+}
+
+function b64encode(bytes) {
+  let s = '';
+  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+  return btoa(s);
+}
+
+function b64decode(s) {
+  return Uint8Array.from(atob(s), (c) => c.charCodeAt(0));
+}
+
+async function saveSettings() {
+  if (!storage) return;
+  const settings = { ...options(), format: format() };
+  await storage.set({ settings });
+}
+
+async function loadSettings() {
+  if (!storage) return {};
+  const { settings, lastGif, pendingGif } = await storage.get(['settings', 'lastGif', 'pendingGif']);
+  if (settings) {
+    for (const k of SETTINGS) {
+      if (settings[k] == null) continue;
+      if (k === 'format') {
+        const r = document.querySelector(`input[name=format][value="${settings.format}"]`);
+        if (r) r.checked = true;
+      } else {
+        ui[k].value = settings[k];
+      }
+    }
+  }
+  if (pendingGif) await storage.remove('pendingGif');
+  return { lastGif, pendingGif };
+}
+
+/** Takes GIF bytes: decodes (once) and tracks (once), then generates. */
+async function useGif(bytes, name, remember = true) {
+  state.gif?.free();
+  state.tracks?.free();
+  state.gif = state.tracks = null;
+  try {
+    state.gif = new Gif(bytes);
+  } catch (e) {
+    setStatus(`${name}: ${e.message}`, 'error');
+    return;
+  }
+  state.gifName = name;
+  URL.revokeObjectURL(ui.thumb.src);
+  ui.thumb.src = URL.createObjectURL(new Blob([bytes], { type: 'image/gif' }));
+  ui.thumb.hidden = false;
+  ui.dropText.innerHTML = '';
+  const b = document.createElement('strong');
+  b.textContent = name;
+  ui.dropText.append(b, document.createElement('br'),
+    `${state.gif.frameCount} frames · ${state.gif.width}×${state.gif.height} · click to change`);
+  ui.generate.disabled = false;
+  if (remember && storage && bytes.length <= MAX_REMEMBERED_GIF) {
+    storage.set({ lastGif: { name, data: b64encode(bytes) } }).catch(() => {});
+  }
+  await generate();
+}
+
+/** Deforms the text by the GIF's motion and starts the preview. */
+async function generate() {
+  if (!state.gif || state.busy) return;
+  state.busy = true;
+  setStatus('Animating…', 'busy');
+  // Let the status paint before the synchronous work.
+  await new Promise((r) => setTimeout(r, 0));
+  try {
+    const t0 = performance.now();
+    if (!state.tracks) state.tracks = track(state.gif, {});
+    const anim = animate(state.gif, state.tracks, options());
+    state.anim?.free();
+    state.anim = anim;
+    state.output = null;
+    renderPreview();
+    const ms = Math.round(performance.now() - t0);
+    setStatus(`${anim.frameCount} frames · ${anim.width}×${anim.height} px · ${ms} ms`);
+    ui.download.disabled = ui.copy.disabled = false;
+    document.body.dataset.frames = String(anim.frameCount);
+  } catch (e) {
+    setStatus(e.message || String(e), 'error');
+  } finally {
+    state.busy = false;
+  }
+}
+
+/** Renders every frame once, then plays them with the GIF's delays. */
+function renderPreview() {
+  const a = state.anim;
+  clearTimeout(state.timer);
+  ui.canvas.width = a.width;
+  ui.canvas.height = a.height;
+  // Shown as large as the box allows, small animations scaled up (CSS pixels only).
+  const scale = Math.min(330 / a.width, 190 / a.height, 3);
+  ui.canvas.style.width = `${Math.round(a.width * scale)}px`;
+  ui.canvas.style.height = `${Math.round(a.height * scale)}px`;
+  const ctx = ui.canvas.getContext('2d');
+  state.frames = [];
+  for (let i = 0; i < a.frameCount; i++) state.frames.push(new ImageData(a.renderFrame(i), a.width, a.height));
+  const delays = a.delays();
+  ui.canvas.classList.remove('empty');
+  ui.placeholder.hidden = true;
+  let i = 0;
+  const step = () => {
+    ctx.putImageData(state.frames[i], 0, 0);
+    state.timer = setTimeout(step, Math.max(20, delays[i]));
+    i = (i + 1) % state.frames.length;
+  };
+  step();
+}
+
+/** Restyles without deforming again (colour and background only). */
+function restyle() {
+  if (!state.anim) return;
+  try {
+    state.anim.setStyle({ color: ui.color.value, background: ui.background.value });
+    state.output = null;
+    renderPreview();
+  } catch (e) {
+    setStatus(e.message, 'error');
+  }
+}
+
+function encoded() {
+  if (!state.output || state.output.format !== format()) {
+    const f = format();
+    const t0 = performance.now();
+    const bytes = state.anim.encode(f);
+    state.output = { format: f, bytes, ms: performance.now() - t0 };
+  }
+  return state.output;
+}
+
+function fileName(f) {
+  const slug = ui.text.value.trim().toLowerCase().replace(/[^\p{L}\p{N}]+/gu, '-').replace(/^-|-$/g, '').slice(0, 40);
+  return `wakey-${slug || 'text'}.${extension(f)}`;
+}
+
+function download() {
+  try {
+    const out = encoded();
+    const url = URL.createObjectURL(new Blob([out.bytes], { type: mime(out.format) }));
+    const a = document.createElement('a');
+    a.href = url;
+    a.download = fileName(out.format);
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10_000);
+    setStatus(`Saved ${a.download} (${Math.ceil(out.bytes.length / 1024)} KB)`);
+  } catch (e) {
+    setStatus(e.message, 'error');
+  }
+}
+
+// The async clipboard takes PNG images only, so a GIF is copied as a PNG still of its
+// middle frame (where the motion usually shows); SVG and Lottie are text, copied as is.
+async function copy() {
+  try {
+    const f = format();
+    if (f === 'gif') {
+      const a = state.anim;
+      const c = new OffscreenCanvas(a.width, a.height);
+      c.getContext('2d').putImageData(state.frames[Math.floor(a.frameCount / 2)], 0, 0);
+      const blob = await c.convertToBlob({ type: 'image/png' });
+      await navigator.clipboard.write([new ClipboardItem({ 'image/png': blob })]);
+      setStatus('Copied a PNG still (clipboards take no animated GIFs: use Download for the GIF)');
+    } else {
+      await navigator.clipboard.writeText(new TextDecoder().decode(encoded().bytes));
+      setStatus(`Copied the ${f === 'svg' ? 'SVG' : 'Lottie JSON'} as text`);
+    }
+  } catch (e) {
+    setStatus(`Could not copy: ${e.message}`, 'error');
+  }
+}
+
+async function fromFile(file) {
+  if (!file) return;
+  await useGif(new Uint8Array(await file.arrayBuffer()), file.name);
+}
+
+let debounce = 0;
+function later(fn, ms = 250) {
+  clearTimeout(debounce);
+  debounce = setTimeout(fn, ms);
+}
+
+async function main() {
+  const { lastGif, pendingGif } = await loadSettings();
+  try {
+    await init();
+  } catch (e) {
+    setStatus(`Could not load the WebAssembly module: ${e.message}`, 'error');
+    return;
+  }
+  setStatus('Choose a GIF to start');
+
+  ui.file.addEventListener('change', () => fromFile(ui.file.files[0]));
+  for (const el of [ui.drop, document.body]) {
+    el.addEventListener('dragover', (e) => {
+      e.preventDefault();
+      ui.drop.classList.add('over');
+    });
+    el.addEventListener('dragleave', () => ui.drop.classList.remove('over'));
+    el.addEventListener('drop', (e) => {
+      e.preventDefault();
+      ui.drop.classList.remove('over');
+      fromFile(e.dataTransfer.files[0]);
+    });
+  }
+  ui.drop.addEventListener('keydown', (e) => {
+    if (e.key === 'Enter' || e.key === ' ') ui.file.click();
+  });
+  ui.text.addEventListener('input', () => {
+    saveSettings();
+    later(generate, 400);
+  });
+  ui.font.addEventListener('change', () => {
+    saveSettings();
+    generate();
+  });
+  for (const el of [ui.color, ui.background]) {
+    el.addEventListener('input', () => {
+      saveSettings();
+      restyle();
+    });
+  }
+  document.querySelectorAll('input[name=format]').forEach((r) => r.addEventListener('change', saveSettings));
+  ui.generate.addEventListener('click', generate);
+  ui.download.addEventListener('click', download);
+  ui.copy.addEventListener('click', copy);
+
+  if (pendingGif?.error) setStatus(`${pendingGif.name}: ${pendingGif.error}`, 'error');
+  else if (pendingGif?.data) await useGif(b64decode(pendingGif.data), pendingGif.name);
+  else if (lastGif?.data) await useGif(b64decode(lastGif.data), lastGif.name, false);
+}
+
+main();

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Builds the WebAssembly package (crates/wasm) and copies it into the extension.
+# Idempotent: installs the wasm32 target and the matching wasm-bindgen-cli only when missing.
+#   out:  $WAKEY_WASM_PKG (default <target dir>/wasm-pkg): web/ (ES module, --target web),
+#         node/ (CommonJS, --target nodejs), each with wakey_wasm.js, .d.ts and _bg.wasm
+#   also: extension/pkg/ (gitignored), what the extension loads
+# Honours CARGO_TARGET_DIR. WAKEY_WASM_NO_OPT=1 skips wasm-opt (faster, bigger).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+target_dir=${CARGO_TARGET_DIR:-$root/target}
+pkg=${WAKEY_WASM_PKG:-$target_dir/wasm-pkg}
+
+if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
+  rustup target add wasm32-unknown-unknown
+fi
+
+# wasm-bindgen-cli must be exactly the version of the wasm-bindgen crate in Cargo.lock.
+want=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)
+if [ -z "$want" ]; then
+  echo "build-wasm: no wasm-bindgen in Cargo.lock" >&2
+  exit 1
+fi
+have=$(wasm-bindgen --version 2>/dev/null | awk '{ print $2 }' || true)
+if [ "$have" != "$want" ]; then
+  echo "build-wasm: installing wasm-bindgen-cli $want (found '${have:-none}')" >&2
+  cargo install wasm-bindgen-cli --version "$want"
+fi
+
+# No debug info in the shipped module (the workspace's release profile keeps some).
+CARGO_PROFILE_RELEASE_DEBUG=0 cargo build --locked --release -p wakey-wasm --target wasm32-unknown-unknown
+wasm="$target_dir/wasm32-unknown-unknown/release/wakey_wasm.wasm"
+
+rm -rf "$pkg.tmp"
+mkdir -p "$pkg.tmp"
+wasm-bindgen --target web --out-dir "$pkg.tmp/web" "$wasm"
+wasm-bindgen --target nodejs --out-dir "$pkg.tmp/node" "$wasm"
+
+opt="$root/tests/browser/node_modules/.bin/wasm-opt"
+if [ "${WAKEY_WASM_NO_OPT:-0}" != 1 ]; then
+  if [ -x "$opt" ]; then
+    for d in web node; do
+      f="$pkg.tmp/$d/wakey_wasm_bg.wasm"
+      # -O3 rather than -Oz: the goal is speed; the size cost is small. The features are
+      # those rustc enables for wasm32 by default.
+      "$opt" -O3 --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
+        --enable-mutable-globals --enable-reference-types --enable-multivalue "$f" -o "$f.opt"
+      mv "$f.opt" "$f"
+    done
+  else
+    echo "build-wasm: $opt missing (run scripts/setup.sh); the module is not shrunk" >&2
+  fi
+fi
+rm -rf "$pkg"
+mv "$pkg.tmp" "$pkg"
+
+# The extension loads the web build from extension/pkg (gitignored).
+rm -rf extension/pkg
+mkdir -p extension/pkg
+cp "$pkg/web/wakey_wasm.js" "$pkg/web/wakey_wasm_bg.wasm" "$pkg/web/wakey_wasm.d.ts" extension/pkg/
+echo "build-wasm: $pkg ($(du -k "$pkg/web/wakey_wasm_bg.wasm" | cut -f1) KB module), extension/pkg" >&2

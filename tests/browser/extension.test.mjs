@@ -1,0 +1,88 @@
+// The unpacked extension in headless Chromium: its popup page is driven like a person
+// would (choose a GIF, type, generate, download), and the context menu's path is run
+// through the service worker. Needs ./scripts/build-wasm.sh (it fills extension/pkg).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { existsSync, readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { launchPersistent } from './chromium.mjs';
+import { EXTENSION, makeGif, readGif } from './wasm-helpers.mjs';
+
+if (!existsSync(join(EXTENSION, 'pkg', 'wakey_wasm_bg.wasm'))) {
+  throw new Error('extension/pkg is missing: run ./scripts/build-wasm.sh');
+}
+const FRAMES = 14;
+const gifBytes = makeGif({ frames: FRAMES, size: 112, delayCs: 7 });
+
+let ctx, id, worker;
+before(async () => {
+  ctx = await launchPersistent([`--disable-extensions-except=${EXTENSION}`, `--load-extension=${EXTENSION}`]);
+  worker = ctx.serviceWorkers()[0] || (await ctx.waitForEvent('serviceworker', { timeout: 20_000 }));
+  id = new URL(worker.url()).host;
+});
+after(async () => {
+  await ctx?.close();
+});
+
+async function popup() {
+  const page = await ctx.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  await page.goto(`chrome-extension://${id}/popup.html`);
+  await page.waitForSelector('body:not([data-state=loading])');
+  return { page, errors };
+}
+
+test('popup: choose a GIF, generate, download a GIF with every frame; settings persist', async () => {
+  const { page, errors } = await popup();
+  assert.match(await page.textContent('#status'), /Choose a GIF/);
+  await page.fill('#text', 'Hello');
+  await page.selectOption('#font', 'akronim');
+  await page.setInputFiles('#file', { name: 'blob.gif', mimeType: 'image/gif', buffer: Buffer.from(gifBytes) });
+  await page.waitForSelector(`body[data-frames="${FRAMES}"][data-state=ready]`, { timeout: 20_000 });
+  assert.match(await page.textContent('#status'), new RegExp(`${FRAMES} frames`));
+  assert.match(await page.textContent('#drop'), /blob\.gif/);
+  // The preview canvas shows the animation.
+  const size = await page.$eval('#preview', (c) => [c.width, c.height]);
+  assert.ok(size[0] > 50 && size[1] > 20, `canvas ${size}`);
+  await page.screenshot({ path: '/tmp/wakey-extension-popup.png' });
+
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
+  assert.equal(dl.suggestedFilename(), 'wakey-hello.gif');
+  const out = readGif(readFileSync(await dl.path()));
+  assert.equal(out.frames, FRAMES);
+  assert.deepEqual([out.width, out.height], size);
+
+  await page.click('.formats label:has(input[value=svg])');
+  const [svgDl] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
+  assert.equal(svgDl.suggestedFilename(), 'wakey-hello.svg');
+  assert.match(readFileSync(await svgDl.path(), 'utf8'), /^<\?xml|^<svg/);
+  assert.deepEqual(errors, []);
+  await page.close();
+
+  // Reopened: the last settings and GIF come back, and it regenerates by itself.
+  const again = await popup();
+  await again.page.waitForSelector(`body[data-frames="${FRAMES}"]`, { timeout: 20_000 });
+  assert.equal(await again.page.inputValue('#text'), 'Hello');
+  assert.equal(await again.page.inputValue('#font'), 'akronim');
+  assert.ok(await again.page.isChecked('input[name=format][value=svg]'));
+  await again.page.close();
+});
+
+test('popup: a file that is not a GIF gives a readable error', async () => {
+  const { page } = await popup();
+  await page.setInputFiles('#file', { name: 'note.gif', mimeType: 'image/gif', buffer: Buffer.from('not a gif') });
+  await page.waitForSelector('body[data-state=error]');
+  assert.match(await page.textContent('#status'), /note\.gif: cannot use the GIF/);
+  await page.close();
+});
+
+test('context menu: the service worker fetches the image and opens Wakey with it', async () => {
+  const url = `data:image/gif;base64,${Buffer.from(gifBytes).toString('base64')}`;
+  const opened = ctx.waitForEvent('page', { timeout: 20_000 });
+  await worker.evaluate((srcUrl) => globalThis.wakeyOnMenu({ menuItemId: 'wakey-animate-gif', srcUrl }), url);
+  const page = await opened;
+  assert.match(page.url(), /popup\.html\?from=menu/);
+  await page.waitForSelector(`body[data-frames="${FRAMES}"][data-state=ready]`, { timeout: 20_000 });
+  await page.close();
+});

@@ -1,0 +1,235 @@
+// End-to-end tests of the authoring web app (`wakey serve`) in headless Chromium.
+// Needs `cargo build -p wakey-cli` first (uses ../../target/debug/wakey).
+// WAKEY_SCREENSHOTS=dir saves a screenshot of each view there.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn, execFileSync } from 'node:child_process';
+import { mkdtempSync, readFileSync, existsSync, mkdirSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, resolve, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { launch } from './chromium.mjs';
+
+const here = dirname(fileURLToPath(import.meta.url));
+// WAKEY_BIN picks another build (e.g. target/release/wakey).
+const WAKEY = process.env.WAKEY_BIN || resolve(here, '../../target/debug/wakey');
+const SHOTS = process.env.WAKEY_SCREENSHOTS;
+let server, url, browser, page, tmp, gifPath;
+const pageErrors = [];
+
+async function shot(name) {
+  if (!SHOTS) return;
+  mkdirSync(SHOTS, { recursive: true });
+  await page.screenshot({ path: join(SHOTS, `${name}.png`) });
+}
+
+function startServer(dataDir) {
+  return new Promise((ok, fail) => {
+    const p = spawn(WAKEY, ['serve', '--port', '0', '--data-dir', dataDir], { stdio: ['ignore', 'pipe', 'inherit'] });
+    let out = '';
+    p.stdout.on('data', (d) => {
+      out += d;
+      const line = out.split('\n')[0];
+      if (out.includes('\n')) ok({ proc: p, url: line.trim() });
+    });
+    p.on('exit', (code) => fail(new Error(`wakey serve exited with ${code}`)));
+  });
+}
+
+/** Counts the frames of a GIF by walking its blocks: a structural decode. */
+function gifFrames(buf) {
+  assert.equal(buf.subarray(0, 6).toString('latin1').slice(0, 3), 'GIF');
+  let i = 13;
+  const flags = buf[10];
+  if (flags & 0x80) i += 3 * (1 << ((flags & 7) + 1));
+  const skipSub = () => { while (buf[i] !== 0) { i += buf[i] + 1; assert.ok(i < buf.length, 'truncated'); } i++; };
+  let frames = 0;
+  for (;;) {
+    const b = buf[i++];
+    if (b === 0x3b) return frames;
+    if (b === 0x21) { i++; skipSub(); }
+    else if (b === 0x2c) {
+      const f = buf[i + 8];
+      i += 9;
+      if (f & 0x80) i += 3 * (1 << ((f & 7) + 1));
+      i++; // LZW minimum code size
+      skipSub();
+      frames++;
+    } else assert.fail(`bad GIF block 0x${b?.toString(16)} at ${i - 1}`);
+  }
+}
+
+async function drag(from, dx, dy) {
+  await page.mouse.move(from.x, from.y);
+  await page.mouse.down();
+  for (let s = 1; s <= 6; s++) await page.mouse.move(from.x + (dx * s) / 6, from.y + (dy * s) / 6);
+  await page.mouse.up();
+}
+
+const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'));
+
+before(async () => {
+  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
+  tmp = mkdtempSync(join(tmpdir(), 'wakey-webapp-'));
+  gifPath = join(tmp, 'sample.gif');
+  execFileSync(WAKEY, ['sample', '-o', gifPath, '--quiet']);
+  const s = await startServer(join(tmp, 'data'));
+  server = s.proc;
+  url = s.url;
+  assert.match(url, /^http:\/\/127\.0\.0\.1:\d+\/$/);
+  browser = await launch();
+  page = await browser.newPage({ viewport: { width: 1280, height: 900 }, acceptDownloads: true });
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  await page.goto(url);
+});
+
+after(async () => {
+  await browser?.close();
+  server?.kill();
+});
+
+test('upload a GIF, type text and generate', async () => {
+  await page.setInputFiles('#gif-file', gifPath);
+  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  assert.equal(await page.locator('#recent button').count(), 1, 'the upload is in the history');
+  await page.fill('#text', 'Wakey');
+  await shot('input');
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  const s = await page.evaluate(() => ({
+    frames: window.wakey.state.preview.frames.length,
+    kps: window.wakey.state.kp.file.keypoints[0].length,
+    project: window.wakey.state.projectId,
+    chips: document.querySelectorAll('#track-buttons .chip').length,
+  }));
+  assert.ok(s.frames > 1);
+  assert.equal(s.kps, 10);
+  assert.equal(s.chips, 10, 'one button per trajectory');
+  assert.ok(s.project, 'generating saved a project');
+  await page.waitForFunction(() => window.wakey.state.images.every((i) => i.complete));
+  await shot('correction');
+  assert.deepEqual(pageErrors, []);
+});
+
+test('drag a key point on one frame and see the output change', async () => {
+  await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('ArrowRight');
+  const f = await page.evaluate(() => window.wakey.state.frame);
+  assert.equal(f, 2, 'arrow keys step frames');
+  const before = await page.evaluate(() => ({
+    pts: window.wakey.state.preview.frames[2].slice(),
+    img: document.querySelector('#out-canvas-c').toDataURL(),
+    n: window.wakey.stats.previews.length,
+  }));
+  const at = await page.evaluate(() => window.wakey.keypointAt(0));
+  await drag(at, 40, -30);
+  await page.waitForFunction((n) => window.wakey.stats.previews.length > n && !window.wakey.previewing(), before.n);
+  await page.waitForTimeout(300);
+  await idle();
+  const after = await page.evaluate(() => ({
+    pts: window.wakey.state.preview.frames[2],
+    img: document.querySelector('#out-canvas-c').toDataURL(),
+    kp: window.wakey.state.kp.file.keypoints,
+  }));
+  const moved = after.pts.reduce((m, v, i) => Math.max(m, Math.abs(v - before.pts[i])), 0);
+  assert.ok(moved > 0.5, `the text moved on frame 2 (by ${moved})`);
+  assert.notEqual(after.img, before.img, 'the drawn result changed');
+  await shot('correction-edited');
+  // Undo restores the key points.
+  await page.keyboard.press('Control+z');
+  const restored = await page.evaluate(() => window.wakey.state.kp.file.keypoints[2][0]);
+  assert.notDeepEqual(restored, after.kp[2][0]);
+});
+
+test('drag a control point, then undo', async () => {
+  await page.click('#tab-refine');
+  await page.waitForSelector('#view-refine.active');
+  await page.waitForTimeout(100);
+  const at = await page.evaluate(() => window.wakey.controlPointAt(0));
+  await drag(at, 25, 25);
+  const edited = await page.evaluate(() => {
+    const s = window.wakey.state;
+    return { here: s.offsets[s.frame] ? Math.hypot(s.offsets[s.frame][0], s.offsets[s.frame][1]) : 0, undo: s.undo.length };
+  });
+  assert.ok(edited.here > 1, `the control point moved (${edited.here})`);
+  const spread = await page.evaluate(() => {
+    const s = window.wakey.state;
+    const n = s.preview.frames.length;
+    const next = s.offsets[(s.frame + 1) % n];
+    return next ? Math.hypot(next[0], next[1]) : 0;
+  });
+  assert.ok(spread > 0 && spread < edited.here, 'the edit spread to the next frame, weaker');
+  await shot('refinement');
+  await page.click('#view-refine .undo-btn');
+  const undone = await page.evaluate(() => window.wakey.state.offsets.every((o) => !o || o.every((v) => v === 0)));
+  assert.ok(undone, 'undo removed the edit');
+  await page.keyboard.press('Control+Shift+z');
+  const redone = await page.evaluate(() => window.wakey.state.offsets.some((o) => o && o.some((v) => v !== 0)));
+  assert.ok(redone, 'redo brought it back');
+});
+
+test('slider changes preview live; latency', async () => {
+  const n0 = await page.evaluate(() => window.wakey.stats.previews.length);
+  await page.focus('#alpha');
+  for (let i = 0; i < 12; i++) {
+    await page.keyboard.press('ArrowRight');
+    await page.waitForTimeout(60);
+  }
+  await page.waitForTimeout(500);
+  const times = await page.evaluate((n0) => window.wakey.stats.previews.slice(n0), n0);
+  assert.ok(times.length >= 3, `previews while dragging (${times.length})`);
+  const med = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+  const info = await page.evaluate(() => ({ f: window.wakey.state.preview.frames.length, m: window.wakey.state.preview.outline.points }));
+  console.log(`preview latency (${info.f} frames, ${info.m} points, ${times.length} previews): round trip median ${med(times.map((t) => t.roundtrip)).toFixed(1)} ms, server median ${med(times.map((t) => t.server)).toFixed(1)} ms`);
+  assert.equal(await page.evaluate(() => window.wakey.state.params.alpha), 3.2);
+});
+
+test('download a GIF and decode it', async () => {
+  await page.selectOption('#format', 'gif');
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
+  const path = join(tmp, 'out.gif');
+  await dl.saveAs(path);
+  const buf = readFileSync(path);
+  const frames = await page.evaluate(() => window.wakey.state.preview.frames.length);
+  assert.equal(gifFrames(buf), frames);
+  assert.match(dl.suggestedFilename(), /\.gif$/);
+});
+
+test('reload, and reopen the project', async () => {
+  const saved = await page.evaluate(() => ({
+    id: window.wakey.state.projectId,
+    alpha: window.wakey.state.params.alpha,
+    offsets: window.wakey.state.offsets.filter(Boolean).length,
+  }));
+  assert.equal(await page.evaluate(() => window.wakey.state.dirty), false, 'download saved the edits');
+  await page.reload();
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  const back = await page.evaluate(() => ({
+    id: window.wakey.state.projectId,
+    alpha: window.wakey.state.params.alpha,
+    offsets: window.wakey.state.offsets.filter(Boolean).length,
+    text: document.querySelector('#text').value,
+  }));
+  assert.deepEqual(back, { ...saved, text: 'Wakey' });
+  // From the project list, in a fresh page.
+  await page.goto(url);
+  await page.click('#open-projects');
+  await page.waitForSelector('#project-list li button');
+  await page.click('#project-list li button');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  assert.equal(await page.evaluate(() => window.wakey.state.projectId), saved.id);
+  assert.deepEqual(pageErrors, []);
+});
+
+test('bad uploads show a readable error', async () => {
+  await page.click('#tab-input');
+  const bad = join(tmp, 'bad.gif');
+  execFileSync('sh', ['-c', `printf 'GIF89a-broken' > ${bad}`]);
+  await page.setInputFiles('#gif-file', bad);
+  await page.waitForSelector('#toast:not(.hidden)');
+  const msg = await page.textContent('#toast');
+  assert.ok(msg.length > 10 && !/undefined|\[object/.test(msg), msg);
+});

@@ -1,0 +1,696 @@
+// Wakey's authoring app: Input → Correction → Refinement. Plain ES modules, no build step.
+// Every text that came from a user or a file is shown with textContent, never as HTML.
+import { drawKeypoints, drawOutput, eventPos, falloff, offCurve, sizeCanvas, suspicious } from './views.js';
+
+const $ = (sel) => document.querySelector(sel);
+const $$ = (sel) => [...document.querySelectorAll(sel)];
+
+/** Builds an element; children are nodes or strings (as text). */
+function h(tag, attrs = {}, ...children) {
+  const el = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === 'class') el.className = v;
+    else if (k.startsWith('on')) el.addEventListener(k.slice(2), v);
+    else el.setAttribute(k, v);
+  }
+  for (const c of children) el.append(c instanceof Node ? c : document.createTextNode(String(c)));
+  return el;
+}
+
+const DEFAULT_PARAMS = { alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitude: 1, densify: 0, couple_glyphs: false, smoothness: 0.06 };
+
+const state = {
+  view: 'input',
+  gif: null, // {id, name, width, height, frames}
+  font: 'bundled:inter',
+  kp: null, // {file: key point JSON, jumps, colors}
+  preview: null,
+  off: null, // off-curve flags of preview.outline
+  offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
+  params: { keypoints: 10, ...DEFAULT_PARAMS },
+  frame: 0,
+  playing: false,
+  isolated: null,
+  images: [],
+  projectId: null,
+  dirty: false,
+  undo: [],
+  redo: [],
+};
+// For the end-to-end tests and for curious users: timings of every preview.
+const stats = { previews: [] };
+// Client coordinates of key point k / control point j on the current frame (tests drive drags with these).
+function clientOf(canvas, t, x, y) {
+  const r = canvas.getBoundingClientRect();
+  const [cx, cy] = t.to(x, y);
+  return { x: r.left + cx * r.width / canvas.width, y: r.top + cy * r.height / canvas.height };
+}
+window.wakey = {
+  state, stats,
+  previewing: () => !!inflight || pending,
+  keypointAt: (k) => { const p = state.kp.file.keypoints[state.frame][k]; return clientOf($('#kp-canvas'), drawT.kp, p[0], p[1]); },
+  controlPointAt: (j) => { const p = framePoints(state.frame); return clientOf($('#out-canvas'), drawT.out, p[2 * j], p[2 * j + 1]); },
+};
+
+// ---------- API ----------
+
+class ApiError extends Error {
+  constructor(status, code, message) { super(message); this.status = status; this.code = code; }
+}
+
+async function api(path, opts = {}) {
+  let res;
+  try {
+    res = await fetch(path, opts);
+  } catch (e) {
+    if (e.name === 'AbortError') throw e;
+    throw new ApiError(0, 'offline', 'Cannot reach the Wakey server. Is `wakey serve` still running?');
+  }
+  const type = res.headers.get('content-type') || '';
+  if (!res.ok) {
+    let body = {};
+    if (type.includes('json')) body = await res.json().catch(() => ({}));
+    const msg = body.message || `The server answered ${res.status}.`;
+    throw new ApiError(res.status, body.error || 'error', res.status === 503 ? `Busy: ${msg}` : msg);
+  }
+  return type.includes('json') ? res.json() : res;
+}
+const postJson = (path, body, opts = {}) =>
+  api(path, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body), ...opts });
+
+// ---------- UI helpers ----------
+
+let toastTimer;
+function toast(msg, kind = 'error') {
+  const t = $('#toast');
+  t.textContent = msg;
+  t.className = `toast ${kind}`;
+  clearTimeout(toastTimer);
+  toastTimer = setTimeout(() => t.classList.add('hidden'), kind === 'error' ? 7000 : 3000);
+}
+function fail(e) {
+  if (e?.name === 'AbortError') return;
+  console.error(e);
+  toast(e?.message || String(e));
+}
+let busyCount = 0;
+async function busy(text, fn) {
+  busyCount++;
+  $('#busy-text').textContent = text;
+  $('#busy').classList.remove('hidden');
+  try { return await fn(); } finally { if (--busyCount === 0) $('#busy').classList.add('hidden'); }
+}
+function setDirty(d = true) {
+  state.dirty = d;
+  $('#save').textContent = d && state.projectId ? 'Save •' : 'Save';
+}
+
+function show(view) {
+  if (view !== 'input' && !state.preview) return;
+  state.view = view;
+  for (const v of ['input', 'correct', 'refine']) {
+    $(`#view-${v}`).classList.toggle('active', v === view);
+    $(`#tab-${v}`).classList.toggle('active', v === view);
+  }
+  layout();
+  redraw();
+}
+
+// ---------- Input view ----------
+
+async function loadFonts() {
+  const f = await api('/api/fonts');
+  const sel = $('#font');
+  const cur = sel.value || state.font;
+  sel.replaceChildren();
+  const g1 = h('optgroup', { label: 'Bundled' });
+  for (const b of f.bundled) g1.append(h('option', { value: b.id }, b.family));
+  sel.append(g1);
+  if (f.uploaded.length) {
+    const g2 = h('optgroup', { label: 'Uploaded' });
+    for (const u of f.uploaded) g2.append(h('option', { value: u.id }, `${u.family || '?'} (${u.name})`));
+    sel.append(g2);
+  }
+  if (f.system) sel.append(h('option', { value: 'system' }, 'System font…'));
+  sel.value = [...sel.options].some((o) => o.value === cur) ? cur : 'bundled:inter';
+}
+
+function fontSpec() {
+  const v = $('#font').value;
+  if (v === 'system') return `system:${$('#system-font').value.trim()}`;
+  return v || 'bundled:inter';
+}
+
+async function uploadFile(file) {
+  if (!file) return null;
+  return api(`/api/uploads?name=${encodeURIComponent(file.name || 'pasted')}`, { method: 'POST', body: file });
+}
+
+async function uploadGif(file) {
+  try {
+    const u = await busy('Uploading…', () => uploadFile(file));
+    if (u.kind !== 'gif') throw new Error('That file is a font, not a GIF. Use "Upload a font…" for fonts.');
+    selectGif(u);
+    await loadRecent();
+  } catch (e) { fail(e); }
+}
+
+function selectGif(u) {
+  const changed = state.gif?.id !== u.id;
+  state.gif = { id: u.id, name: u.name, width: u.width, height: u.height, frames: u.frames };
+  if (changed) { state.kp = null; state.offsets = []; }
+  const img = $('#gif-preview');
+  img.src = `/api/uploads/${u.id}`;
+  img.hidden = false;
+  $('#drop-hint').hidden = true;
+  $('#gif-info').textContent = `${u.name} — ${u.width}×${u.height}, ${u.frames} frames`;
+  $('#generate').disabled = false;
+  for (const b of $$('#recent button')) b.classList.toggle('selected', b.dataset.id === u.id);
+}
+
+async function loadRecent() {
+  const { uploads } = await api('/api/uploads?kind=gif&limit=24');
+  const box = $('#recent');
+  box.replaceChildren();
+  if (!uploads.length) box.append(h('span', { class: 'hint' }, 'Nothing uploaded yet.'));
+  for (const u of uploads) {
+    const b = h('button', { title: `${u.name} (${u.width}×${u.height}, ${u.frames} frames)`, onclick: () => selectGif(u) },
+      h('img', { src: `/api/uploads/${u.id}`, alt: u.name, loading: 'lazy' }));
+    b.dataset.id = u.id;
+    if (state.gif?.id === u.id) b.classList.add('selected');
+    box.append(b);
+  }
+}
+
+function textSettings() {
+  return { text: $('#text').value, size: Number($('#size').value) || 96, align: $('#align').value };
+}
+function styleSettings() {
+  return { color: $('#color').value, background: $('#transparent').checked ? 'transparent' : $('#background').value };
+}
+function drawStyle() {
+  return { color: $('#color').value, background: $('#background').value, transparent: $('#transparent').checked };
+}
+
+async function generate() {
+  if (!state.gif) return toast('Choose a driving GIF first.');
+  if (!$('#text').value.trim()) return toast('Type some text to animate.');
+  try {
+    await busy('Tracking the GIF…', async () => {
+      const n = Math.round(Number($('#nkeypoints').value) || 10);
+      if (!state.kp || state.params.keypoints !== n) {
+        state.params.keypoints = n;
+        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n });
+        state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors };
+        state.undo = []; state.redo = [];
+      }
+      loadImages();
+      $('#busy-text').textContent = 'Animating…';
+      await previewNow();
+      await save(true);
+    });
+    $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
+    show('correct');
+  } catch (e) { fail(e); }
+}
+
+function loadImages() {
+  const id = state.gif.id;
+  if (state.images.gif === id) return;
+  state.images = Array.from({ length: state.gif.frames }, (_, f) => {
+    const img = new Image();
+    img.onload = () => { if (f === state.frame) redraw(); };
+    img.src = `/api/uploads/${id}/frames/${f}`;
+    return img;
+  });
+  state.images.gif = id;
+}
+
+// ---------- preview (alignment + optimisation on the server; drawing here) ----------
+
+function requestBody() {
+  return {
+    gif: state.gif.id,
+    text: textSettings(),
+    font: fontSpec(),
+    params: { ...state.params },
+    style: styleSettings(),
+    keypoints: state.kp?.file,
+  };
+}
+
+let inflight = null, pending = false, pendingSince = null;
+
+/** Asks for a new preview; while one is in flight, later changes are coalesced into one. */
+function schedulePreview() {
+  pendingSince ??= performance.now();
+  if (inflight) { pending = true; return; }
+  previewNow().catch(fail);
+}
+
+async function previewNow() {
+  const started = pendingSince ?? performance.now();
+  pendingSince = null; pending = false;
+  const ctrl = new AbortController();
+  inflight = ctrl;
+  try {
+    const p = await postJson('/api/preview', requestBody(), { signal: ctrl.signal });
+    if (inflight !== ctrl) return;
+    const prevPoints = state.preview?.outline.points;
+    state.preview = p;
+    state.off = offCurve(p.outline);
+    if (prevPoints !== undefined && prevPoints !== p.outline.points && state.offsets.some(Boolean)) {
+      state.offsets = [];
+      toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
+    }
+    state.frame = Math.min(state.frame, p.frames.length - 1);
+    setupSliders();
+    redraw();
+    const rt = performance.now() - started;
+    stats.previews.push({ roundtrip: rt, server: p.timing_ms.server, deform: p.timing_ms.deform });
+    $('#latency').textContent = `Preview: ${rt.toFixed(0)} ms (server ${p.timing_ms.server.toFixed(0)} ms, ${p.frames.length} frames, ${p.outline.points} points)`;
+  } finally {
+    if (inflight === ctrl) inflight = null;
+    if (pending) schedulePreview();
+  }
+}
+
+/** Frame f's control points with the hand edits added. */
+function framePoints(f) {
+  const base = state.preview.frames[f];
+  const o = state.offsets[f];
+  if (!o) return base;
+  const out = new Float64Array(base.length);
+  for (let i = 0; i < base.length; i++) out[i] = base[i] + (o[i] || 0);
+  return out;
+}
+
+function offsetList() {
+  const list = [];
+  state.offsets.forEach((o, frame) => {
+    if (!o) return;
+    for (let point = 0; point < o.length / 2; point++) {
+      const dx = o[2 * point], dy = o[2 * point + 1];
+      if (dx || dy) list.push({ frame, point, dx, dy });
+    }
+  });
+  return list;
+}
+
+// ---------- drawing ----------
+
+function layout() {
+  if (!state.preview || !state.gif) return;
+  const b = state.preview.bounds;
+  const aspect = (b[2] - b[0] + 32) / (b[3] - b[1] + 32);
+  const kc = $('#kp-canvas');
+  sizeCanvas(kc, state.gif.width / state.gif.height, kc.clientWidth || 480);
+  const oc = $('#out-canvas-c');
+  sizeCanvas(oc, aspect, oc.clientWidth || 480);
+  const rc = $('#out-canvas');
+  sizeCanvas(rc, aspect, rc.clientWidth || 720);
+}
+
+let drawT = { kp: null, out: null };
+function redraw() {
+  if (!state.preview) return;
+  const f = state.frame;
+  for (const s of $$('.frame-slider')) s.value = f;
+  for (const l of $$('.frame-label')) l.textContent = `${f + 1} / ${state.preview.frames.length}`;
+  for (const b of $$('.play-btn')) b.textContent = state.playing ? '❚❚' : '▶';
+  const pts = framePoints(f);
+  if (state.view === 'correct') {
+    drawT.kp = drawKeypoints($('#kp-canvas'), state.gif, state.kp, f, {
+      images: state.images, showGif: $('#show-gif').checked, colors: state.kp.colors, isolated: state.isolated, active: drag?.k,
+    });
+    drawOutput($('#out-canvas-c'), state.preview, pts, drawStyle());
+  } else if (state.view === 'refine') {
+    drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
+      points: $('#show-points').checked, off: state.off, active: drag?.j,
+    });
+  }
+  $$('.undo-btn').forEach((b) => (b.disabled = !state.undo.length));
+  $$('.redo-btn').forEach((b) => (b.disabled = !state.redo.length));
+}
+
+function setupSliders() {
+  const n = state.preview.frames.length;
+  for (const s of $$('.frame-slider')) s.max = n - 1;
+  renderTrackButtons();
+}
+
+function renderTrackButtons() {
+  const box = $('#track-buttons');
+  if (!state.kp) return;
+  const n = state.kp.file.keypoints[0].length;
+  box.replaceChildren();
+  for (let k = 0; k < n; k++) {
+    const doubtful = state.kp.file.keypoints.some((_, f) => suspicious(state.kp, f, k));
+    const cls = ['chip', state.isolated === k ? 'isolated' : '', state.isolated != null && state.isolated !== k ? 'dimmed' : '', doubtful ? 'warn' : ''];
+    const dot = h('span', { class: 'dot' });
+    dot.style.background = state.kp.colors[k];
+    box.append(h('button', {
+      class: cls.join(' '), title: doubtful ? 'Isolate this trajectory (it has doubtful frames)' : 'Isolate this trajectory',
+      onclick: () => { state.isolated = state.isolated === k ? null : k; renderTrackButtons(); redraw(); },
+    }, dot, `${k + 1}`));
+  }
+}
+
+// ---------- playback ----------
+
+let playT = 0, lastTs = 0;
+function tick(ts) {
+  if (!state.playing || !state.preview) return;
+  if (lastTs) playT += ts - lastTs;
+  lastTs = ts;
+  const d = state.preview.delays_ms[state.frame] || 100;
+  if (playT >= d) { playT -= d; state.frame = (state.frame + 1) % state.preview.frames.length; redraw(); }
+  requestAnimationFrame(tick);
+}
+function togglePlay(on = !state.playing) {
+  state.playing = on;
+  lastTs = 0; playT = 0;
+  if (on) requestAnimationFrame(tick);
+  redraw();
+}
+function step(d) {
+  if (!state.preview) return;
+  togglePlay(false);
+  const n = state.preview.frames.length;
+  state.frame = (state.frame + d + n) % n;
+  redraw();
+}
+
+// ---------- edits, propagation, undo ----------
+
+function snapshot() {
+  return {
+    kp: state.kp.file.keypoints.map((fr) => fr.map((p) => [p[0], p[1]])),
+    offsets: state.offsets.map((o) => (o ? Float64Array.from(o) : null)),
+  };
+}
+function restore(s) {
+  const kpChanged = JSON.stringify(s.kp) !== JSON.stringify(state.kp.file.keypoints);
+  state.kp.file.keypoints = s.kp;
+  state.offsets = s.offsets;
+  setDirty();
+  if (kpChanged) schedulePreview();
+  redraw();
+}
+function pushUndo() { state.undo.push(snapshot()); if (state.undo.length > 200) state.undo.shift(); state.redo = []; }
+function undo() { if (!state.undo.length) return; state.redo.push(snapshot()); restore(state.undo.pop()); }
+function redo() { if (!state.redo.length) return; state.undo.push(snapshot()); restore(state.redo.pop()); }
+
+const spread = () => Number($('.spread').value);
+let drag = null;
+
+function kpPointerDown(ev) {
+  if (!state.kp || !drawT.kp) return;
+  const c = ev.currentTarget;
+  const [cx, cy] = eventPos(c, ev);
+  const fr = state.kp.file.keypoints[state.frame];
+  let best = -1, bestD = 14 * (window.devicePixelRatio || 1);
+  fr.forEach((p, k) => {
+    if (state.isolated != null && state.isolated !== k) return;
+    const [x, y] = drawT.kp.to(p[0], p[1]);
+    const d = Math.hypot(x - cx, y - cy);
+    if (d < bestD) { bestD = d; best = k; }
+  });
+  if (best < 0) return;
+  togglePlay(false);
+  pushUndo();
+  drag = { kind: 'kp', k: best, start: drawT.kp.from(cx, cy), base: snapshot().kp, f: state.frame };
+  c.setPointerCapture(ev.pointerId);
+}
+
+function kpPointerMove(ev) {
+  if (drag?.kind !== 'kp') return;
+  const [cx, cy] = eventPos(ev.currentTarget, ev);
+  const [x, y] = drawT.kp.from(cx, cy);
+  const dx = x - drag.start[0], dy = y - drag.start[1];
+  const { width, height } = state.gif;
+  const n = drag.base.length, r = spread();
+  for (let g = 0; g < n; g++) {
+    const w = falloff(g - drag.f, r);
+    const b = drag.base[g][drag.k];
+    state.kp.file.keypoints[g][drag.k] = w
+      ? [Math.min(Math.max(b[0] + w * dx, 0), width), Math.min(Math.max(b[1] + w * dy, 0), height)]
+      : [b[0], b[1]];
+  }
+  setDirty();
+  redraw();
+  schedulePreview();
+}
+
+function outPointerDown(ev) {
+  if (!state.preview || !drawT.out || !$('#show-points').checked) return;
+  const c = ev.currentTarget;
+  const [cx, cy] = eventPos(c, ev);
+  const pts = framePoints(state.frame);
+  let best = -1, bestD = 10 * (window.devicePixelRatio || 1);
+  for (let j = 0; j < state.preview.outline.points; j++) {
+    const [x, y] = drawT.out.to(pts[2 * j], pts[2 * j + 1]);
+    const d = Math.hypot(x - cx, y - cy);
+    if (d < bestD) { bestD = d; best = j; }
+  }
+  if (best < 0) return;
+  togglePlay(false);
+  pushUndo();
+  // Points that coincide with the grabbed one (a contour's closing point) move with it.
+  const group = [];
+  for (let j = 0; j < state.preview.outline.points; j++) {
+    if (Math.hypot(pts[2 * j] - pts[2 * best], pts[2 * j + 1] - pts[2 * best + 1]) < 1e-3) group.push(j);
+  }
+  drag = { kind: 'cp', j: best, group, start: drawT.out.from(cx, cy), base: snapshot().offsets, f: state.frame };
+  c.setPointerCapture(ev.pointerId);
+}
+
+function outPointerMove(ev) {
+  if (drag?.kind !== 'cp') return;
+  const [cx, cy] = eventPos(ev.currentTarget, ev);
+  const [x, y] = drawT.out.from(cx, cy);
+  const dx = x - drag.start[0], dy = y - drag.start[1];
+  const n = state.preview.frames.length, m = state.preview.outline.points, r = spread();
+  for (let g = 0; g < n; g++) {
+    const w = falloff(g - drag.f, r);
+    const base = drag.base[g];
+    if (!w && !base) { state.offsets[g] = null; continue; }
+    const o = base ? Float64Array.from(base) : new Float64Array(2 * m);
+    for (const j of drag.group) { o[2 * j] += w * dx; o[2 * j + 1] += w * dy; }
+    state.offsets[g] = o;
+  }
+  setDirty();
+  redraw();
+}
+
+function pointerUp() {
+  if (!drag) return;
+  drag = null;
+  redraw();
+}
+
+// ---------- refinement controls ----------
+
+const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude'];
+function syncControls() {
+  for (const id of SLIDERS) {
+    const el = $(`#${id}`);
+    el.value = state.params[id];
+    el.nextElementSibling.textContent = id === 'densify' && !Number(el.value) ? 'off' : el.value;
+  }
+  $('#mode').value = state.params.mode;
+  $('#couple').checked = !!state.params.couple_glyphs;
+}
+
+// ---------- projects ----------
+
+async function save(quiet = false) {
+  if (!state.gif || !state.kp) return;
+  const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || undefined };
+  const p = state.projectId
+    ? await api(`/api/projects/${state.projectId}`, { method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) })
+    : await postJson('/api/projects', body);
+  state.projectId = p.id;
+  $('#title').value = p.title;
+  history.replaceState(null, '', `#project=${p.id}`);
+  setDirty(false);
+  if (!quiet) toast('Saved.', 'info');
+  return p;
+}
+
+async function openProject(id) {
+  const p = await busy('Opening…', () => api(`/api/projects/${encodeURIComponent(id)}`));
+  const pr = p.project;
+  state.projectId = p.id;
+  $('#title').value = p.title;
+  $('#text').value = pr.text.text;
+  $('#size').value = pr.text.size;
+  $('#align').value = pr.text.align;
+  await loadFonts();
+  const src = pr.font.source;
+  if (src.startsWith('system:')) { $('#font').value = 'system'; $('#system-font').value = src.slice(7); }
+  else $('#font').value = src;
+  $('#system-font-row').hidden = $('#font').value !== 'system';
+  $('#color').value = toHex(pr.style.color, '#1d1d1f');
+  $('#transparent').checked = pr.style.background === 'transparent';
+  if (pr.style.background !== 'transparent') $('#background').value = toHex(pr.style.background, '#ffffff');
+  const { keypoints, ...rest } = pr.params;
+  state.params = { ...state.params, ...rest, keypoints };
+  $('#nkeypoints').value = keypoints;
+  syncControls();
+  selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
+  state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };
+  state.undo = []; state.redo = [];
+  loadImages();
+  await busy('Animating…', () => previewNow());
+  const m = state.preview.outline.points;
+  state.offsets = [];
+  for (const o of pr.point_offsets || []) {
+    state.offsets[o.frame] ??= new Float64Array(2 * m);
+    state.offsets[o.frame][2 * o.point] += o.dx;
+    state.offsets[o.frame][2 * o.point + 1] += o.dy;
+  }
+  setDirty(false);
+  $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
+  show('correct');
+}
+
+function toHex(c, fallback) { return /^#[0-9a-f]{6}$/i.test(c) ? c : fallback; }
+
+async function listProjects() {
+  const { projects } = await api('/api/projects');
+  const ul = $('#project-list');
+  ul.replaceChildren();
+  if (!projects.length) ul.append(h('li', { class: 'hint' }, 'No saved projects yet.'));
+  for (const p of projects) {
+    ul.append(h('li', {}, h('button', {
+      onclick: () => { $('#projects-panel').classList.add('hidden'); openProject(p.id).catch(fail); },
+    }, p.title, h('span', { class: 'when' }, new Date(p.updated_at).toLocaleString()))));
+  }
+  $('#projects-panel').classList.remove('hidden');
+}
+
+async function download() {
+  try {
+    if (state.dirty || !state.projectId) await busy('Saving…', () => save(true));
+    const fmt = $('#format').value;
+    const a = h('a', { href: `/api/projects/${state.projectId}/export?format=${encodeURIComponent(fmt)}`, download: '' });
+    document.body.append(a); a.click(); a.remove();
+  } catch (e) { fail(e); }
+}
+
+// ---------- wiring ----------
+
+function wire() {
+  for (const t of $$('.step')) t.addEventListener('click', () => show(t.dataset.view));
+  for (const b of $$('[data-goto]')) b.addEventListener('click', () => show(b.dataset.goto));
+  $('#gif-btn').addEventListener('click', () => $('#gif-file').click());
+  $('#gif-file').addEventListener('change', (e) => uploadGif(e.target.files[0]));
+  const drop = $('#drop');
+  drop.addEventListener('dragover', (e) => { e.preventDefault(); drop.classList.add('over'); });
+  drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+  drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); uploadGif(e.dataTransfer.files[0]); });
+  drop.addEventListener('click', (e) => { if (e.target === drop) $('#gif-file').click(); });
+  document.addEventListener('paste', (e) => {
+    const f = [...(e.clipboardData?.files || [])].find((x) => x.type === 'image/gif');
+    if (f) { e.preventDefault(); uploadGif(f); }
+  });
+  $('#font-upload-btn').addEventListener('click', () => $('#font-file').click());
+  $('#font-file').addEventListener('change', async (e) => {
+    try {
+      const u = await busy('Uploading the font…', () => uploadFile(e.target.files[0]));
+      if (u.kind !== 'font') throw new Error('That file is not a font.');
+      await loadFonts();
+      $('#font').value = `upload:${u.id}`;
+      toast(`Font "${u.family}" added.`, 'info');
+    } catch (err) { fail(err); }
+  });
+  $('#font').addEventListener('change', () => { $('#system-font-row').hidden = $('#font').value !== 'system'; });
+  $('#generate').addEventListener('click', generate);
+  for (const id of ['text', 'size', 'align', 'font', 'system-font']) $(`#${id}`).addEventListener('change', () => { if (state.preview) { setDirty(); schedulePreview(); } });
+  for (const id of ['color', 'background', 'transparent']) $(`#${id}`).addEventListener('input', () => { setDirty(); redraw(); });
+
+  for (const s of $$('.frame-slider')) s.addEventListener('input', () => { togglePlay(false); state.frame = Number(s.value); redraw(); });
+  for (const b of $$('.play-btn')) b.addEventListener('click', () => togglePlay());
+  for (const s of $$('.spread')) s.addEventListener('input', () => {
+    for (const o of $$('.spread')) o.value = s.value;
+    for (const l of $$('.spread-label')) l.textContent = s.value;
+  });
+  for (const b of $$('.undo-btn')) b.addEventListener('click', undo);
+  for (const b of $$('.redo-btn')) b.addEventListener('click', redo);
+  $('#show-gif').addEventListener('change', redraw);
+  $('#show-points').addEventListener('change', redraw);
+  $('#show-all-tracks').addEventListener('click', () => { state.isolated = null; renderTrackButtons(); redraw(); });
+  $('#next-suspicious').addEventListener('click', () => {
+    const n = state.preview?.frames.length || 0;
+    for (let d = 1; d <= n; d++) {
+      const f = (state.frame + d) % n;
+      const k = state.kp.file.keypoints[f].findIndex((_, k) => suspicious(state.kp, f, k));
+      if (k >= 0) { state.frame = f; redraw(); return; }
+    }
+    toast('No doubtful key points: the tracker is confident everywhere.', 'info');
+  });
+
+  const kc = $('#kp-canvas');
+  kc.addEventListener('pointerdown', kpPointerDown);
+  kc.addEventListener('pointermove', kpPointerMove);
+  kc.addEventListener('pointerup', pointerUp);
+  kc.addEventListener('pointercancel', pointerUp);
+  const oc = $('#out-canvas');
+  oc.addEventListener('pointerdown', outPointerDown);
+  oc.addEventListener('pointermove', outPointerMove);
+  oc.addEventListener('pointerup', pointerUp);
+  oc.addEventListener('pointercancel', pointerUp);
+
+  for (const id of SLIDERS) {
+    $(`#${id}`).addEventListener('input', (e) => {
+      state.params[id] = Number(e.target.value);
+      e.target.nextElementSibling.textContent = id === 'densify' && !state.params[id] ? 'off' : e.target.value;
+      setDirty();
+      schedulePreview();
+    });
+  }
+  $('#mode').addEventListener('change', (e) => { state.params.mode = e.target.value; setDirty(); schedulePreview(); });
+  $('#couple').addEventListener('change', (e) => { state.params.couple_glyphs = e.target.checked; setDirty(); schedulePreview(); });
+  $('#reset-params').addEventListener('click', () => { Object.assign(state.params, DEFAULT_PARAMS); syncControls(); setDirty(); schedulePreview(); });
+  $('#save').addEventListener('click', () => busy('Saving…', () => save()).catch(fail));
+  $('#title').addEventListener('input', () => setDirty());
+  $('#download').addEventListener('click', download);
+  $('#open-projects').addEventListener('click', () => listProjects().catch(fail));
+  $('#close-projects').addEventListener('click', () => $('#projects-panel').classList.add('hidden'));
+  window.addEventListener('resize', () => { layout(); redraw(); });
+
+  document.addEventListener('keydown', (e) => {
+    // In text fields and on sliders, keys belong to the control (sliders step with arrows).
+    const typing = /^(INPUT|TEXTAREA|SELECT)$/.test(document.activeElement?.tagName);
+    const mod = e.ctrlKey || e.metaKey;
+    if (mod && e.key === 'Enter') { e.preventDefault(); generate(); return; }
+    if (mod && e.key.toLowerCase() === 's') { e.preventDefault(); if (state.kp) busy('Saving…', () => save()).catch(fail); return; }
+    if (mod && e.key.toLowerCase() === 'z' && !(typing && document.activeElement.type !== 'range')) { e.preventDefault(); e.shiftKey ? redo() : undo(); return; }
+    if (typing) return;
+    if (mod && e.key.toLowerCase() === 'z') { e.preventDefault(); e.shiftKey ? redo() : undo(); return; }
+    if (mod && e.key.toLowerCase() === 'y') { e.preventDefault(); redo(); return; }
+    if (state.view === 'input') return;
+    if (e.key === 'ArrowLeft') { e.preventDefault(); step(-1); }
+    else if (e.key === 'ArrowRight') { e.preventDefault(); step(1); }
+    else if (e.key === ' ') { e.preventDefault(); togglePlay(); }
+  });
+}
+
+async function init() {
+  wire();
+  syncControls();
+  try {
+    const health = await api('/api/health');
+    const sel = $('#format');
+    for (const f of health.formats) sel.append(h('option', { value: f.name }, `${f.name.toUpperCase()} (.${f.extension})`));
+    $('#text').maxLength = health.limits.max_text_chars;
+    $('#drop-hint').append(h('p', { class: 'hint' },
+      `Up to ${(health.limits.max_upload_bytes / 1048576).toFixed(0)} MB, ${health.limits.max_dimension}×${health.limits.max_dimension} px, ${health.limits.max_frames} frames.`));
+    await Promise.all([loadFonts(), loadRecent()]);
+    const m = /project=(\d+)/.exec(location.hash);
+    if (m) await openProject(m[1]);
+  } catch (e) { fail(e); }
+}
+
+init();
