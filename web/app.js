@@ -228,21 +228,26 @@ function loadImages() {
 
 // ---------- preview (alignment + optimisation on the server; drawing here) ----------
 
-function requestBody() {
+// While a slider or a key point is being dragged, previews are drafts: frames solved one by
+// one (λ = 0), which is several times faster than the joint temporal solve. Releasing asks
+// for the full-quality result.
+function requestBody(draft = false) {
   return {
     gif: state.gif.id,
     text: textSettings(),
     font: fontSpec(),
-    params: { ...state.params },
+    params: draft ? { ...state.params, smoothness: 0 } : { ...state.params },
     style: styleSettings(),
     keypoints: state.kp?.file,
   };
 }
 
-let inflight = null, pending = false, pendingSince = null;
+let inflight = null, pending = false, pendingSince = null, wantDraft = false;
 
-/** Asks for a new preview; while one is in flight, later changes are coalesced into one. */
-function schedulePreview() {
+/** Asks for a new preview (a draft while dragging); while one is in flight, later changes
+ * are coalesced into one. */
+function schedulePreview(draft = false) {
+  wantDraft = draft;
   pendingSince ??= performance.now();
   if (inflight) { pending = true; return; }
   previewNow().catch(fail);
@@ -250,11 +255,12 @@ function schedulePreview() {
 
 async function previewNow() {
   const started = pendingSince ?? performance.now();
+  const draft = wantDraft;
   pendingSince = null; pending = false;
   const ctrl = new AbortController();
   inflight = ctrl;
   try {
-    const p = await postJson('/api/preview', requestBody(), { signal: ctrl.signal });
+    const p = await postJson('/api/preview', requestBody(draft), { signal: ctrl.signal });
     if (inflight !== ctrl) return;
     const prevPoints = state.preview?.outline.points;
     state.preview = p;
@@ -267,11 +273,11 @@ async function previewNow() {
     setupSliders();
     redraw();
     const rt = performance.now() - started;
-    stats.previews.push({ roundtrip: rt, server: p.timing_ms.server, deform: p.timing_ms.deform });
-    $('#latency').textContent = `Preview: ${rt.toFixed(0)} ms (server ${p.timing_ms.server.toFixed(0)} ms, ${p.frames.length} frames, ${p.outline.points} points)`;
+    stats.previews.push({ roundtrip: rt, server: p.timing_ms.server, deform: p.timing_ms.deform, draft });
+    $('#latency').textContent = `${draft ? 'Draft preview' : 'Preview'}: ${rt.toFixed(0)} ms (server ${p.timing_ms.server.toFixed(0)} ms, ${p.frames.length} frames, ${p.outline.points} points)`;
   } finally {
     if (inflight === ctrl) inflight = null;
-    if (pending) schedulePreview();
+    if (pending) schedulePreview(wantDraft);
   }
 }
 
@@ -439,7 +445,7 @@ function kpPointerMove(ev) {
   }
   setDirty();
   redraw();
-  schedulePreview();
+  schedulePreview(true);
 }
 
 function outPointerDown(ev) {
@@ -485,7 +491,9 @@ function outPointerMove(ev) {
 
 function pointerUp() {
   if (!drag) return;
+  const wasKp = drag.kind === 'kp';
   drag = null;
+  if (wasKp) schedulePreview(false);
   redraw();
 }
 
@@ -647,8 +655,9 @@ function wire() {
       state.params[id] = Number(e.target.value);
       e.target.nextElementSibling.textContent = id === 'densify' && !state.params[id] ? 'off' : e.target.value;
       setDirty();
-      schedulePreview();
+      schedulePreview(true);
     });
+    $(`#${id}`).addEventListener('change', () => schedulePreview(false));
   }
   $('#mode').addEventListener('change', (e) => { state.params.mode = e.target.value; setDirty(); schedulePreview(); });
   $('#couple').addEventListener('change', (e) => { state.params.couple_glyphs = e.target.checked; setDirty(); schedulePreview(); });

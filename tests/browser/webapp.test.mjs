@@ -171,18 +171,31 @@ test('drag a control point, then undo', async () => {
 
 test('slider changes preview live; latency', async () => {
   const n0 = await page.evaluate(() => window.wakey.stats.previews.length);
-  await page.focus('#alpha');
-  for (let i = 0; i < 12; i++) {
-    await page.keyboard.press('ArrowRight');
+  // A real drag: many input events, one change at the end.
+  const box = await page.locator('#alpha').boundingBox();
+  const y = box.y + box.height / 2;
+  const at = (v) => box.x + box.width * (v / 10); // the α slider runs 0..10
+  await page.mouse.move(at(await page.evaluate(() => window.wakey.state.params.alpha)), y);
+  await page.mouse.down();
+  for (let i = 1; i <= 12; i++) {
+    await page.mouse.move(at(2 + 0.1 * i), y);
     await page.waitForTimeout(60);
   }
-  await page.waitForTimeout(500);
+  await page.mouse.up();
+  await page.waitForFunction(() => !window.wakey.previewing());
+  await page.waitForTimeout(300);
   const times = await page.evaluate((n0) => window.wakey.stats.previews.slice(n0), n0);
   assert.ok(times.length >= 3, `previews while dragging (${times.length})`);
   const med = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
   const info = await page.evaluate(() => ({ f: window.wakey.state.preview.frames.length, m: window.wakey.state.preview.outline.points }));
-  console.log(`preview latency (${info.f} frames, ${info.m} points, ${times.length} previews): round trip median ${med(times.map((t) => t.roundtrip)).toFixed(1)} ms, server median ${med(times.map((t) => t.server)).toFixed(1)} ms`);
-  assert.equal(await page.evaluate(() => window.wakey.state.params.alpha), 3.2);
+  for (const [label, ts] of [['draft (while dragging)', times.filter((t) => t.draft)], ['full', times.filter((t) => !t.draft)]]) {
+    if (ts.length) console.log(`preview latency, ${label} (${info.f} frames, ${info.m} points, ${ts.length} previews): round trip median ${med(ts.map((t) => t.roundtrip)).toFixed(1)} ms, server median ${med(ts.map((t) => t.server)).toFixed(1)} ms`);
+  }
+  // Whatever the drafts, the settled preview is the full-quality one.
+  assert.equal(times[times.length - 1].draft, false, 'the last preview is not a draft');
+  const alpha = await page.evaluate(() => window.wakey.state.params.alpha);
+  assert.ok(alpha > 2.5 && alpha < 4, `α followed the drag (${alpha})`);
+  assert.ok(times.some((t) => t.draft), 'drafts while dragging');
 });
 
 test('download a GIF and decode it', async () => {
