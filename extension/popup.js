@@ -105,20 +105,32 @@ async function generate() {
   try {
     const t0 = performance.now();
     if (!state.tracks) state.tracks = track(state.gif, {});
-    const anim = animate(state.gif, state.tracks, options());
-    state.anim?.free();
-    state.anim = anim;
-    state.output = null;
-    renderPreview();
+    const opts = options();
+    // A draft first (frames solved one by one, several times faster), so something moves
+    // within a second; then the full result with temporal smoothing replaces it.
+    show(animate(state.gif, state.tracks, { ...opts, smoothness: 0 }));
+    const draftMs = Math.round(performance.now() - t0);
+    document.body.dataset.draftMs = String(draftMs);
+    setStatus(`${state.anim.frameCount} frames · draft in ${draftMs} ms · smoothing…`, 'busy');
+    await new Promise((r) => setTimeout(r, 0));
+    show(animate(state.gif, state.tracks, opts));
     const ms = Math.round(performance.now() - t0);
-    setStatus(`${anim.frameCount} frames · ${anim.width}×${anim.height} px · ${ms} ms`);
+    setStatus(`${state.anim.frameCount} frames · ${state.anim.width}×${state.anim.height} px · ${ms} ms`);
     ui.download.disabled = ui.copy.disabled = false;
-    document.body.dataset.frames = String(anim.frameCount);
+    document.body.dataset.frames = String(state.anim.frameCount);
   } catch (e) {
     setStatus(e.message || String(e), 'error');
   } finally {
     state.busy = false;
   }
+}
+
+/** Makes `anim` the current animation and previews it. */
+function show(anim) {
+  state.anim?.free();
+  state.anim = anim;
+  state.output = null;
+  renderPreview();
 }
 
 /** Renders every frame once, then plays them with the GIF's delays. */

@@ -40,11 +40,12 @@ const wasm = await page.evaluate(
       }
       return ts.sort((a, b) => a - b)[runs >> 1];
     };
-    // The very first result, cold: module ready, then GIF → first frame on screen.
+    // The very first result, cold: module ready, then GIF → first frame on screen, as the
+    // extension shows it: a draft with frames solved one by one (smoothness 0).
     const c0 = performance.now();
     {
       const g = new w.Gif(bytes);
-      const a = w.animate(g, w.track(g, opts), opts);
+      const a = w.animate(g, w.track(g, opts), { ...opts, smoothness: 0 });
       a.renderFrame(0);
     }
     const coldFirst = performance.now() - c0;

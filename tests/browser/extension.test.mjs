@@ -41,6 +41,10 @@ test('popup: choose a GIF, generate, download a GIF with every frame; settings p
   await page.setInputFiles('#file', { name: 'blob.gif', mimeType: 'image/gif', buffer: Buffer.from(gifBytes) });
   await page.waitForSelector(`body[data-frames="${FRAMES}"][data-state=ready]`, { timeout: 20_000 });
   assert.match(await page.textContent('#status'), new RegExp(`${FRAMES} frames`));
+  // A draft (frames one by one) was shown before the smoothed result.
+  const draftMs = Number(await page.evaluate(() => document.body.dataset.draftMs));
+  assert.ok(Number.isFinite(draftMs) && draftMs > 0, `draft time ${draftMs}`);
+  console.log(`first (draft) result after ${draftMs} ms`);
   assert.match(await page.textContent('#drop'), /blob\.gif/);
   // The preview canvas shows the animation.
   const size = await page.$eval('#preview', (c) => [c.width, c.height]);
