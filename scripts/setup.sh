@@ -7,9 +7,10 @@ cd "$(dirname "$0")/.."
 
 # --- Debian packages -------------------------------------------------------
 # chromium: headless browser tests (web app, extension, SVG/Lottie playback).
+# firefox-esr: the SVG playback test in Firefox.
 # tesseract-ocr: `wakey eval` legibility by OCR and its tests.
 # ffmpeg: MP4/WebM output (`-o x.mp4`) and its ffprobe tests.
-apt_packages=(chromium tesseract-ocr tesseract-ocr-eng ffmpeg "$@")
+apt_packages=(chromium firefox-esr tesseract-ocr tesseract-ocr-eng ffmpeg "$@")
 need_apt=()
 for pkg in "${apt_packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")

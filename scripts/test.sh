@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cargo test --workspace --locked "$@"
+# The FOMM detector through the CLI (an optional feature, so not in the workspace run).
+cargo test --locked -p wakey-cli --features fomm --test detector
 cargo build --locked -p wakey-cli   # target/debug/wakey, used by the browser tests
 ./scripts/build-wasm.sh              # target/wasm-pkg and extension/pkg, for the wasm and extension tests
 (cd tests/browser && npm test)

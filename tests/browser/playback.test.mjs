@@ -13,7 +13,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync, existsSync } from 'node:fs';
+import { mkdtempSync, readFileSync, rmSync, existsSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -203,4 +203,47 @@ test('Lottie JSON plays our frames in lottie-web', async () => {
     await p.evaluate(([t, fr]) => window.anim.goToAndStop((t * fr) / 1000, true), [t, fr]);
   });
   await page.close();
+});
+
+// Firefox (Debian's firefox-esr, installed by scripts/setup.sh): one headless start per sampled
+// time, the page seeking and pausing the animation in an inline script before the load event,
+// when Firefox takes its screenshot. The comparison runs in Chromium's canvas, as above.
+const FIREFOX = process.env.WAKEY_FIREFOX || '/usr/bin/firefox-esr';
+
+function firefoxShot(html, name) {
+  const page = join(dir, `${name}.html`);
+  const png = join(dir, `${name}.png`);
+  writeFileSync(page, html);
+  const profile = mkdtempSync(join(tmpdir(), 'wakey-firefox-'));
+  try {
+    execFileSync(FIREFOX, ['--headless', '--no-remote', '--profile', profile, '--window-size', `${meta.width},${meta.height}`,
+      '--screenshot', png, `file://${page}`], { stdio: 'ignore', timeout: 60_000 });
+  } finally {
+    rmSync(profile, { recursive: true, force: true });
+  }
+  return readFileSync(png);
+}
+
+async function checkFirefox(name, svg, seekScript) {
+  const page = await newPage();
+  await page.setContent('<!doctype html><title>compare</title>');
+  const results = [];
+  for (const { k, t } of samples()) {
+    const html = `${page0(svg).replace('</body>', `<script>${seekScript(t)}</script></body>`)}`;
+    const png = firefoxShot(html, `${name}-${k}`);
+    const same = await mad(page, png, frames[k]);
+    assert.ok(!same.error, `${name} frame ${k}: ${same.error}`);
+    const other = (k + Math.floor(frames.length / 2)) % frames.length;
+    const diff = await mad(page, png, frames[other]);
+    results.push(`${k}: ${same.mad.toFixed(2)} (vs frame ${other}: ${diff.mad.toFixed(2)})`);
+    assert.ok(same.mad < MAX_MAD, `Firefox ${name} at ${t} ms differs from frame ${k} by ${same.mad.toFixed(2)}`);
+    assert.ok(same.mad * 3 < diff.mad, `Firefox ${name} at ${t} ms is not clearly frame ${k}`);
+  }
+  console.log(`Firefox ${name}: mean abs difference per sampled frame: ${results.join('; ')}`);
+  await page.close();
+}
+
+test('SMIL and CSS SVG play our frames in Firefox', { skip: !existsSync(FIREFOX) && 'no Firefox' }, async () => {
+  await checkFirefox('SMIL', svgSmil, (t) => `const s = document.querySelector('svg'); s.pauseAnimations(); s.setCurrentTime(${t / 1000});`);
+  await checkFirefox('CSS', svgCss, (t) => `for (const a of document.getAnimations()) { a.pause(); a.currentTime = ${t}; }`);
 });

@@ -121,6 +121,8 @@ fn ocr(ui: &Ui, tesseract: &Path, images: &[Rgba], multiline: bool) -> Result<Ve
                             .arg(&path)
                             .arg("stdout")
                             .args(["--psm", psm, "-l", "eng"])
+                            // We already run one per core; Tesseract's own threads would only contend.
+                            .env("OMP_THREAD_LIMIT", "1")
                             .output()
                             .context("running tesseract")?;
                         if !o.status.success() {

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Issue #4's bars on every driving GIF × "UIST", "wakey", "Hello" at default settings:
+# OCR accuracy (worst frame against the rest text's, and the mean), invalid frames.
+#   scripts/studies/legibility.sh [folder of GIFs]     # default ../shared/data/driving
+# Writes out/studies/legibility.md. Needs tesseract and python3.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=out/studies/legibility
+mkdir -p "$OUT"
+WAKEY=${WAKEY:-target/release/wakey}
+[ -x "$WAKEY" ] || cargo build --release --locked -p wakey-cli
+DIR=${1:-../shared/data/driving}
+for gif in "$DIR"/*.gif; do
+  name=$(basename "$gif" .gif)
+  for text in UIST wakey Hello; do
+    "$WAKEY" -q animate --gif "$gif" --text "$text" -o "$OUT/$name-$text.json" >/dev/null
+    "$WAKEY" -q eval "$OUT/$name-$text.json" --json > "$OUT/$name-$text.eval.json"
+  done
+done
+python3 - "$OUT" <<'PY'
+import json, sys
+from pathlib import Path
+out = Path(sys.argv[1])
+rows = []
+for f in sorted(out.glob("*.eval.json")):
+    r = json.loads(f.read_text())
+    ocr = [x["ocr"] for x in r["frames"]]
+    rest = r["rest_ocr"]
+    rows.append((f.name[:-len(".eval.json")], rest, sum(ocr) / len(ocr), min(ocr),
+                 sum(1 for x in r["frames"] if x["defects"] > 0), len(ocr)))
+def rel(v, rest):
+    return v / rest if rest else float("nan")
+mean_rel = [rel(m, r) for _, r, m, _, _, _ in rows]
+worst_rel = [rel(w, r) for _, r, _, w, _, _ in rows]
+lines = ["| run | rest OCR | mean OCR | worst frame | mean / rest | worst / rest | invalid frames |", "|---|---|---|---|---|---|---|"]
+for (name, rest, m, w, bad, n), mr, wr in zip(rows, mean_rel, worst_rel):
+    lines.append(f"| {name} | {rest:.3f} | {m:.3f} | {w:.3f} | {mr:.3f} | {wr:.3f} | {bad}/{n} |")
+ok_mean = sum(1 for v in mean_rel if v >= 0.97)
+ok_worst = sum(1 for v in worst_rel if v >= 0.9)
+summary = (f"{len(rows)} runs. Mean OCR ≥ 0.97 × rest in {ok_mean}/{len(rows)} runs; worst frame ≥ 0.9 × rest in "
+           f"{ok_worst}/{len(rows)}. Over all runs: mean of mean/rest {sum(mean_rel)/len(rows):.3f}, "
+           f"mean of worst/rest {sum(worst_rel)/len(rows):.3f}, lowest worst/rest {min(worst_rel):.3f}. "
+           f"Invalid frames: {sum(r[4] for r in rows)} of {sum(r[5] for r in rows)}.")
+text = summary + "\n\n" + "\n".join(lines) + "\n"
+(out.parent / "legibility.md").write_text(text)
+print(text)
+PY
