@@ -62,8 +62,15 @@ except ImportError:
     sys.exit(0)
 
 
-def stack(names, labels, path):
-    ims = [Image.open(out / f"{n}.png").convert("RGB") for n in names]
+def first_row(name):
+    """The contact sheet's first row (5 frames to a row, as `wakey render -o x.png` lays them out)."""
+    im = Image.open(out / f"{name}.png").convert("RGB")
+    rows = -(-summary(name)["frames"] // 5)
+    return im.crop((0, 0, im.width, im.height // rows))
+
+
+def stack(names, labels, path, crop=False):
+    ims = [first_row(n) if crop else Image.open(out / f"{n}.png").convert("RGB") for n in names]
     w = max(i.width for i in ims)
     label_h = 18
     h = sum(i.height + label_h for i in ims)
@@ -80,5 +87,6 @@ def stack(names, labels, path):
 for text in ["sleepy", "thanks", "wakey"]:
     stack([f"fig4-{text}-a{a}" for a in [0, 2, 4]], [f"{text}, alpha = {a}" for a in [0, 2, 4]],
           out / f"fig4-{text}.png")
-stack([f"type-{slug}" for _, _, slug in faces], [f"{name} ({cls})" for cls, name, _ in faces], out / "typefaces.png")
+stack([f"type-{slug}" for _, _, slug in faces], [f"{name} ({cls})" for cls, name, _ in faces], out / "typefaces.png",
+      crop=True)
 print(f"sheets in {out}/")
