@@ -21,6 +21,8 @@ const DEFAULT_PARAMS = { alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitu
 
 const state = {
   view: 'input',
+  mode: 'text', // text | wordcloud | svg
+  svg: null, // the SVG upload, in SVG mode
   gif: null, // {id, name, width, height, frames}
   font: 'bundled:inter',
   kp: null, // {file: key point JSON, jumps, colors}
@@ -149,7 +151,8 @@ async function uploadFile(file) {
 async function uploadGif(file) {
   try {
     const u = await busy('Uploading…', () => uploadFile(file));
-    if (u.kind !== 'gif') throw new Error('That file is a font, not a GIF. Use "Upload a font…" for fonts.');
+    if (u.kind === 'font') throw new Error('That file is a font, not a GIF. Use "Upload a font…" for fonts.');
+    if (u.kind !== 'gif') throw new Error(`That file is an ${u.kind.toUpperCase()}, not a GIF. Use the SVG mode for drawings.`);
     selectGif(u);
     await loadRecent();
   } catch (e) { fail(e); }
@@ -182,6 +185,51 @@ async function loadRecent() {
   }
 }
 
+function setMode(mode) {
+  state.mode = mode;
+  for (const b of $$('#input-mode .seg')) b.classList.toggle('active', b.dataset.mode === mode);
+  for (const p of $$('.mode-panel')) p.hidden = p.dataset.for !== mode;
+  // An SVG brings its own colours and no text, so the font and colour fields do not apply.
+  for (const el of $$('.font-label, #font-upload-btn')) el.hidden = mode === 'svg';
+  // Word cloud and SVG parts carry their own colours.
+  $('#color').closest('label').hidden = mode !== 'text';
+}
+
+/** Whether the current mode has what it needs for a preview. */
+function modeReady() {
+  if (state.mode === 'wordcloud') return !!$('#cloud-words').value.trim();
+  if (state.mode === 'svg') return !!state.svg;
+  return !!$('#text').value.trim();
+}
+
+/** What is animated, as the API's `source` field. */
+function sourceSettings() {
+  if (state.mode === 'wordcloud') {
+    return {
+      kind: 'wordcloud', words: $('#cloud-words').value, csv: $('#cloud-csv').checked,
+      palette: $('#cloud-palette').value, aspect: $('#cloud-aspect').value,
+      deform_glyphs: $('#cloud-deform').checked, seed: Math.max(0, Math.round(Number($('#cloud-seed').value) || 0)),
+    };
+  }
+  if (state.mode === 'svg') return { kind: 'svg', svg: state.svg?.id };
+  return { kind: 'text' };
+}
+
+async function uploadSvg(file) {
+  try {
+    const u = await busy('Reading the SVG…', () => uploadFile(file));
+    if (u.kind !== 'svg') throw new Error(`That file is a ${u.kind}, not an SVG.`);
+    state.svg = u;
+    const img = $('#svg-preview');
+    img.src = `/api/uploads/${u.id}`;
+    img.hidden = false;
+    $('#svg-info').textContent = `${u.name} — ${u.frames} path${u.frames === 1 ? '' : 's'}, ${u.width}×${u.height}`;
+    $('#svg-warnings').replaceChildren(...(u.warnings || []).map((w) => h('li', {}, w)));
+    if (state.preview) { setDirty(); schedulePreview(); }
+  } catch (e) { fail(e); }
+  $('#svg-file').value = '';
+}
+
 function textSettings() {
   return { text: $('#text').value, size: Number($('#size').value) || 96, align: $('#align').value };
 }
@@ -194,14 +242,17 @@ function drawStyle() {
 
 async function generate() {
   if (!state.gif) return toast('Choose a driving GIF first.');
-  if (!$('#text').value.trim()) return toast('Type some text to animate.');
+  if (state.mode === 'text' && !$('#text').value.trim()) return toast('Type some text to animate.');
+  if (state.mode === 'wordcloud' && !$('#cloud-words').value.trim()) return toast('Paste some words for the cloud.');
+  if (state.mode === 'svg' && !state.svg) return toast('Choose an SVG first.');
   try {
     await busy('Tracking the GIF…', async () => {
       const n = Math.round(Number($('#nkeypoints').value) || 10);
-      if (!state.kp || state.params.keypoints !== n) {
+      const detector = $('#detector').value;
+      if (!state.kp || state.kp.detector !== detector || (detector === 'tracker' && state.params.keypoints !== n)) {
         state.params.keypoints = n;
-        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n });
-        state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors };
+        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, detector });
+        state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors, detector };
         state.undo = []; state.redo = [];
       }
       loadImages();
@@ -239,6 +290,8 @@ function requestBody(draft = false) {
     params: draft ? { ...state.params, smoothness: 0 } : { ...state.params },
     style: styleSettings(),
     keypoints: state.kp?.file,
+    source: sourceSettings(),
+    detector: $('#detector').value,
   };
 }
 
@@ -536,7 +589,23 @@ async function openProject(id) {
   $('#align').value = pr.text.align;
   await loadFonts();
   const src = pr.font.source;
-  if (src.startsWith('system:')) { $('#font').value = 'system'; $('#system-font').value = src.slice(7); }
+  const source = pr.source || { kind: 'text' };
+  if (source.kind === 'wordcloud') {
+    $('#cloud-words').value = source.words;
+    $('#cloud-csv').checked = !!source.csv;
+    $('#cloud-palette').value = source.palette;
+    $('#cloud-aspect').value = source.aspect;
+    $('#cloud-deform').checked = !!source.deform_glyphs;
+    $('#cloud-seed').value = source.seed;
+  } else if (source.kind === 'svg') {
+    state.svg = { id: source.svg, name: src.slice(4) };
+    $('#svg-preview').src = `/api/uploads/${source.svg}`;
+    $('#svg-preview').hidden = false;
+    $('#svg-info').textContent = state.svg.name;
+  }
+  setMode(source.kind);
+  if (source.kind === 'svg') { /* an SVG has no font; keep the selection */ }
+  else if (src.startsWith('system:')) { $('#font').value = 'system'; $('#system-font').value = src.slice(7); }
   else $('#font').value = src;
   $('#system-font-row').hidden = $('#font').value !== 'system';
   $('#color').value = toHex(pr.style.color, '#1d1d1f');
@@ -613,8 +682,25 @@ function wire() {
       toast(`Font "${u.family}" added.`, 'info');
     } catch (err) { fail(err); }
   });
+  // FOMM's model fixes the number of key points.
+  $('#detector').addEventListener('change', () => { $('#nkeypoints').closest('label').hidden = $('#detector').value === 'fomm'; });
   $('#font').addEventListener('change', () => { $('#system-font-row').hidden = $('#font').value !== 'system'; });
   $('#generate').addEventListener('click', generate);
+  for (const b of $$('#input-mode .seg')) b.addEventListener('click', () => {
+    if (b.dataset.mode === state.mode) return;
+    setMode(b.dataset.mode);
+    // Another kind of shape is another project: Generate saves it as a new one.
+    state.projectId = null;
+    $('#title').value = '';
+    history.replaceState(null, '', location.pathname);
+    state.offsets = [];
+    if (state.preview && modeReady()) { setDirty(); schedulePreview(); }
+  });
+  $('#svg-btn').addEventListener('click', () => $('#svg-file').click());
+  $('#svg-file').addEventListener('change', (e) => uploadSvg(e.target.files[0]));
+  for (const id of ['cloud-words', 'cloud-csv', 'cloud-palette', 'cloud-aspect', 'cloud-deform', 'cloud-seed']) {
+    $(`#${id}`).addEventListener('change', () => { if (state.preview && modeReady()) { setDirty(); schedulePreview(); } });
+  }
   for (const id of ['text', 'size', 'align', 'font', 'system-font']) $(`#${id}`).addEventListener('change', () => { if (state.preview) { setDirty(); schedulePreview(); } });
   for (const id of ['color', 'background', 'transparent']) $(`#${id}`).addEventListener('input', () => { setDirty(); redraw(); });
 
@@ -694,6 +780,9 @@ async function init() {
     const sel = $('#format');
     for (const f of health.formats) sel.append(h('option', { value: f.name }, `${f.name.toUpperCase()} (.${f.extension})`));
     $('#text').maxLength = health.limits.max_text_chars;
+    // FOMM is offered only when the server has its weights.
+    $('#detector-row').hidden = !(health.detectors || []).includes('fomm');
+    $('#nkeypoints').closest('label').hidden = false;
     $('#drop-hint').append(h('p', { class: 'hint' },
       `Up to ${(health.limits.max_upload_bytes / 1048576).toFixed(0)} MB, ${health.limits.max_dimension}×${health.limits.max_dimension} px, ${health.limits.max_frames} frames.`));
     await Promise.all([loadFonts(), loadRecent()]);

@@ -31,10 +31,12 @@ export function sizeCanvas(canvas, aspect, cssWidth) {
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
 }
 
-/** The outline on one frame as a Path2D. `pts` is a flat [x, y, …] array in data units. */
-export function outlinePath(outline, pts, t) {
+/** The outline on one frame as a Path2D. `pts` is a flat [x, y, …] array in data units.
+ * With `part`, only that part's contours. */
+export function outlinePath(outline, pts, t, part = null) {
   const path = new Path2D();
   for (const c of outline.contours) {
+    if (part !== null && c.part !== part) continue;
     let i = c.first;
     const p = () => { const q = t.to(pts[2 * i], pts[2 * i + 1]); i++; return q; };
     for (const v of c.verbs) {
@@ -69,8 +71,7 @@ export function drawOutput(canvas, preview, pts, style, opts = {}) {
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   if (!style.transparent) { ctx.fillStyle = style.background; ctx.fillRect(0, 0, canvas.width, canvas.height); }
   const t = fit(canvas, preview.bounds, 16 * (window.devicePixelRatio || 1));
-  ctx.fillStyle = style.color;
-  ctx.fill(outlinePath(preview.outline, pts, t), 'nonzero');
+  drawParts(ctx, preview.outline, pts, t, style.color);
   if (opts.points) {
     const off = opts.off || offCurve(preview.outline);
     const r = Math.max(2, 2.2 * (window.devicePixelRatio || 1));
@@ -83,6 +84,33 @@ export function drawOutput(canvas, preview, pts, style, opts = {}) {
     }
   }
   return t;
+}
+
+/** Paints each part as the exporters do: its own fill (or none) with its fill rule, then
+ * its stroke (width in data units). Text parts have no colour and take `color`. */
+export function drawParts(ctx, outline, pts, t, color) {
+  const parts = outline.parts || [];
+  const plain = parts.every((p) => !p.fill && p.filled !== false && !p.stroke && p.fill_rule !== 'evenodd');
+  if (plain) {
+    // One path for all glyphs: the common case, and the fastest.
+    ctx.fillStyle = color;
+    ctx.fill(outlinePath(outline, pts, t), 'nonzero');
+    return;
+  }
+  parts.forEach((p, i) => {
+    const path = outlinePath(outline, pts, t, i);
+    if (p.filled !== false) {
+      ctx.fillStyle = p.fill || color;
+      ctx.fill(path, p.fill_rule === 'evenodd' ? 'evenodd' : 'nonzero');
+    }
+    if (p.stroke && p.stroke.width > 0) {
+      ctx.strokeStyle = p.stroke.color || color;
+      ctx.lineWidth = p.stroke.width * t.s;
+      ctx.lineJoin = p.stroke.join || 'miter';
+      ctx.lineCap = p.stroke.cap || 'butt';
+      ctx.stroke(path);
+    }
+  });
 }
 
 /** Whether key point k on frame f deserves a look: low confidence or a jump. */

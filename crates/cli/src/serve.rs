@@ -46,6 +46,10 @@ pub struct ServeArgs {
     /// An origin that may call the API from elsewhere (the browser extension's); repeatable.
     #[arg(long)]
     allow_origin: Vec<String>,
+    /// FOMM key point detector weights (safetensors): the Input view then offers FOMM key
+    /// points. Needs a build with `--features fomm` (see docs/fomm.md).
+    #[arg(long, value_name = "kp.safetensors")]
+    fomm_weights: Option<PathBuf>,
 }
 
 fn default_data_dir() -> PathBuf {
@@ -78,6 +82,7 @@ pub fn serve(a: ServeArgs) -> Result<()> {
             ..defaults.limits
         },
         allow_origins: a.allow_origin,
+        fomm_weights: a.fomm_weights,
     };
     wakey_server::serve(config).context("the server stopped")
 }

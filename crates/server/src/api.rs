@@ -17,9 +17,12 @@ use wakey::core::keypoints::KeypointFile;
 use wakey::core::{KeypointTracks, Outline, Verb};
 use wakey::motion::{decode_gif, DecodeLimits, DecodedGif, Tracker, TrackerParams};
 use wakey::pipeline::{apply_point_offsets, gif_delays};
+use wakey::shapes::wordcloud::{self, CloudParams};
+use wakey::shapes::{svg_outline, SvgOptions};
 use wakey::text::{bundled, Font, FontFormat};
 use wakey::{export, FontRef, Format, GifRef, Job, Params, PointOffset, Project, StyleSettings, TextSettings};
 
+use crate::detect::{self, Detector};
 use crate::error::{ApiError, ApiResult};
 use crate::store::{clean_name, Kind, Upload};
 use crate::{assets, AppState};
@@ -76,6 +79,8 @@ async fn health(State(s): St) -> Json<Value> {
             "max_total_pixels": l.max_total_pixels,
             "max_text_chars": l.max_text_chars,
         },
+        // The key point detectors a job may ask for (`detector`); fomm only with --fomm-weights.
+        "detectors": if s.fomm.is_some() { vec!["tracker", "fomm"] } else { vec!["tracker"] },
         "formats": Format::ALL.iter().map(|f| json!({"name": f.name(), "extension": f.extension(), "mime": f.mime()})).collect::<Vec<_>>(),
     }))
 }
@@ -132,7 +137,7 @@ async fn upload(
     }
     let name = clean_name(q.name.as_deref().unwrap_or(""));
     let st = s.clone();
-    let meta = s
+    let (meta, warnings) = s
         .pool
         .run(move || {
             let mut meta = Upload {
@@ -153,22 +158,49 @@ async fn upload(
                 meta.frames = Some(gif.frames.len() as u32);
                 let m = st.store.put_upload(&body, meta)?;
                 st.gifs.put(m.id.clone(), Arc::new(gif));
-                Ok(m)
+                Ok((m, vec![]))
             } else if FontFormat::sniff(&body).is_some() {
                 let font = Font::from_bytes(body.to_vec(), 0).map_err(|e| ApiError::invalid(e.to_string()))?;
                 meta.kind = Kind::Font;
                 meta.family = Some(font.family_name());
-                st.store.put_upload(&body, meta)
+                Ok((st.store.put_upload(&body, meta)?, vec![]))
+            } else if looks_like_svg(&body) {
+                // Converted once here so that a broken SVG is refused at once, with its reason.
+                let shape = svg_outline(&body, &svg_options()).map_err(|e| ApiError::invalid(e.to_string()))?;
+                meta.kind = Kind::Svg;
+                meta.width = Some(shape.size.0.round().clamp(0.0, u32::MAX as f64) as u32);
+                meta.height = Some(shape.size.1.round().clamp(0.0, u32::MAX as f64) as u32);
+                meta.frames = Some(shape.outline.parts.len() as u32);
+                let m = st.store.put_upload(&body, meta)?;
+                st.outlines.put(format!("svg:{}", m.id), Arc::new(shape.outline));
+                Ok((m, shape.warnings))
             } else {
                 Err(ApiError::new(
                     StatusCode::UNSUPPORTED_MEDIA_TYPE,
                     "unsupported_type",
-                    "this is neither a GIF nor a font (TTF, OTF, TTC, WOFF, WOFF2)",
+                    "this is neither a GIF, an SVG nor a font (TTF, OTF, TTC, WOFF, WOFF2)",
                 ))
             }
         })
         .await?;
-    Ok((StatusCode::CREATED, Json(meta)).into_response())
+    let mut v = serde_json::to_value(&meta).map_err(|e| ApiError::internal(e.to_string()))?;
+    v["warnings"] = json!(warnings);
+    Ok((StatusCode::CREATED, Json(v)).into_response())
+}
+
+/// Largest SVG upload: every control point is solved on every frame, so far below the GIF limit.
+pub const MAX_SVG_BYTES: usize = 2 * 1024 * 1024;
+
+fn svg_options() -> SvgOptions {
+    SvgOptions { max_bytes: MAX_SVG_BYTES, ..SvgOptions::default() }
+}
+
+/// An XML document whose first element is `<svg` (after any BOM, prolog, comments and doctype).
+fn looks_like_svg(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(4096)];
+    let text = String::from_utf8_lossy(head);
+    let t = text.trim_start_matches('\u{feff}').trim_start();
+    t.starts_with('<') && t.contains("<svg")
 }
 
 #[derive(Deserialize)]
@@ -182,7 +214,8 @@ async fn list_uploads(State(s): St, Query(q): Query<ListQuery>) -> ApiResult<Jso
         None | Some("") => None,
         Some("gif") => Some(Kind::Gif),
         Some("font") => Some(Kind::Font),
-        Some(k) => return Err(ApiError::bad_request(format!("unknown kind '{k}': use gif or font"))),
+        Some("svg") => Some(Kind::Svg),
+        Some(k) => return Err(ApiError::bad_request(format!("unknown kind '{k}': use gif, svg or font"))),
     };
     let limit = q.limit.unwrap_or(20).clamp(1, 200);
     let list = blocking(move || s.store.uploads(kind, limit)).await?;
@@ -199,6 +232,7 @@ async fn upload_file(State(s): St, Path(id): Path<String>) -> ApiResult<Response
     let mime = match meta.kind {
         Kind::Gif => "image/gif",
         Kind::Font => "application/octet-stream",
+        Kind::Svg => "image/svg+xml",
     };
     Ok(binary(bytes, mime, None))
 }
@@ -247,10 +281,33 @@ struct TrackRequest {
     keypoints: usize,
     #[serde(default)]
     gif_background: Option<[u8; 3]>,
+    #[serde(default)]
+    detector: Detector,
 }
 
 fn default_keypoints() -> usize {
     10
+}
+
+/// FOMM's key points of a GIF (its model fixes how many).
+fn fomm_tracked(s: &AppState, gif_id: &str) -> ApiResult<Arc<Tracked>> {
+    let f = s.fomm.as_ref().ok_or_else(detect::not_configured)?;
+    if let Some(t) = s.fomm_tracks.get(&gif_id.to_string()) {
+        return Ok(t);
+    }
+    let gif = load_gif(s, gif_id)?;
+    let tracks = f.gif_tracks(&gif)?;
+    let jumps = vec![vec![false; tracks.frames.first().map_or(0, Vec::len)]; tracks.frames.len()];
+    let t = Arc::new(Tracked { tracks, jumps });
+    s.fomm_tracks.put(gif_id.to_string(), t.clone());
+    Ok(t)
+}
+
+fn tracked_by(s: &AppState, d: Detector, gif_id: &str, count: usize, bg: Option<[u8; 3]>) -> ApiResult<Arc<Tracked>> {
+    match d {
+        Detector::Tracker => tracked(s, gif_id, count, bg),
+        Detector::Fomm => fomm_tracked(s, gif_id),
+    }
 }
 
 fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>) -> ApiResult<Arc<Tracked>> {
@@ -276,7 +333,7 @@ async fn track(State(s): St, body: Result<Json<TrackRequest>, JsonRejection>) ->
     let (t, delays) = s
         .pool
         .run(move || {
-            let t = tracked(&st, &req.gif, req.keypoints, req.gif_background)?;
+            let t = tracked_by(&st, req.detector, &req.gif, req.keypoints, req.gif_background)?;
             let delays = gif_delays(load_gif(&st, &req.gif)?.as_ref());
             Ok((t, delays))
         })
@@ -319,6 +376,131 @@ pub(crate) struct GenerateRequest {
     point_offsets: Vec<PointOffset>,
     #[serde(default)]
     title: Option<String>,
+    /// What is animated: the text (default), a word cloud or an uploaded SVG.
+    #[serde(default)]
+    source: Source,
+    /// Where the key points come from. With `fomm` the shape's own key points are detected
+    /// on its rendered rest state (as `wakey animate --detector fomm`).
+    #[serde(default)]
+    detector: Detector,
+}
+
+/// The shape a job animates. `text` uses the request's `text`; the others ignore it.
+#[derive(Debug, Clone, Default, Deserialize, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub(crate) enum Source {
+    #[default]
+    Text,
+    Wordcloud(CloudSource),
+    Svg {
+        /// The upload id of the SVG.
+        svg: String,
+    },
+}
+
+/// A word cloud: `words` is text whose words are counted, or `word,weight` lines when `csv`.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(default)]
+pub(crate) struct CloudSource {
+    words: String,
+    csv: bool,
+    top: usize,
+    palette: String,
+    aspect: String,
+    /// Deform each word's glyphs (the text pipeline) rather than move words rigidly.
+    deform_glyphs: bool,
+    seed: u64,
+    min_size: f64,
+    max_size: f64,
+    density: f64,
+}
+
+impl Default for CloudSource {
+    fn default() -> Self {
+        CloudSource {
+            words: String::new(),
+            csv: false,
+            top: 60,
+            palette: "vivid".into(),
+            aspect: "16:9".into(),
+            deform_glyphs: false,
+            seed: 1,
+            min_size: 18.0,
+            max_size: 96.0,
+            density: 0.5,
+        }
+    }
+}
+
+/// Largest word list or text a word cloud takes.
+const MAX_WORDS_BYTES: usize = 100_000;
+
+fn cloud_colors(spec: &str) -> ApiResult<Vec<[u8; 4]>> {
+    if let Some(p) = wordcloud::palette(spec) {
+        return Ok(p);
+    }
+    let names: Vec<&str> = wordcloud::PALETTES.iter().map(|p| p.0).collect();
+    spec.split(',')
+        .map(|c| {
+            wakey::color::parse_color(c.trim()).map_err(|_| {
+                ApiError::invalid(format!(
+                    "'{spec}' is neither a palette ({}) nor a list of CSS colours",
+                    names.join(", ")
+                ))
+            })
+        })
+        .collect()
+}
+
+fn build_cloud(s: &AppState, c: &CloudSource, font: &str) -> ApiResult<Arc<wordcloud::Cloud>> {
+    let key = serde_json::to_string(&(c, font)).map_err(|e| ApiError::internal(e.to_string()))?;
+    if let Some(cl) = s.clouds.get(&key) {
+        return Ok(cl);
+    }
+    if c.words.len() > MAX_WORDS_BYTES {
+        return Err(ApiError::invalid(format!(
+            "the word list is {} KB; the limit is {} KB",
+            c.words.len().div_ceil(1024),
+            MAX_WORDS_BYTES / 1024
+        )));
+    }
+    let words = if c.csv {
+        wordcloud::parse_weights_csv(&c.words).map_err(|e| ApiError::invalid(e.to_string()))?
+    } else {
+        if !(1..=wordcloud::MAX_WORDS).contains(&c.top) {
+            return Err(ApiError::invalid(format!("top must be from 1 to {}, got {}", wordcloud::MAX_WORDS, c.top)));
+        }
+        wordcloud::count_words(&c.words, c.top)
+    };
+    if words.is_empty() {
+        return Err(ApiError::invalid("there are no words to lay out (stop words and numbers are left out)"));
+    }
+    let params = CloudParams {
+        min_size: c.min_size,
+        max_size: c.max_size,
+        aspect: wordcloud::parse_aspect(&c.aspect).map_err(|e| ApiError::invalid(e.to_string()))?,
+        density: c.density,
+        seed: c.seed,
+        colors: cloud_colors(&c.palette)?,
+        ..CloudParams::default()
+    };
+    let fonts = resolve_font(s, font)?;
+    let cloud =
+        Arc::new(wordcloud::build_cloud(&words, &fonts.0, &params).map_err(|e| ApiError::invalid(e.to_string()))?);
+    s.clouds.put(key, cloud.clone());
+    Ok(cloud)
+}
+
+fn svg_shape(s: &AppState, id: &str) -> ApiResult<Arc<Outline>> {
+    let key = format!("svg:{id}");
+    if let Some(o) = s.outlines.get(&key) {
+        return Ok(o);
+    }
+    let (_, bytes) = s.store.upload_bytes(id, Kind::Svg)?;
+    let shape = svg_outline(&bytes, &svg_options()).map_err(|e| ApiError::invalid(e.to_string()))?;
+    let o = Arc::new(shape.outline);
+    s.outlines.put(key, o.clone());
+    Ok(o)
 }
 
 fn default_font() -> String {
@@ -363,15 +545,20 @@ fn system_font(family: &str) -> ApiResult<Font> {
 struct Generated {
     job: Job,
     gif: Arc<DecodedGif>,
-    fonts: Arc<(Vec<Font>, FontRef)>,
-    result: wakey::JobResult,
+    /// The font, or `svg:<name>` for an SVG.
+    source_ref: FontRef,
+    animation: wakey::core::Animation,
+    tracks: KeypointTracks,
+    /// The text's key points per frame; empty for a rigid word cloud.
+    text_keypoints: Vec<Vec<wakey::core::Point>>,
+    flipped: Vec<Vec<u32>>,
     shape_ms: f64,
     deform_ms: f64,
 }
 
-fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
-    let chars = req.text.text.chars().count();
-    if chars == 0 || req.text.text.trim().is_empty() {
+fn check_text(s: &AppState, text: &str) -> ApiResult<()> {
+    let chars = text.chars().count();
+    if chars == 0 || text.trim().is_empty() {
         return Err(ApiError::invalid("type some text to animate"));
     }
     if chars > s.config.limits.max_text_chars {
@@ -380,19 +567,51 @@ fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
             s.config.limits.max_text_chars
         )));
     }
-    let job = Job { text: req.text.clone(), params: req.params.clone() };
+    Ok(())
+}
+
+fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
+    if matches!(req.source, Source::Text) {
+        check_text(s, &req.text.text)?;
+    }
+    let mut job = Job { text: req.text.clone(), params: req.params.clone() };
+    if !matches!(req.source, Source::Text) {
+        job.text = TextSettings::default();
+    }
     job.validate()?;
+    if req.detector == Detector::Fomm && s.fomm.is_none() {
+        return Err(detect::not_configured());
+    }
     let gif = load_gif(s, &req.gif)?;
     let fonts = resolve_font(s, &req.font)?;
     let t0 = Instant::now();
-    // Shaping is the same for every slider move: cache it by text settings and font.
-    let key = serde_json::to_string(&(&req.text, &req.font)).map_err(|e| ApiError::internal(e.to_string()))?;
-    let outline: Arc<Outline> = match s.outlines.get(&key) {
-        Some(o) => o,
-        None => {
-            let o = Arc::new(job.shape(&fonts.0)?);
-            s.outlines.put(key, o.clone());
+    let mut cloud = None;
+    let mut source_ref = fonts.1.clone();
+    let outline: Arc<Outline> = match &req.source {
+        Source::Text => {
+            // Shaping is the same for every slider move: cache it by text settings and font.
+            let key = serde_json::to_string(&(&req.text, &req.font)).map_err(|e| ApiError::internal(e.to_string()))?;
+            match s.outlines.get(&key) {
+                Some(o) => o,
+                None => {
+                    let o = Arc::new(job.shape(&fonts.0)?);
+                    s.outlines.put(key, o.clone());
+                    o
+                }
+            }
+        }
+        Source::Wordcloud(c) => {
+            let cl = build_cloud(s, c, &req.font)?;
+            let placed: Vec<&str> = cl.words.iter().map(|w| w.word.as_str()).collect();
+            job.text.text = placed.join(" ");
+            let o = Arc::new(cl.outline.clone());
+            cloud = Some(cl);
             o
+        }
+        Source::Svg { svg } => {
+            let upload = s.store.upload(svg)?;
+            source_ref = FontRef { family: String::new(), source: format!("svg:{}", upload.name) };
+            svg_shape(s, svg)?
         }
     };
     let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
@@ -410,12 +629,51 @@ fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
             }
             t
         }
-        None => tracked(s, &req.gif, req.params.keypoints, req.params.gif_background)?.tracks.clone(),
+        None => tracked_by(s, req.detector, &req.gif, req.params.keypoints, req.params.gif_background)?.tracks.clone(),
     };
     let t1 = Instant::now();
-    let result = job.run_with_tracks(&outline, &tracks, &gif_delays(&gif), None, &mut |_, _, _| {})?;
-    let deform_ms = t1.elapsed().as_secs_f64() * 1000.0;
-    Ok(Generated { job, gif, fonts, result, shape_ms, deform_ms })
+    let delays = gif_delays(&gif);
+    let rigid = match (&req.source, &cloud) {
+        (Source::Wordcloud(c), Some(cl)) if !c.deform_glyphs => Some(cl),
+        _ => None,
+    };
+    let g = if let Some(cl) = rigid {
+        let p = &req.params.deform;
+        let animation = wordcloud::animate_anchors(cl, &tracks, &delays, p.amplitude, p.e)
+            .map_err(|e| ApiError::invalid(e.to_string()))?;
+        Generated {
+            job,
+            gif,
+            source_ref,
+            animation,
+            tracks,
+            text_keypoints: vec![],
+            flipped: vec![],
+            shape_ms,
+            deform_ms: 0.0,
+        }
+    } else {
+        let r = match (req.detector, &s.fomm) {
+            (Detector::Fomm, Some(f)) => f.run(&job, &outline, &gif, &tracks, &req.style)?,
+            _ => job.run_with_tracks(&outline, &tracks, &delays, None, &mut |_, _, _| {})?,
+        };
+        Generated {
+            job,
+            gif,
+            source_ref,
+            animation: r.animation,
+            tracks: r.tracks,
+            text_keypoints: r.deformed.text_keypoints.frames,
+            flipped: r.deformed.flipped,
+            shape_ms,
+            deform_ms: 0.0,
+        }
+    };
+    Ok(Generated { deform_ms: t1.elapsed().as_secs_f64() * 1000.0, ..g })
+}
+
+fn rgba_css(c: [u8; 4]) -> String {
+    format!("rgba({},{},{},{})", c[0], c[1], c[2], round2(c[3] as f64 / 255.0))
 }
 
 fn round2(v: f64) -> f64 {
@@ -449,25 +707,29 @@ async fn preview(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection
         .pool
         .run(move || {
             let g = generate(&st, &req)?;
-            let anim = &g.result.animation;
+            let anim = &g.animation;
             let o = &anim.outline;
             let b = anim.bounds();
-            let tk = &g.result.deformed.text_keypoints;
             Ok(json!({
                 "outline": {
                     "points": o.len(),
                     "contours": o.contours.iter().map(|c| json!({
                         "part": c.part, "verbs": verbs(&c.verbs), "first": c.first_point, "count": c.point_count,
                     })).collect::<Vec<_>>(),
-                    "parts": o.parts.iter().map(|p| json!({"text": p.text, "line": p.line})).collect::<Vec<_>>(),
+                    "parts": o.parts.iter().map(|p| json!({
+                        "text": p.text, "line": p.line,
+                        "fill": p.fill.map(rgba_css), "filled": p.filled,
+                        "fill_rule": if matches!(p.fill_rule, wakey::core::FillRule::EvenOdd) { "evenodd" } else { "nonzero" },
+                        "stroke": p.stroke.as_ref().map(|s| json!({"color": s.color.map(rgba_css), "width": s.width, "join": s.join, "cap": s.cap})),
+                    })).collect::<Vec<_>>(),
                 },
                 "rest": flat(&o.points),
                 "frames": anim.frames.iter().map(|f| flat(f)).collect::<Vec<_>>(),
                 "delays_ms": anim.delays_ms,
                 "bounds": [round2(b.x0), round2(b.y0), round2(b.x1), round2(b.y1)],
-                "text_keypoints": tk.frames.iter().map(|f| flat(f)).collect::<Vec<_>>(),
-                "flipped": g.result.deformed.flipped,
-                "font": g.fonts.1,
+                "text_keypoints": g.text_keypoints.iter().map(|f| flat(f)).collect::<Vec<_>>(),
+                "flipped": g.flipped,
+                "font": g.source_ref,
                 "gif": {"width": g.gif.width, "height": g.gif.height, "frames": g.gif.frames.len()},
                 "timing_ms": {"shape": g.shape_ms, "deform": g.deform_ms},
                 "params": g.job.params,
@@ -485,21 +747,32 @@ fn build_project(s: &AppState, req: &GenerateRequest) -> ApiResult<(String, Stri
     let g = generate(s, req)?;
     wakey::export::style_of(&req.style)?;
     let upload = s.store.upload(&req.gif)?;
-    let mut animation = g.result.animation;
+    let mut animation = g.animation;
     apply_point_offsets(&mut animation, &req.point_offsets)?;
     let mut project = Project::new(
         g.job.text.clone(),
-        g.fonts.1.clone(),
+        g.source_ref.clone(),
         g.job.params.clone(),
         req.style.clone(),
         GifRef { name: Some(upload.name), width: g.gif.width, height: g.gif.height, frames: g.gif.frames.len() },
-        &g.result.tracks,
+        &g.tracks,
         animation,
     );
     project.point_offsets = req.point_offsets.clone();
-    let title =
-        req.title.as_deref().map(clean_title).filter(|t| !t.is_empty()).unwrap_or_else(|| clean_title(&req.text.text));
-    Ok((title, project.to_json()))
+    let title = req
+        .title
+        .as_deref()
+        .map(clean_title)
+        .filter(|t| !t.is_empty())
+        .unwrap_or_else(|| clean_title(&g.job.text.text));
+    let mut json = project.to_json();
+    if !matches!(req.source, Source::Text) {
+        // The app reopens a word cloud or SVG project from this; project files ignore it.
+        let mut v: Value = serde_json::from_str(&json).map_err(|e| ApiError::internal(e.to_string()))?;
+        v["source"] = serde_json::to_value(&req.source).map_err(|e| ApiError::internal(e.to_string()))?;
+        json = v.to_string();
+    }
+    Ok((title, json))
 }
 
 fn clean_title(t: &str) -> String {

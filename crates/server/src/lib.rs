@@ -12,8 +12,10 @@
 
 mod api;
 mod assets;
+pub mod detect;
 pub mod error;
 pub mod store;
+pub use api::MAX_SVG_BYTES;
 
 use std::collections::HashMap;
 use std::hash::Hash;
@@ -75,6 +77,8 @@ pub struct Config {
     /// Origins allowed to call the API from another site (the browser extension's,
     /// e.g. `chrome-extension://<id>`). Empty: same origin only.
     pub allow_origins: Vec<String>,
+    /// FOMM detector weights (safetensors); needs the `fomm` feature.
+    pub fomm_weights: Option<PathBuf>,
 }
 
 impl Default for Config {
@@ -87,6 +91,7 @@ impl Default for Config {
             queue: 16,
             limits: Limits::default(),
             allow_origins: Vec::new(),
+            fomm_weights: None,
         }
     }
 }
@@ -174,10 +179,17 @@ pub struct AppState {
     pub(crate) tracks: Cache<TrackKey, Arc<api::Tracked>>,
     pub(crate) fonts: Cache<String, Arc<(Vec<wakey::text::Font>, wakey::FontRef)>>,
     pub(crate) outlines: Cache<String, Arc<wakey::core::Outline>>,
+    /// Word cloud layouts by their words, layout settings and font.
+    pub(crate) clouds: Cache<String, Arc<wakey::shapes::wordcloud::Cloud>>,
+    /// FOMM's detector, when configured.
+    pub(crate) fomm: Option<detect::Fomm>,
+    /// FOMM's key points per GIF id.
+    pub(crate) fomm_tracks: Cache<String, Arc<api::Tracked>>,
 }
 
 impl AppState {
     pub fn new(config: Config) -> ApiResult<Arc<AppState>> {
+        let fomm = config.fomm_weights.as_deref().map(detect::Fomm::load).transpose()?;
         let store = Store::open(&config.data_dir)?;
         let pool = Pool::new(config.workers, config.queue);
         Ok(Arc::new(AppState {
@@ -188,6 +200,9 @@ impl AppState {
             tracks: Cache::new(32),
             fonts: Cache::new(16),
             outlines: Cache::new(64),
+            clouds: Cache::new(16),
+            fomm,
+            fomm_tracks: Cache::new(8),
         }))
     }
 }

@@ -19,6 +19,7 @@ use crate::error::{ApiError, ApiResult};
 pub enum Kind {
     Gif,
     Font,
+    Svg,
 }
 
 impl Kind {
@@ -26,12 +27,14 @@ impl Kind {
         match self {
             Kind::Gif => "gif",
             Kind::Font => "font",
+            Kind::Svg => "svg",
         }
     }
     fn parse(s: &str) -> Option<Kind> {
         match s {
             "gif" => Some(Kind::Gif),
             "font" => Some(Kind::Font),
+            "svg" => Some(Kind::Svg),
             _ => None,
         }
     }
