@@ -5,9 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cargo test --workspace --locked "$@"
-# The FOMM detector through the CLI (an optional feature, so not in the workspace run).
-cargo test --locked -p wakey-cli --features fomm --test detector
-cargo test --locked -p wakey-server --features fomm --test fomm
-cargo build --locked -p wakey-cli   # target/debug/wakey, used by the browser tests
+# The optional FOMM detector in the CLI and the server. The same workspace-wide feature set
+# plus fomm, so little is rebuilt; it also leaves target/debug/wakey (used by the browser
+# tests) built with every feature.
+cargo test --workspace --locked --features wakey-cli/fomm,wakey-server/fomm --test detector --test fomm
 ./scripts/build-wasm.sh              # target/wasm-pkg and extension/pkg, for the wasm and extension tests
 (cd tests/browser && npm test)
