@@ -91,6 +91,8 @@ after(async () => {
 test('upload a GIF, type text and generate', async () => {
   await page.setInputFiles('#gif-file', gifPath);
   await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  // The history refreshes after the upload answers; wait for it rather than race it.
+  await page.waitForFunction(() => document.querySelectorAll('#recent button').length >= 1, null, { timeout: 10_000 });
   assert.equal(await page.locator('#recent button').count(), 1, 'the upload is in the history');
   await page.fill('#text', 'Wakey');
   await shot('input');
