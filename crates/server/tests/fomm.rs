@@ -9,18 +9,11 @@ use serde_json::{json, Value};
 use tower::ServiceExt;
 use wakey_server::{AppState, Config};
 
+mod common;
+use common::sample_gif;
+
 const WEIGHTS: &str = "../../../shared/data/fomm/fomm-kp-detector-tiny.safetensors";
 
-fn sample_gif() -> Vec<u8> {
-    let s = wakey_synth::sample_blob();
-    let frames: Vec<wakey::render::Rgba> = s
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-    wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap()
-}
 
 async fn call(router: &axum::Router, req: Request<Body>) -> (StatusCode, Value) {
     let res = router.clone().oneshot(req).await.unwrap();
