@@ -8,7 +8,6 @@ use wakey_server::{AppState, Config, Limits};
 mod common;
 use common::*;
 
-
 #[tokio::test]
 async fn serves_the_app_with_a_strict_policy() {
     let app = app();

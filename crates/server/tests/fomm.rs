@@ -14,7 +14,6 @@ use common::sample_gif;
 
 const WEIGHTS: &str = "../../../shared/data/fomm/fomm-kp-detector-tiny.safetensors";
 
-
 async fn call(router: &axum::Router, req: Request<Body>) -> (StatusCode, Value) {
     let res = router.clone().oneshot(req).await.unwrap();
     let status = res.status();

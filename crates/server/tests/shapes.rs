@@ -7,7 +7,6 @@ use wakey_server::{AppState, Config};
 mod common;
 use common::*;
 
-
 const SVG: &str = r##"<?xml version="1.0"?>
 <svg xmlns="http://www.w3.org/2000/svg" width="120" height="80" viewBox="0 0 120 80">
   <rect x="10" y="10" width="50" height="50" fill="#e63946"/>
