@@ -46,6 +46,12 @@ pub struct DeformParams {
     /// glyph's best rigid fit, as little as needed. Anything left is reported in
     /// [`Deformed::defects`]. Off in the paper's method.
     pub guard: bool,
+    /// Legibility guard (with `guard` on): the most a glyph may differ from a rotated,
+    /// scaled and moved copy of itself on any frame, as the similarity residual of
+    /// [`crate::metrics::similarity_fit`]. Glyphs above it are stiffened like geometry
+    /// defects, then blended towards their rigid fit just enough to meet it; a crushed
+    /// "e" whose contours stay valid is still unreadable. 0 = off.
+    pub max_distortion: f64,
 }
 
 /// Most re-solves of the geometry guard; each multiplies the stiffness of the
@@ -57,6 +63,10 @@ pub const GUARD_FACTOR: f64 = 4.0;
 /// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
 /// enough; 1 is the rigid glyph itself, which is always valid.
 const GUARD_BLEND: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
+/// Default [`DeformParams::max_distortion`]. On the 69 legibility runs (docs/studies.md),
+/// frames whose worst glyph residual is at most 0.12 were read by OCR about as well as
+/// the rest text (≥ 0.9 of its accuracy) in 99 % of cases, those above it in 81 %.
+pub const DEFAULT_MAX_DISTORTION: f64 = 0.12;
 
 /// Serialisable twin of [`MotionMode`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -89,6 +99,7 @@ impl Default for DeformParams {
             smoothness: DEFAULT_SMOOTHNESS,
             looping: None,
             guard: true,
+            max_distortion: DEFAULT_MAX_DISTORTION,
         }
     }
 }
@@ -130,6 +141,9 @@ impl DeformParams {
         if !(self.smoothness.is_finite() && (0.0..=1e6).contains(&self.smoothness)) {
             return bad(format!("smoothness must be a number from 0 to 1e6, got {}", self.smoothness));
         }
+        if !(self.max_distortion.is_finite() && (0.0..=10.0).contains(&self.max_distortion)) {
+            return bad(format!("max_distortion must be 0 (off) or a number up to 10, got {}", self.max_distortion));
+        }
         Ok(())
     }
 }
@@ -149,6 +163,9 @@ pub struct Deformed {
     pub defects: Vec<Vec<Defect>>,
     /// Guard rounds that ran (0: every frame was valid at once, or the guard is off).
     pub guard_rounds: usize,
+    /// Per frame, the largest glyph similarity residual in the result
+    /// ([`DeformParams::max_distortion`] caps it when the guard is on).
+    pub distortion: Vec<f64>,
 }
 
 /// Deforms `outline` on every frame of `tracks`.
@@ -232,17 +249,39 @@ pub fn deform(
     };
     let mut frames: Vec<Vec<Point>> = solved.iter().map(|s| to_points(s)).collect();
     let check = GeometryCheck::new(outline);
+    let cap = if params.guard { params.max_distortion } else { 0.0 };
+    let part_count = outline.parts.len();
+    let residuals = |f: &[Point]| -> Vec<f64> {
+        (0..part_count).map(|p| crate::metrics::similarity_fit(outline, p, f).map_or(0.0, |s| s.residual)).collect()
+    };
+    // Per frame: geometry defects, and the glyphs over the distortion cap.
+    let over_cap = |r: &[f64]| -> Vec<u32> {
+        if cap > 0.0 {
+            r.iter().enumerate().filter(|(_, &v)| v > cap).map(|(p, _)| p as u32).collect()
+        } else {
+            Vec::new()
+        }
+    };
     let mut defects: Vec<Vec<Defect>> = frames.iter().map(|f| check.check(f)).collect();
+    let mut distorted: Vec<Vec<u32>> =
+        if cap > 0.0 { frames.iter().map(|f| over_cap(&residuals(f))).collect() } else { vec![Vec::new(); total] };
+    let needs_work = |d: &[Vec<Defect>], x: &[Vec<u32>]| d.iter().zip(x).any(|(d, x)| !d.is_empty() || !x.is_empty());
     let mut guard_rounds = 0;
-    if params.guard && params.alpha > 0.0 && defects.iter().any(|d| !d.is_empty()) {
+    if params.guard && params.alpha > 0.0 && needs_work(&defects, &distorted) {
         let m = nodes.len();
         let contour_nodes = contour_nodes(outline, &node_of);
+        let mut part_contours = vec![Vec::new(); part_count];
+        for (c, contour) in outline.contours.iter().enumerate() {
+            part_contours[contour.part as usize].push(c as u32);
+        }
         let mut stiffness = vec![1.0; total * m];
-        while guard_rounds < GUARD_ROUNDS && defects.iter().any(|d| !d.is_empty()) {
+        while guard_rounds < GUARD_ROUNDS && needs_work(&defects, &distorted) {
             guard_rounds += 1;
-            for (f, d) in defects.iter().enumerate() {
+            for f in 0..total {
                 let mut touched = vec![false; m];
-                for c in d.iter().flat_map(Defect::contours) {
+                let by_defect = defects[f].iter().flat_map(Defect::contours);
+                let by_distortion = distorted[f].iter().flat_map(|&p| part_contours[p as usize].iter().copied());
+                for c in by_defect.chain(by_distortion) {
                     for &n in &contour_nodes[c as usize] {
                         touched[n] = true;
                     }
@@ -255,10 +294,13 @@ pub fn deform(
                 let solved = solver.solve_sequence_stiffened(&node_aligned, &temporal, Some(&stiffness))?;
                 frames = solved.iter().map(|s| to_points(s)).collect();
                 defects = frames.iter().map(|f| check.check(f)).collect();
+                if cap > 0.0 {
+                    distorted = frames.iter().map(|f| over_cap(&residuals(f))).collect();
+                }
             } else {
-                // Frames are independent: only the ones with defects need solving again.
+                // Frames are independent: only the ones with problems need solving again.
                 for f in 0..total {
-                    if defects[f].is_empty() {
+                    if defects[f].is_empty() && distorted[f].is_empty() {
                         continue;
                     }
                     solver.set_stiffness(Some(&stiffness[f * m..(f + 1) * m]))?;
@@ -266,38 +308,46 @@ pub fn deform(
                     solver.set_stiffness(None)?;
                     frames[f] = to_points(&s?);
                     defects[f] = check.check(&frames[f]);
+                    if cap > 0.0 {
+                        distorted[f] = over_cap(&residuals(&frames[f]));
+                    }
                 }
             }
         }
     }
-    if params.guard && defects.iter().any(|d| !d.is_empty()) {
+    if params.guard && needs_work(&defects, &distorted) {
         // Stiffness alone did not do it (the Laplacian's weights follow the aligned
         // frame, so even a huge α keeps some of its squash). Blend the offending glyphs
         // towards their best rigid fit — a similarity of a valid rest glyph, so valid —
-        // as little as makes the frame valid.
+        // as little as makes the frame valid and the glyph within the cap. The blend
+        // scales the residual by (1 − t) at most, so t = 1 − cap / residual meets the cap.
         let point_parts = outline.point_parts();
         for f in 0..total {
-            if defects[f].is_empty() {
+            if defects[f].is_empty() && distorted[f].is_empty() {
                 continue;
             }
-            let mut parts: Vec<u32> =
-                defects[f].iter().flat_map(Defect::contours).map(|c| outline.contours[c as usize].part).collect();
+            let mut parts: Vec<u32> = defects[f]
+                .iter()
+                .flat_map(Defect::contours)
+                .map(|c| outline.contours[c as usize].part)
+                .chain(distorted[f].iter().copied())
+                .collect();
             parts.sort_unstable();
             parts.dedup();
             for part in parts {
                 let Some(fit) = crate::metrics::similarity_fit(outline, part as usize, &frames[f]) else { continue };
+                let t_cap = if cap > 0.0 && fit.residual > cap { 1.0 - cap / fit.residual } else { 0.0 };
                 let solved = frames[f].clone();
-                for t in GUARD_BLEND {
+                let steps = std::iter::once(t_cap).chain(GUARD_BLEND.into_iter().filter(|&t| t > t_cap));
+                for t in steps {
                     for (j, p) in frames[f].iter_mut().enumerate() {
                         if point_parts[j] == part {
                             *p = solved[j].lerp(fit.transform * rest[j], t);
                         }
                     }
                     let d = check.check(&frames[f]);
-                    let part_ok = !d
-                        .iter()
-                        .flat_map(Defect::contours)
-                        .any(|c| outline.contours[c as usize].part == part);
+                    let part_ok =
+                        !d.iter().flat_map(Defect::contours).any(|c| outline.contours[c as usize].part == part);
                     if part_ok {
                         break;
                     }
@@ -306,6 +356,7 @@ pub fn deform(
             defects[f] = check.check(&frames[f]);
         }
     }
+    let distortion: Vec<f64> = frames.iter().map(|f| residuals(f).into_iter().fold(0.0, f64::max)).collect();
     if joint {
         progress(total, total);
     }
@@ -317,6 +368,7 @@ pub fn deform(
         flipped,
         defects,
         guard_rounds,
+        distortion,
     })
 }
 
@@ -549,6 +601,31 @@ mod tests {
             // Repaired, not frozen: the glyph still moves with the key point.
             let moved = (d.animation.frames[2][5] - outline.points[5]).hypot();
             assert!(moved > 1.0, "{moved}");
+        }
+    }
+
+    #[test]
+    fn the_legibility_guard_caps_glyph_distortion() {
+        let (outline, tracks) = torn_ring();
+        let delays = [100; 4];
+        for smoothness in [0.0, DEFAULT_SMOOTHNESS] {
+            // Amplitude 1 squashes the "o" without tearing it: valid, but distorted.
+            let uncapped = DeformParams { smoothness, max_distortion: 0.0, ..DeformParams::default() };
+            let d = deform(&outline, &tracks, &delays, &uncapped, None, &mut |_, _| {}).unwrap();
+            let worst = d.distortion.iter().fold(0.0, |a: f64, &b| a.max(b));
+            assert!(worst > 0.15, "{:?}", d.distortion);
+
+            let capped = DeformParams { smoothness, max_distortion: 0.1, ..DeformParams::default() };
+            let d = deform(&outline, &tracks, &delays, &capped, None, &mut |_, _| {}).unwrap();
+            assert!(d.distortion.iter().all(|&r| r <= 0.1 + 1e-9), "{:?}", d.distortion);
+            assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
+            assert!(d.guard_rounds > 0);
+            let moved = (d.animation.frames[2][5] - outline.points[5]).hypot();
+            assert!(moved > 1.0, "{moved}");
+            for (f, &r) in d.distortion.iter().enumerate() {
+                let direct = crate::metrics::similarity_fit(&outline, 0, &d.animation.frames[f]).unwrap().residual;
+                assert!((direct - r).abs() < 1e-12);
+            }
         }
     }
 }
