@@ -2,10 +2,11 @@
 # Issue #4's bars on every driving GIF × "UIST", "wakey", "Hello" at default settings:
 # OCR accuracy (worst frame against the rest text's, and the mean), invalid frames.
 #   scripts/studies/legibility.sh [folder of GIFs]     # default ../shared/data/driving
-# Writes out/studies/legibility.md. Needs tesseract and python3.
+#   OUT=out/studies/cap008 ANIMATE_ARGS="--max-distortion 0.08" scripts/studies/legibility.sh
+# Writes $OUT.md (default out/studies/legibility.md). Needs tesseract and python3.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-OUT=out/studies/legibility
+OUT=${OUT:-out/studies/legibility}
 mkdir -p "$OUT"
 WAKEY=${WAKEY:-target/release/wakey}
 [ -x "$WAKEY" ] || cargo build --release --locked -p wakey-cli
@@ -13,7 +14,7 @@ DIR=${1:-../shared/data/driving}
 for gif in "$DIR"/*.gif; do
   name=$(basename "$gif" .gif)
   for text in UIST wakey Hello; do
-    "$WAKEY" -q animate --gif "$gif" --text "$text" -o "$OUT/$name-$text.json" >/dev/null
+    "$WAKEY" -q animate --gif "$gif" --text "$text" ${ANIMATE_ARGS:-} -o "$OUT/$name-$text.json" >/dev/null
     "$WAKEY" -q eval "$OUT/$name-$text.json" --json > "$OUT/$name-$text.eval.json"
   done
 done
@@ -42,6 +43,6 @@ summary = (f"{len(rows)} runs. Mean OCR ≥ 0.97 × rest in {ok_mean}/{len(rows)
            f"mean of worst/rest {sum(worst_rel)/len(rows):.3f}, lowest worst/rest {min(worst_rel):.3f}. "
            f"Invalid frames: {sum(r[4] for r in rows)} of {sum(r[5] for r in rows)}.")
 text = summary + "\n\n" + "\n".join(lines) + "\n"
-(out.parent / "legibility.md").write_text(text)
+(out.parent / (out.name + ".md")).write_text(text)
 print(text)
 PY

@@ -248,3 +248,30 @@ test('bad uploads show a readable error', async () => {
   const msg = await page.textContent('#toast');
   assert.ok(msg.length > 10 && !/undefined|\[object/.test(msg), msg);
 });
+
+test('a hostile file name is shown as text, never run as HTML', async () => {
+  // The name a user's file could have: markup that would run if it reached innerHTML.
+  const name = '"><img src=x onerror="window.__xss=1">.gif';
+  const hostile = join(tmp, name);
+  execFileSync('cp', [gifPath, hostile]);
+  const dialogs = [];
+  const onDialog = (d) => { dialogs.push(d.message()); d.dismiss(); };
+  page.on('dialog', onDialog);
+  await page.setInputFiles('#gif-file', hostile);
+  await page.waitForFunction((n) => document.querySelector('#gif-info').textContent.includes(n), name);
+  // The history shows it as the button's title and the thumbnail's alt text (attributes, not markup).
+  await page.waitForFunction((n) => [...document.querySelectorAll('#recent button')].some((b) => b.title.startsWith(n) && b.querySelector('img').alt === n), name, { timeout: 10_000 });
+  await page.waitForTimeout(300); // time for a broken image to fire its onerror
+  await shot('hostile-name');
+  const found = await page.evaluate(() => ({
+    xss: window.__xss,
+    injected: document.querySelectorAll('img[src="x"], img[onerror], [onerror]').length,
+    info: document.querySelector('#gif-info').textContent,
+  }));
+  page.off('dialog', onDialog);
+  assert.equal(found.xss, undefined, 'no handler ran');
+  assert.equal(found.injected, 0, 'no element was injected');
+  assert.ok(found.info.startsWith(name), found.info);
+  assert.deepEqual(dialogs, []);
+  assert.deepEqual(pageErrors, []);
+});

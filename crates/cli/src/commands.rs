@@ -10,12 +10,13 @@ use wakey::color::{parse_color, to_hex};
 use wakey::core::{KeypointTracks, Mode};
 use wakey::motion::{decode_gif, DecodeLimits, DecodedGif, KeypointSource};
 use wakey::pipeline::{gif_delays, TextAlign};
-use wakey::{export, Format, GifRef, Job, Progress, Project, StyleSettings};
+use wakey::{export, Budget, Format, GifRef, Job, Limits, Progress, Project, StyleSettings};
 
 use crate::fonts;
 use crate::io::{read_input, write_atomic};
 
-const EXAMPLES: &str = "\
+const EXAMPLES: &str = concat!(
+    "\
 Examples:
   wakey demo                                    # \"Wakey\" on the bundled sample, GIF + SVG
   wakey animate --gif dog.gif --text Hello -o hello.gif
@@ -23,7 +24,11 @@ Examples:
   wakey animate --gif dog.gif --text UIST --keypoints-file kp.json --alpha 4 -o uist.json
   wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif
   wakey render uist.json -o uist.png            # a saved project as a contact sheet
-  wakey fonts                                   # the bundled fonts";
+  wakey fonts                                   # the bundled fonts
+
+",
+    exit_codes!()
+);
 
 /// Animate text by mimicking a character in a GIF (kinetic typography).
 ///
@@ -50,7 +55,9 @@ enum Command {
     #[command(after_help = crate::output::ANIMATE_EXAMPLES)]
     Animate(AnimateArgs),
     /// Track motion key points on a GIF and write them as JSON.
-    #[command(after_help = "Examples:\n  wakey keypoints --gif dog.gif -o kp.json\n  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif --keypoints 16\n  wakey keypoints --gif dog.gif -o kp.json --detector fomm --weights kp.safetensors   # build with --features fomm")]
+    #[command(
+        after_help = "Examples:\n  wakey keypoints --gif dog.gif -o kp.json\n  wakey keypoints --gif dog.gif -o kp.json --overlay kp.gif --keypoints 16\n  wakey keypoints --gif dog.gif -o kp.json --detector fomm --weights kp.safetensors   # build with --features fomm"
+    )]
     Keypoints(KeypointsArgs),
     /// Re-render a saved project (.json) in another format.
     #[command(after_help = crate::output::RENDER_EXAMPLES)]
@@ -93,7 +100,7 @@ struct TextArgs {
     /// The text to animate; `\n` starts a new line.
     #[arg(long, short, required_unless_present = "svg", default_value = "")]
     text: String,
-    /// A font file: TTF, OTF, TTC, WOFF or WOFF2.
+    /// A font file: TTF, OTF, TTC, WOFF or WOFF2; `fonts.ttc#1` picks face 1 of a collection.
     #[arg(long, conflicts_with = "font_family")]
     font: Option<PathBuf>,
     /// A bundled font (inter, akronim, noto-sans) or an installed family.
@@ -176,6 +183,10 @@ struct DeformArgs {
     /// where their contours cross, flip, collapse or lose a counter.
     #[arg(long)]
     no_guard: bool,
+    /// Legibility guard: the most a glyph may differ from a moved, turned and scaled copy
+    /// of itself on any frame (similarity residual); 0 = off. Needs the geometry guard.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_DISTORTION)]
+    max_distortion: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -213,6 +224,8 @@ struct AnimateArgs {
     format: Option<String>,
     #[command(flatten)]
     out: crate::output::OutputArgs,
+    #[command(flatten)]
+    limits: crate::limits::LimitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -234,6 +247,8 @@ struct KeypointsArgs {
     gif_background: Option<String>,
     #[command(flatten)]
     detector: crate::detector::DetectorArgs,
+    #[command(flatten)]
+    limits: crate::limits::LimitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -258,6 +273,8 @@ struct RenderArgs {
     gif: Option<PathBuf>,
     #[command(flatten)]
     out: crate::output::OutputArgs,
+    #[command(flatten)]
+    limits: crate::limits::LimitArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -359,9 +376,30 @@ fn sample_gif_bytes() -> Result<Vec<u8>> {
     Ok(wakey::render::encode_gif(&frames, &delays, &Default::default())?)
 }
 
-fn load_gif(path: &Path) -> Result<DecodedGif> {
+pub(crate) fn load_gif(path: &Path, limits: &Limits) -> Result<DecodedGif> {
     let bytes = read_input(path, "GIF")?;
-    decode_gif(&bytes, &DecodeLimits::default()).with_context(|| format!("cannot use the GIF '{}'", path.display()))
+    limits.decode_gif(&bytes).with_context(|| format!("cannot use the GIF '{}'", path.display()))
+}
+
+/// Reads a key point JSON file for `gif`, naming the file and, for the `NaN` that
+/// Python's `json.dump` writes, the reason.
+pub(crate) fn read_keypoints(path: &Path, gif: &DecodedGif) -> Result<KeypointTracks> {
+    let text = String::from_utf8(read_input(path, "key point file")?)
+        .with_context(|| format!("the key point file '{}' is not UTF-8 text", path.display()))?;
+    let tracks = KeypointTracks::from_json(&text, Some((gif.width, gif.height))).with_context(|| {
+        let bare = ["NaN", "Infinity"].into_iter().find(|w| text.contains(w));
+        match bare {
+            Some(w) => format!(
+                "cannot use the key point file '{}': it holds {w}, which is not a number in JSON (key points must be finite)",
+                path.display()
+            ),
+            None => format!("cannot use the key point file '{}'", path.display()),
+        }
+    })?;
+    // Fitted to the GIF here (frame count, size) so that a mismatch names the file.
+    wakey::motion::FileKeypoints(tracks)
+        .keypoints(gif)
+        .with_context(|| format!("cannot use the key point file '{}' with this GIF", path.display()))
 }
 
 fn parse_rgb(s: &str) -> Result<[u8; 3]> {
@@ -375,7 +413,8 @@ fn demo(ui: &Ui, a: DemoArgs) -> Result<()> {
     let mut job = Job::new(&a.text);
     job.text.size = 120.0;
     let style = StyleSettings { color: "#2b59c3".into(), background: "#ffffff".into(), margin: 24.0 };
-    let project = generate(ui, &job, &gif, &fonts, font_ref, style, None, Some("sample-blob.gif".into()))?;
+    let budget = Budget::new(Limits::default(), None);
+    let project = generate(ui, &job, &gif, &fonts, font_ref, style, None, Some("sample-blob.gif".into()), &budget)?;
     if !a.out_dir.is_dir() {
         bail!("the output folder '{}' does not exist", a.out_dir.display());
     }
@@ -405,8 +444,26 @@ fn generate(
     style: StyleSettings,
     keypoints: Option<KeypointTracks>,
     gif_name: Option<String>,
+    budget: &Budget,
 ) -> Result<Project> {
-    generate_from(ui, job, &job.shape(fonts)?, gif, font_ref, style, keypoints, gif_name)
+    let outline = shape(job, fonts, &font_ref, budget)?;
+    generate_from(ui, job, &outline, gif, font_ref, style, keypoints, gif_name, budget)
+}
+
+/// Shapes the job's text, naming the font in the error.
+fn shape(
+    job: &Job,
+    fonts: &[wakey::text::Font],
+    font_ref: &wakey::FontRef,
+    budget: &Budget,
+) -> Result<wakey::core::Outline> {
+    job.shape_within(fonts, budget).map_err(|e| {
+        if matches!(e, wakey::Error::Limit(_)) {
+            return anyhow::Error::new(e);
+        }
+        let source = font_ref.source.split_once(':').map_or(font_ref.source.as_str(), |(_, s)| s);
+        anyhow::Error::new(e).context(format!("cannot set the text in the font '{source}'"))
+    })
 }
 
 /// [`generate`] for an outline at hand (an SVG's).
@@ -420,18 +477,21 @@ pub(crate) fn generate_from(
     style: StyleSettings,
     keypoints: Option<KeypointTracks>,
     gif_name: Option<String>,
+    budget: &Budget,
 ) -> Result<Project> {
+    budget.limits.check_gif(gif)?;
     let tracks = match keypoints {
         Some(t) => wakey::motion::FileKeypoints(t).keypoints(gif)?,
         None => {
             let s = ui.spinner("tracking");
-            let t = job.track(gif)?;
+            let t = job.track_within(gif, budget)?;
             s.finish_and_clear();
             t
         }
     };
     let bar = ui.bar(tracks.frame_count() as u64, "deforming");
-    let result = job.run_with_tracks(outline, &tracks, &gif_delays(gif), None, &mut |stage, done, _| {
+    let delays = gif_delays(gif);
+    let result = job.run_with_tracks_within(outline, &tracks, &delays, None, budget, &mut |stage, done, _| {
         if stage == Progress::Deforming {
             bar.set_position(done as u64)
         }
@@ -458,7 +518,10 @@ fn format_for(path: &Path, explicit: Option<&str>) -> Result<Format> {
 fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     let format = format_for(&a.output, a.format.as_deref())?;
     a.out.validate(format)?;
-    let gif = load_gif(&a.gif)?;
+    let limits = a.limits.limits()?;
+    let clock = crate::limits::start_clock();
+    let budget = Budget::new(limits, Some(&clock));
+    let gif = load_gif(&a.gif, &limits)?;
     let (fonts, font_ref) = fonts::resolve(a.text.font.as_deref(), a.text.font_family.as_deref())?;
     let mut job = Job::new(&a.text.text.replace("\\n", "\n"));
     job.text.size = a.text.size;
@@ -479,6 +542,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.couple_glyphs = a.deform.couple_glyphs;
     job.params.deform.smoothness = a.deform.smoothness;
     job.params.deform.guard = !a.deform.no_guard;
+    job.params.deform.max_distortion = a.deform.max_distortion;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),
@@ -491,17 +555,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     // Fail on a bad colour before the long work starts.
     let style = StyleSettings { color: a.style.color, background: a.style.background, margin: a.style.margin };
     wakey::export::style_of(&style)?;
-    let keypoints = match &a.motion.keypoints_file {
-        Some(p) => {
-            let text = String::from_utf8(read_input(p, "key point file")?)
-                .with_context(|| format!("the key point file '{}' is not UTF-8 text", p.display()))?;
-            Some(
-                KeypointTracks::from_json(&text, Some((gif.width, gif.height)))
-                    .with_context(|| format!("cannot use the key point file '{}'", p.display()))?,
-            )
-        }
-        None => None,
-    };
+    let keypoints = a.motion.keypoints_file.as_deref().map(|p| read_keypoints(p, &gif)).transpose()?;
     let gif_name = a.gif.file_name().map(|n| n.to_string_lossy().into_owned());
     let fomm = a.motion.detector.fomm()?;
     if fomm.is_some() && keypoints.is_some() {
@@ -512,17 +566,19 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
             let (outline, svg_ref) = crate::shapes_cmd::load_svg(ui, svg)?;
             match &fomm {
                 Some(f) => f.project(&job, &outline, &gif, svg_ref, style, gif_name)?,
-                None => generate_from(ui, &job, &outline, &gif, svg_ref, style, keypoints, gif_name)?,
+                None => generate_from(ui, &job, &outline, &gif, svg_ref, style, keypoints, gif_name, &budget)?,
             }
         }
         None => match &fomm {
-            Some(f) => f.project(&job, &job.shape(&fonts)?, &gif, font_ref, style, gif_name)?,
-            None => generate(ui, &job, &gif, &fonts, font_ref, style, keypoints, gif_name)?,
+            Some(f) => f.project(&job, &shape(&job, &fonts, &font_ref, &budget)?, &gif, font_ref, style, gif_name)?,
+            None => generate(ui, &job, &gif, &fonts, font_ref, style, keypoints, gif_name, &budget)?,
         },
     };
+    budget.check_time_during("encoding")?;
     let s = ui.spinner("encoding");
     let bytes = crate::output::export_file(&project, format, &a.out, Some(&gif))?;
     s.finish_and_clear();
+    budget.check_time_during("writing the output")?;
     let path = write_atomic(&a.output, &bytes)?;
     println!("{}", path.display());
     ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), bytes.len().div_ceil(1024)));
@@ -530,7 +586,10 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
 }
 
 fn keypoints(ui: &Ui, a: KeypointsArgs) -> Result<()> {
-    let gif = load_gif(&a.gif)?;
+    let limits = a.limits.limits()?;
+    let clock = crate::limits::start_clock();
+    let budget = Budget::new(limits, Some(&clock));
+    let gif = load_gif(&a.gif, &limits)?;
     let mut job = Job::default();
     job.params.keypoints = a.keypoints;
     job.params.gif_background = a.gif_background.as_deref().map(parse_rgb).transpose()?;
@@ -540,33 +599,43 @@ fn keypoints(ui: &Ui, a: KeypointsArgs) -> Result<()> {
     let (tracks, json) = match &fomm {
         Some(f) => f.tracks_json(&gif)?,
         None => {
-            let t = job.track(&gif)?;
+            let t = job.track_within(&gif, &budget)?;
             let json = t.to_json();
             (t, json)
         }
     };
     s.finish_and_clear();
+    // Draw the overlay first, so that a failure leaves neither file behind.
+    let overlay = match &a.overlay {
+        Some(path) => Some((path, keypoint_overlay(ui, &gif, &tracks)?)),
+        None => None,
+    };
+    budget.check_time_during("writing the output")?;
     let path = write_atomic(&a.output, json.as_bytes())?;
     println!("{}", path.display());
-    if let Some(overlay) = &a.overlay {
-        let bar = ui.bar(gif.frames.len() as u64, "drawing");
-        let frames: Vec<wakey::render::Rgba> = gif
-            .frames
-            .iter()
-            .enumerate()
-            .map(|(f, fr)| {
-                bar.inc(1);
-                let img = wakey::render::Rgba { width: gif.width, height: gif.height, data: fr.rgba.clone() };
-                let conf = tracks.confidence.as_ref().map(|c| c[f].as_slice());
-                wakey::render::draw_keypoints(&img, &tracks.frames[f], conf, 5.0)
-            })
-            .collect::<Result<_, _>>()?;
-        bar.finish_and_clear();
-        let bytes = wakey::render::encode_gif(&frames, &gif_delays(&gif), &Default::default())?;
-        println!("{}", write_atomic(overlay, &bytes)?.display());
+    if let Some((path, bytes)) = overlay {
+        println!("{}", write_atomic(path, &bytes)?.display());
     }
     ui.note(&format!("{} key points on {} frames", tracks.count(), tracks.frame_count()));
     Ok(())
+}
+
+/// The GIF with the key points drawn on it, one colour per trajectory.
+fn keypoint_overlay(ui: &Ui, gif: &DecodedGif, tracks: &KeypointTracks) -> Result<Vec<u8>> {
+    let bar = ui.bar(gif.frames.len() as u64, "drawing");
+    let frames: Vec<wakey::render::Rgba> = gif
+        .frames
+        .iter()
+        .enumerate()
+        .map(|(f, fr)| {
+            bar.inc(1);
+            let img = wakey::render::Rgba { width: gif.width, height: gif.height, data: fr.rgba.clone() };
+            let conf = tracks.confidence.as_ref().map(|c| c[f].as_slice());
+            wakey::render::draw_keypoints(&img, &tracks.frames[f], conf, 5.0)
+        })
+        .collect::<Result<_, _>>()?;
+    bar.finish_and_clear();
+    Ok(wakey::render::encode_gif(&frames, &gif_delays(gif), &Default::default())?)
 }
 
 fn render(ui: &Ui, a: RenderArgs) -> Result<()> {
@@ -580,8 +649,12 @@ fn render(ui: &Ui, a: RenderArgs) -> Result<()> {
     if let Some(b) = a.background {
         project.style.background = to_hex(parse_color(&b)?);
     }
-    let gif = a.gif.as_deref().map(load_gif).transpose()?;
+    let limits = a.limits.limits()?;
+    let clock = crate::limits::start_clock();
+    let budget = Budget::new(limits, Some(&clock));
+    let gif = a.gif.as_deref().map(|g| load_gif(g, &limits)).transpose()?;
     let bytes = crate::output::export_file(&project, format, &a.out, gif.as_ref())?;
+    budget.check_time_during("writing the output")?;
     let path = write_atomic(&a.output, &bytes)?;
     println!("{}", path.display());
     ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), bytes.len().div_ceil(1024)));

@@ -63,7 +63,8 @@ pub fn router(state: Arc<AppState>) -> Router {
                 .allow_headers([header::CONTENT_TYPE]),
         );
     }
-    app
+    // Outermost: the Host and Origin checks run first, and every error leaves as JSON.
+    app.layer(axum::middleware::from_fn_with_state(state.clone(), crate::guard::guard))
 }
 
 async fn health(State(s): St) -> Json<Value> {
@@ -109,13 +110,7 @@ struct UploadQuery {
 }
 
 fn decode_limits(s: &AppState) -> DecodeLimits {
-    let l = &s.config.limits;
-    DecodeLimits {
-        max_width: l.max_dimension,
-        max_height: l.max_dimension,
-        max_frames: l.max_frames,
-        max_total_pixels: l.max_total_pixels,
-    }
+    s.config.limits.job().decode_limits()
 }
 
 async fn upload(
@@ -160,6 +155,7 @@ async fn upload(
                 st.gifs.put(m.id.clone(), Arc::new(gif));
                 Ok((m, vec![]))
             } else if FontFormat::sniff(&body).is_some() {
+                crate::fontcheck::check_font_tables(&body)?;
                 let font = Font::from_bytes(body.to_vec(), 0).map_err(|e| ApiError::invalid(e.to_string()))?;
                 meta.kind = Kind::Font;
                 meta.family = Some(font.family_name());
@@ -320,7 +316,13 @@ fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>
     }
     let gif = load_gif(s, gif_id)?;
     let tracker = Tracker { params: TrackerParams { count, background } };
-    let (tracks, report) = tracker.track_with_report(&gif).map_err(|e| ApiError::invalid(e.to_string()))?;
+    // The per-job time limit, checked between frames (a stopped track is not cached).
+    let start = Instant::now();
+    let clock = move || start.elapsed();
+    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
+    let (tracks, report) = tracker
+        .track_until(&gif, &|| budget.out_of_time())
+        .map_err(|e| ApiError::invalid(budget.stage_error(e).to_string()))?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps });
     s.tracks.put(key, t.clone());
     Ok(t)
@@ -557,17 +559,10 @@ struct Generated {
 }
 
 fn check_text(s: &AppState, text: &str) -> ApiResult<()> {
-    let chars = text.chars().count();
-    if chars == 0 || text.trim().is_empty() {
+    if text.trim().is_empty() {
         return Err(ApiError::invalid("type some text to animate"));
     }
-    if chars > s.config.limits.max_text_chars {
-        return Err(ApiError::invalid(format!(
-            "the text has {chars} characters; the limit is {}",
-            s.config.limits.max_text_chars
-        )));
-    }
-    Ok(())
+    s.config.limits.job().check_text(text).map_err(|e| ApiError::invalid(e.to_string()))
 }
 
 fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
@@ -585,6 +580,9 @@ fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
     let gif = load_gif(s, &req.gif)?;
     let fonts = resolve_font(s, &req.font)?;
     let t0 = Instant::now();
+    // The per-job time limit for the deformation (tracking has its own, in `tracked`).
+    let clock = move || t0.elapsed();
+    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let mut cloud = None;
     let mut source_ref = fonts.1.clone();
     let outline: Arc<Outline> = match &req.source {
@@ -655,7 +653,7 @@ fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
     } else {
         let r = match (req.detector, &s.fomm) {
             (Detector::Fomm, Some(f)) => f.run(&job, &outline, &gif, &tracks, &req.style)?,
-            _ => job.run_with_tracks(&outline, &tracks, &delays, None, &mut |_, _, _| {})?,
+            _ => job.run_with_tracks_within(&outline, &tracks, &delays, None, &budget, &mut |_, _, _| {})?,
         };
         Generated {
             job,
@@ -855,7 +853,33 @@ async fn export_project(State(s): St, Path(id): Path<i64>, Query(q): Query<Expor
         })
         .await?;
     let file = format!("{}.{}", safe_file_stem(&title), format.extension());
-    Ok(binary(bytes, format.mime(), Some(&file)))
+    let mut r = binary(bytes, format.mime(), Some(&file));
+    if let Some(v) = utf8_file_name(&title, format.extension()) {
+        r.headers_mut().insert(header::CONTENT_DISPOSITION, v);
+    }
+    Ok(r)
+}
+
+/// `attachment` with the ASCII name and, for titles beyond it, the title itself as an
+/// RFC 5987 `filename*` (percent-encoded UTF-8: no quote, CR or LF can reach the header).
+fn utf8_file_name(title: &str, ext: &str) -> Option<HeaderValue> {
+    let stem: String = title.chars().filter(|c| !c.is_control() && !"/\\\"".contains(*c)).take(60).collect();
+    let stem = stem.trim();
+    if stem.is_empty() || stem.is_ascii() {
+        return None;
+    }
+    let enc: String = format!("{stem}.{ext}")
+        .bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect();
+    let v = format!("attachment; filename=\"{}.{ext}\"; filename*=UTF-8''{enc}", safe_file_stem(title));
+    HeaderValue::from_str(&v).ok()
 }
 
 /// A download name: ASCII letters, digits, `-` and `_` only.

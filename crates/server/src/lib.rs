@@ -14,6 +14,8 @@ mod api;
 mod assets;
 pub mod detect;
 pub mod error;
+mod fontcheck;
+pub mod guard;
 pub mod store;
 pub use api::MAX_SVG_BYTES;
 
@@ -46,6 +48,24 @@ pub struct Limits {
     pub max_total_pixels: u64,
     /// Most characters of text.
     pub max_text_chars: usize,
+    /// Longest a generation (tracking, then deformation) may run; `None`: no limit.
+    pub timeout: Option<std::time::Duration>,
+}
+
+impl Limits {
+    /// The pipeline's [`wakey::Limits`] for these bounds (the CLI applies the same type);
+    /// a bound of 0 is off.
+    pub fn job(&self) -> wakey::Limits {
+        let on = |v: u64| (v > 0).then_some(v);
+        wakey::Limits {
+            max_width: on(u64::from(self.max_dimension)).map(|_| self.max_dimension),
+            max_height: on(u64::from(self.max_dimension)).map(|_| self.max_dimension),
+            max_frames: on(self.max_frames as u64).map(|_| self.max_frames),
+            max_pixels: on(self.max_total_pixels),
+            max_text_chars: on(self.max_text_chars as u64).map(|_| self.max_text_chars),
+            timeout: self.timeout,
+        }
+    }
 }
 
 impl Default for Limits {
@@ -57,6 +77,7 @@ impl Default for Limits {
             max_frames: 300,
             max_total_pixels: 150_000_000,
             max_text_chars: 500,
+            timeout: Some(std::time::Duration::from_secs(120)),
         }
     }
 }
@@ -77,6 +98,9 @@ pub struct Config {
     /// Origins allowed to call the API from another site (the browser extension's,
     /// e.g. `chrome-extension://<id>`). Empty: same origin only.
     pub allow_origins: Vec<String>,
+    /// Host names served besides the bound host, `localhost`, `127.0.0.1` and `[::1]`
+    /// (a check against DNS rebinding, see [`guard`]).
+    pub allow_hosts: Vec<String>,
     /// FOMM detector weights (safetensors); needs the `fomm` feature.
     pub fomm_weights: Option<PathBuf>,
 }
@@ -91,6 +115,7 @@ impl Default for Config {
             queue: 16,
             limits: Limits::default(),
             allow_origins: Vec::new(),
+            allow_hosts: Vec::new(),
             fomm_weights: None,
         }
     }

@@ -4,6 +4,7 @@
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -72,6 +73,19 @@ pub struct Store {
     db: Mutex<Connection>,
 }
 
+/// Temporary files are only ever renamed into place, so any left at start-up are from a
+/// process that died mid-write (`kill -9`, power cut): never referenced, safe to delete.
+fn remove_temporary_files(files: &Path) {
+    let Ok(entries) = fs::read_dir(files) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with('.') && name.ends_with(".tmp") {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
 pub fn now() -> i64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_millis() as i64).unwrap_or(0)
 }
@@ -103,6 +117,7 @@ impl Store {
     pub fn open(dir: &Path) -> ApiResult<Store> {
         let files = dir.join("files");
         fs::create_dir_all(&files)?;
+        remove_temporary_files(&files);
         let conn = Connection::open(dir.join("wakey.sqlite3"))?;
         // WAL: readers never block the writer, and a killed process loses no committed
         // transaction. FULL sync makes every acknowledged save durable across power loss too.
@@ -153,13 +168,24 @@ impl Store {
         let id = sha256_hex(bytes);
         let path = self.path_of(&id)?;
         if !path.exists() {
-            let tmp = self.files.join(format!(".{id}.{}.tmp", std::process::id()));
-            {
+            // A name of its own per write: two uploads of the same bytes at once must not
+            // write into one temporary file (the first rename would publish the second's
+            // half-written bytes).
+            static SEQ: AtomicU64 = AtomicU64::new(0);
+            let n = SEQ.fetch_add(1, Ordering::Relaxed);
+            let tmp = self.files.join(format!(".{id}.{}.{n}.tmp", std::process::id()));
+            let written = (|| {
                 let mut f = fs::File::create(&tmp)?;
                 f.write_all(bytes)?;
                 f.sync_all()?;
+                fs::rename(&tmp, &path)?;
+                // The rename itself survives a power cut only once the folder is synced.
+                fs::File::open(&self.files)?.sync_all()
+            })();
+            if let Err(e) = written {
+                let _ = fs::remove_file(&tmp);
+                return Err(e.into());
             }
-            fs::rename(&tmp, &path)?;
         }
         meta.id = id;
         meta.bytes = bytes.len() as u64;
@@ -329,5 +355,49 @@ mod tests {
         assert_eq!(clean_name("../../a\u{0}b.gif"), "ab.gif");
         assert_eq!(clean_name("C:\\x\\y.gif"), "y.gif");
         assert_eq!(clean_name("\n"), "upload");
+    }
+
+    fn gif_meta() -> Upload {
+        Upload {
+            id: String::new(),
+            kind: Kind::Gif,
+            name: "x.gif".into(),
+            bytes: 0,
+            width: None,
+            height: None,
+            frames: None,
+            family: None,
+            created_at: 0,
+        }
+    }
+
+    #[test]
+    fn leftovers_of_a_killed_write_go_at_start_up() {
+        let dir = tempfile::tempdir().unwrap();
+        let files = dir.path().join("files");
+        fs::create_dir_all(&files).unwrap();
+        let stale = files.join(format!(".{}.123.0.tmp", sha256_hex(b"half")));
+        fs::write(&stale, b"ha").unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        assert!(!stale.exists());
+        let m = store.put_upload(b"whole", gif_meta()).unwrap();
+        assert_eq!(fs::read(files.join(&m.id)).unwrap(), b"whole");
+    }
+
+    #[test]
+    fn the_same_bytes_uploaded_at_once_all_succeed() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let bytes = vec![7u8; 1 << 20];
+        std::thread::scope(|s| {
+            let hs: Vec<_> = (0..8).map(|_| s.spawn(|| store.put_upload(&bytes, gif_meta()))).collect();
+            for h in hs {
+                h.join().unwrap().unwrap();
+            }
+        });
+        let id = sha256_hex(&bytes);
+        assert_eq!(fs::read(dir.path().join("files").join(&id)).unwrap(), bytes);
+        let left: Vec<_> = fs::read_dir(dir.path().join("files")).unwrap().collect();
+        assert_eq!(left.len(), 1, "no temporary file is left");
     }
 }

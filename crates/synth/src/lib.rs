@@ -8,6 +8,7 @@
 //! a motion is a function from loop time to `Pose`. Everything is deterministic.
 //! "Left" and "right" are as seen in the image (viewer's left).
 
+pub mod bad;
 mod draw;
 mod motion;
 

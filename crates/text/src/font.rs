@@ -70,6 +70,13 @@ impl Font {
     fn new(data: Data, index: u32, format: FontFormat) -> Result<Font, TextError> {
         let bytes = (*data).as_ref();
         if let Some(n) = ttf_parser::fonts_in_collection(bytes) {
+            // ttf-parser asserts (in debug builds) that the offset table fits in 4 GB; a
+            // corrupt font count must be an error before that.
+            if 12 + 4 * u64::from(n) > bytes.len() as u64 {
+                return Err(invalid(format!(
+                    "the collection says it has {n} faces but is truncated"
+                )));
+            }
             if index >= n {
                 return Err(invalid(format!(
                     "face index {index} is out of range: the collection has {n} faces"
@@ -80,8 +87,10 @@ impl Font {
                 "face index {index} given, but the data is a single font, not a collection"
             )));
         }
-        let face = ttf_parser::Face::parse(bytes, index)
-            .map_err(|e| invalid(format!("cannot parse the font: {e}")))?;
+        let face = crate::layout::guard(|| {
+            ttf_parser::Face::parse(bytes, index)
+                .map_err(|e| invalid(format!("cannot parse the font: {e}")))
+        })?;
         // Reject fonts whose layout tables the shaper cannot even load.
         crate::layout::guard(|| {
             rustybuzz::Face::from_face(face.clone());

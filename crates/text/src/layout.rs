@@ -84,9 +84,20 @@ impl LayoutOptions {
 /// Errors: [`TextError::Empty`] for empty or whitespace-only text, [`TextError::TooLong`]
 /// above [`MAX_CHARS`], [`TextError::MissingGlyph`] when no font has a character.
 pub fn layout(text: &str, fonts: &[Font], opts: &LayoutOptions) -> Result<Outline, TextError> {
+    layout_with_max(text, fonts, opts, Some(MAX_CHARS))
+}
+
+/// [`layout`] with another bound on the text's length in characters; `None` turns it
+/// off (the caller bounds the work another way, e.g. with a time limit).
+pub fn layout_with_max(
+    text: &str,
+    fonts: &[Font],
+    opts: &LayoutOptions,
+    max_chars: Option<usize>,
+) -> Result<Outline, TextError> {
     // The parsers and shaper can panic on corrupt tables (overflow checks); that must not
     // take the caller down where unwinding exists.
-    guard(|| layout_unguarded(text, fonts, opts))
+    guard(|| layout_unguarded(text, fonts, opts, max_chars))
 }
 
 /// Runs `f`, turning a panic into [`TextError::InvalidFont`].
@@ -107,17 +118,15 @@ fn layout_unguarded(
     text: &str,
     fonts: &[Font],
     opts: &LayoutOptions,
+    max_chars: Option<usize>,
 ) -> Result<Outline, TextError> {
     if fonts.is_empty() {
         return Err(TextError::NoFonts);
     }
     opts.validate()?;
     let len = text.chars().count();
-    if len > MAX_CHARS {
-        return Err(TextError::TooLong {
-            len,
-            max: MAX_CHARS,
-        });
+    if let Some(max) = max_chars.filter(|&m| len > m) {
+        return Err(TextError::TooLong { len, max });
     }
     let lines = clean(text);
     if lines.iter().flatten().all(|c| c.ch.is_whitespace()) {
@@ -203,6 +212,18 @@ fn layout_unguarded(
         }
     }
     if out.parts.is_empty() {
+        let visible = lines.iter().flatten().find(|c| !c.ch.is_whitespace() && !is_default_ignorable(c.ch));
+        if let Some(c) = visible {
+            // The font maps the characters but draws nothing: damaged outline data, or
+            // outlines this parser cannot read (e.g. CFF2 without a variation store).
+            let names: Vec<String> = fonts.iter().map(Font::family_name).collect();
+            return Err(TextError::InvalidFont(format!(
+                "the font has no outline for {:?} (U+{:04X}) or any other character of the text; its outline data is damaged or in a form this build cannot read (fonts tried: {})",
+                c.ch,
+                c.ch as u32,
+                names.join(", ")
+            )));
+        }
         // Only invisible characters, e.g. zero-width spaces.
         return Err(TextError::Empty);
     }

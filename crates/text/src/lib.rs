@@ -21,6 +21,6 @@ mod system;
 
 pub use error::TextError;
 pub use font::{Font, FontFormat};
-pub use layout::{layout, Align, LayoutOptions, MAX_CHARS, MAX_SIZE};
+pub use layout::{layout, layout_with_max, Align, LayoutOptions, MAX_CHARS, MAX_SIZE};
 #[cfg(feature = "system-fonts")]
 pub use system::system_font;
