@@ -559,7 +559,10 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     let gif_name = a.gif.file_name().map(|n| n.to_string_lossy().into_owned());
     let fomm = a.motion.detector.fomm()?;
     if fomm.is_some() && keypoints.is_some() {
-        bail!("--keypoints-file and --detector fomm are two sources of key points; give one");
+        return Err(crate::limits::Usage(
+            "--keypoints-file and --detector fomm are two sources of key points; give one".into(),
+        )
+        .into());
     }
     let project = match &a.svg {
         Some(svg) => {

@@ -3,8 +3,11 @@
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{bail, Context, Result};
+
+use crate::limits::TooLarge;
 
 /// Inputs larger than this are refused before they are read.
 pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
@@ -16,12 +19,13 @@ pub fn read_input(path: &Path, what: &str) -> Result<Vec<u8>> {
         bail!("the {what} '{}' is a folder, not a file", path.display());
     }
     if meta.len() > MAX_INPUT_BYTES {
-        bail!(
-            "the {what} '{}' is {} MB; the limit is {} MB",
+        return Err(TooLarge(format!(
+            "the {what} '{}' is {} MB; the limit for input files is {} MB",
             path.display(),
             meta.len() / (1024 * 1024),
             MAX_INPUT_BYTES / (1024 * 1024)
-        );
+        ))
+        .into());
     }
     fs::read(path).with_context(|| format!("cannot read the {what} '{}'", path.display()))
 }
@@ -37,7 +41,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         bail!("the folder '{}' for the output does not exist", dir.display());
     }
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // Unique per process and call: `wakey batch` writes from several threads.
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    let seq = SEQ.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.{}-{seq}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;

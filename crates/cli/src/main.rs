@@ -1,5 +1,8 @@
 //! `wakey`: animate text by mimicking a character in a GIF.
 
+// First: its `exit_codes!` macro is used by the others.
+#[macro_use]
+mod limits;
 mod batch;
 mod commands;
 mod detector;
@@ -20,7 +23,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(1)
+            ExitCode::from(limits::exit_code(&e))
         }
     }
 }

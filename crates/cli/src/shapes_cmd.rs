@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use wakey::core::{KeypointTracks, Outline};
-use wakey::motion::{decode_gif, DecodeLimits, KeypointSource};
+use wakey::motion::KeypointSource;
 use wakey::pipeline::gif_delays;
 use wakey::shapes::wordcloud::{self, CloudParams, Scaling};
 use wakey::shapes::{svg_outline, SvgOptions};
-use wakey::{export, Format, GifRef, Job, Progress, Project, StyleSettings, TextSettings};
+use wakey::{export, Budget, Format, GifRef, Job, Progress, Project, StyleSettings, TextSettings};
 
 use crate::commands::Ui;
 use crate::fonts;
@@ -97,6 +97,8 @@ pub struct WordcloudArgs {
     /// Key points from a JSON file instead of the tracker.
     #[arg(long)]
     keypoints_file: Option<PathBuf>,
+    #[command(flatten)]
+    limits: crate::limits::LimitArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -186,9 +188,10 @@ pub fn wordcloud(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     job.params.deform.amplitude = a.amplitude;
     job.validate()?;
 
-    let gif_bytes = read_input(&a.gif, "GIF")?;
-    let gif = decode_gif(&gif_bytes, &DecodeLimits::default())
-        .with_context(|| format!("cannot use the GIF '{}'", a.gif.display()))?;
+    let limits = a.limits.limits()?;
+    let clock = crate::limits::start_clock();
+    let budget = Budget::new(limits, Some(&clock));
+    let gif = crate::commands::load_gif(&a.gif, &limits)?;
     let (fonts, font_ref) = fonts::resolve(a.font.as_deref(), a.font_family.as_deref())?;
 
     let s = ui.spinner("layout");
@@ -204,16 +207,10 @@ pub fn wordcloud(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     }
 
     let tracks: KeypointTracks = match &a.keypoints_file {
-        Some(p) => {
-            let t = String::from_utf8(read_input(p, "key point file")?)
-                .with_context(|| format!("the key point file '{}' is not UTF-8 text", p.display()))?;
-            let t = KeypointTracks::from_json(&t, Some((gif.width, gif.height)))
-                .with_context(|| format!("cannot use the key point file '{}'", p.display()))?;
-            wakey::motion::FileKeypoints(t).keypoints(&gif)?
-        }
+        Some(p) => wakey::motion::FileKeypoints(crate::commands::read_keypoints(p, &gif)?).keypoints(&gif)?,
         None => {
             let s = ui.spinner("tracking");
-            let t = job.track(&gif)?;
+            let t = job.track_within(&gif, &budget)?;
             s.finish_and_clear();
             t
         }
@@ -221,11 +218,12 @@ pub fn wordcloud(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     let delays = gif_delays(&gif);
     let animation = if a.deform_glyphs {
         let bar = ui.bar(tracks.frame_count() as u64, "deforming");
-        let r = job.run_with_tracks(&cloud.outline, &tracks, &delays, None, &mut |stage, done, _| {
-            if stage == Progress::Deforming {
-                bar.set_position(done as u64)
-            }
-        })?;
+        let r =
+            job.run_with_tracks_within(&cloud.outline, &tracks, &delays, None, &budget, &mut |stage, done, _| {
+                if stage == Progress::Deforming {
+                    bar.set_position(done as u64)
+                }
+            })?;
         bar.finish_and_clear();
         r.animation
     } else {
@@ -246,9 +244,11 @@ pub fn wordcloud(ui: &Ui, a: WordcloudArgs) -> Result<()> {
         &tracks,
         animation,
     );
+    budget.check_time_during("encoding")?;
     let s = ui.spinner("encoding");
     let bytes = export(&project, format)?;
     s.finish_and_clear();
+    budget.check_time_during("writing the output")?;
     let path = write_atomic(&a.output, &bytes)?;
     println!("{}", path.display());
     ui.note(&format!(

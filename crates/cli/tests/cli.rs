@@ -16,8 +16,11 @@ fn shared(rel: &str) -> Option<PathBuf> {
 fn stderr_of(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
     assert!(!out.status.success(), "expected a failure");
-    assert_eq!(out.status.code(), Some(1));
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    // 1 I/O, 3 invalid input (see `wakey --help`); bad_input.rs checks each code.
+    assert!(matches!(out.status.code(), Some(1 | 3)), "{:?}: {err}", out.status.code());
+    assert!(!err.contains("panicked"), "{err}");
+    err
 }
 
 fn gif_frames(path: &Path) -> usize {

@@ -92,7 +92,7 @@ fn a_gif_needs_its_text_and_bad_input_is_refused() {
     let junk = dir.path().join("junk.json");
     std::fs::write(&junk, "{\"format\": \"something else\"}").unwrap();
     let out = wakey().args(["eval"]).arg(&junk).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(3), "invalid input");
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a Wakey project"));
     let out = wakey().args(["eval", "--tesseract", "/nonexistent/tesseract"]).arg(&gif).args(["--text", "Hi"]).output();
     let out = out.unwrap();

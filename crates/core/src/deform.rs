@@ -180,6 +180,22 @@ pub fn deform(
     text_anchors: Option<&[Point]>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Deformed, CoreError> {
+    deform_until(outline, tracks, delays_ms, params, text_anchors, progress, &|| false)
+}
+
+/// [`deform`] that asks `stop()` between frames and between stages, and gives up with
+/// [`CoreError::Stopped`] when it says yes: the caller's deadline, as this crate reads no
+/// clock (it runs in WebAssembly).
+pub fn deform_until(
+    outline: &Outline,
+    tracks: &KeypointTracks,
+    delays_ms: &[u32],
+    params: &DeformParams,
+    text_anchors: Option<&[Point]>,
+    progress: &mut dyn FnMut(usize, usize),
+    stop: &dyn Fn() -> bool,
+) -> Result<Deformed, CoreError> {
+    let stopped = |at: &str| if stop() { Err(CoreError::Stopped(at.to_string())) } else { Ok(()) };
     params.validate()?;
     outline.validate()?;
     tracks.validate()?;
@@ -224,7 +240,8 @@ pub fn deform(
     let total = tk.frames.len();
     let mut aligned_all = Vec::with_capacity(total);
     let mut node_aligned = Vec::with_capacity(total);
-    for kps in &tk.frames {
+    for (f, kps) in tk.frames.iter().enumerate() {
+        stopped(&format!("aligning frame {}", f + 1))?;
         let aligned = aligner.apply(rest, kps)?;
         node_aligned.push(nodes.iter().map(|&j| aligned[j]).collect::<Vec<Point>>());
         aligned_all.push(aligned);
@@ -238,10 +255,12 @@ pub fn deform(
     };
     let to_points = |solved: &[Point]| -> Vec<Point> { node_of.iter().map(|&n| solved[n]).collect() };
     let solved = if joint {
+        stopped("the joint solve")?;
         solver.solve_sequence(&node_aligned, &temporal)?
     } else {
         let mut out = Vec::with_capacity(total);
         for (f, a) in node_aligned.iter().enumerate() {
+            stopped(&format!("solving frame {}", f + 1))?;
             out.push(solver.solve_frame(a)?);
             progress(f + 1, total);
         }
@@ -277,6 +296,7 @@ pub fn deform(
         let mut stiffness = vec![1.0; total * m];
         while guard_rounds < GUARD_ROUNDS && needs_work(&defects, &distorted) {
             guard_rounds += 1;
+            stopped(&format!("geometry guard round {guard_rounds}"))?;
             for f in 0..total {
                 let mut touched = vec![false; m];
                 let by_defect = defects[f].iter().flat_map(Defect::contours);
@@ -303,6 +323,7 @@ pub fn deform(
                     if defects[f].is_empty() && distorted[f].is_empty() {
                         continue;
                     }
+                    stopped(&format!("the geometry guard on frame {}", f + 1))?;
                     solver.set_stiffness(Some(&stiffness[f * m..(f + 1) * m]))?;
                     let s = solver.solve_frame(&node_aligned[f]);
                     solver.set_stiffness(None)?;

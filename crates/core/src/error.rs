@@ -13,4 +13,7 @@ pub enum CoreError {
     Solve(String),
     #[error("project file is invalid: {0}")]
     InvalidProject(String),
+    /// The caller's stop check said yes (see [`crate::deform::deform_until`]); names the step.
+    #[error("stopped during {0}")]
+    Stopped(String),
 }

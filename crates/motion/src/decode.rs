@@ -43,7 +43,8 @@ pub struct DecodeLimits {
     pub max_width: u32,
     pub max_height: u32,
     pub max_frames: usize,
-    /// Bound on width × height × frames of the composited output.
+    /// Bound on width × height × frames of the composited output, and on the pixels of all
+    /// frames as stored (which may be larger than the screen).
     pub max_total_pixels: u64,
 }
 
@@ -84,6 +85,7 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
     let mut canvas = vec![0u8; w * h * 4];
     let mut frames: Vec<Frame> = Vec::new();
     let mut buffer = Vec::new();
+    let mut decoded = 0u64;
     loop {
         let info = match decoder.next_frame_info() {
             Ok(Some(f)) => f,
@@ -96,6 +98,10 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
         let (fw, fh) = (usize::from(info.width), usize::from(info.height));
         // Checked before the decoder allocates the frame's buffer.
         check_limit("frame size", (fw * fh) as u64, per_frame)?;
+        // Frames larger than the screen are clipped, but still inflated: an LZW bomb
+        // packs thousands of megapixels into a few KB, so the stored pixels count too.
+        decoded += (fw * fh) as u64;
+        check_limit("decoded pixels", decoded, limits.max_total_pixels)?;
         let (left, top) = (usize::from(info.left), usize::from(info.top));
         let (transparent, dispose, delay) = (info.transparent, info.dispose, info.delay);
         let local = info.palette.clone();
@@ -139,8 +145,9 @@ pub fn decode_gif(bytes: &[u8], limits: &DecodeLimits) -> Result<DecodedGif, Mot
 
         match dispose {
             DisposalMethod::Background => {
+                // A frame wholly right of the screen clears nothing (left may pass x_end).
                 for y in top..y_end {
-                    canvas[(y * w + left) * 4..(y * w + x_end) * 4].fill(0);
+                    canvas[(y * w + left.min(x_end)) * 4..(y * w + x_end) * 4].fill(0);
                 }
             }
             DisposalMethod::Previous => {

@@ -27,4 +27,7 @@ pub enum MotionError {
     /// Nothing in the reference frame differs from the background.
     #[error("no character found on frame 1: the whole frame looks like background")]
     NoForeground,
+    /// The caller's stop check said yes (see [`crate::Tracker::track_until`]).
+    #[error("tracking was stopped before frame {frame}")]
+    Stopped { frame: usize },
 }

@@ -490,7 +490,18 @@ impl Tracker {
     /// Tracks the built-in key points (see [`initial_keypoints`]) and also returns the
     /// jump flags.
     pub fn track_with_report(&self, gif: &DecodedGif) -> Result<(KeypointTracks, TrackReport), MotionError> {
-        self.run(gif, None)
+        self.run(gif, None, &|| false)
+    }
+
+    /// [`Tracker::track_with_report`] that asks `stop()` before each frame and gives up
+    /// with [`MotionError::Stopped`] when it says yes (a caller's deadline: this crate
+    /// reads no clock, so it runs in WebAssembly too).
+    pub fn track_until(
+        &self,
+        gif: &DecodedGif,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<(KeypointTracks, TrackReport), MotionError> {
+        self.run(gif, None, stop)
     }
 
     /// Tracks the given frame-1 points instead of the built-in ones (1 to 64 points,
@@ -512,10 +523,15 @@ impl Tracker {
         if let Some(p) = initial.iter().find(|p| !inside(p)) {
             return Err(MotionError::InvalidParams(format!("the key point ({}, {}) is off the canvas", p.x, p.y)));
         }
-        self.run(gif, Some(initial))
+        self.run(gif, Some(initial), &|| false)
     }
 
-    fn run(&self, gif: &DecodedGif, given: Option<&[Point]>) -> Result<(KeypointTracks, TrackReport), MotionError> {
+    fn run(
+        &self,
+        gif: &DecodedGif,
+        given: Option<&[Point]>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<(KeypointTracks, TrackReport), MotionError> {
         let n = given.map_or(self.params.count, <[Point]>::len);
         if !(1..=64).contains(&n) {
             return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {n}")));
@@ -569,7 +585,10 @@ impl Tracker {
             let v = lin_apply(lin, (p.x - c1.0, p.y - c1.1));
             (c1.0 + g.0 + v.0 - p.x, c1.1 + g.1 + v.1 - p.y)
         };
-        for f in &gif.frames[1..] {
+        for (i, f) in gif.frames[1..].iter().enumerate() {
+            if stop() {
+                return Err(MotionError::Stopped { frame: i + 2 });
+            }
             let mask = foreground_mask_rgba(&f.rgba, gif.width, gif.height, bg_opt);
             let pyr = pyramid(&f.rgba, &mask, bg);
             // Whole-character affine motion first: it carries every part through big
@@ -669,7 +688,7 @@ impl Tracker {
 
 impl KeypointSource for Tracker {
     fn keypoints(&self, gif: &DecodedGif) -> Result<KeypointTracks, MotionError> {
-        self.run(gif, None).map(|r| r.0)
+        self.run(gif, None, &|| false).map(|r| r.0)
     }
 }
 

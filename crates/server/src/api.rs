@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use wakey::core::keypoints::KeypointFile;
 use wakey::core::{KeypointTracks, Outline, Verb};
-use wakey::motion::{decode_gif, DecodeLimits, DecodedGif, Tracker, TrackerParams};
+use wakey::motion::{DecodedGif, Tracker, TrackerParams};
 use wakey::pipeline::{apply_point_offsets, gif_delays};
 use wakey::shapes::wordcloud::{self, CloudParams};
 use wakey::shapes::{svg_outline, SvgOptions};
@@ -109,9 +109,6 @@ struct UploadQuery {
     name: Option<String>,
 }
 
-fn decode_limits(s: &AppState) -> DecodeLimits {
-    s.config.limits.job().decode_limits()
-}
 
 async fn upload(
     State(s): St,
@@ -147,7 +144,7 @@ async fn upload(
                 created_at: 0,
             };
             if body.starts_with(b"GIF87a") || body.starts_with(b"GIF89a") {
-                let gif = decode_gif(&body, &decode_limits(&st)).map_err(|e| ApiError::invalid(e.to_string()))?;
+                let gif = st.config.limits.job().decode_gif(&body).map_err(|e| ApiError::invalid(e.to_string()))?;
                 meta.width = Some(gif.width);
                 meta.height = Some(gif.height);
                 meta.frames = Some(gif.frames.len() as u32);
@@ -258,7 +255,7 @@ fn load_gif(s: &AppState, id: &str) -> ApiResult<Arc<DecodedGif>> {
         return Ok(g);
     }
     let (_, bytes) = s.store.upload_bytes(id, Kind::Gif)?;
-    let gif = Arc::new(decode_gif(&bytes, &decode_limits(s)).map_err(|e| ApiError::invalid(e.to_string()))?);
+    let gif = Arc::new(s.config.limits.job().decode_gif(&bytes).map_err(|e| ApiError::invalid(e.to_string()))?);
     s.gifs.put(id.to_string(), gif.clone());
     Ok(gif)
 }

@@ -30,6 +30,7 @@
 pub mod color;
 pub mod export;
 pub mod ffmpeg;
+pub mod limits;
 pub mod pipeline;
 pub mod project;
 pub mod quality;
@@ -46,3 +47,4 @@ pub use wakey_text as text;
 pub use pipeline::{Error, Job, JobResult, Params, Progress, TextSettings};
 pub use export::{export, export_with, Composition, ExportOptions, Format};
 pub use project::{FontRef, GifRef, PointOffset, Project, StyleSettings};
+pub use limits::{Budget, Limit, LimitExceeded, Limits};

@@ -4,6 +4,8 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use wakey_core::{deform, Animation, DeformParams, KeypointTracks, Outline, Point};
 use wakey_motion::{DecodedGif, KeypointSource, Tracker, TrackerParams};
+
+use crate::limits::Budget;
 use wakey_text::{Align, Font, LayoutOptions};
 
 /// Anything that can go wrong in a job, with a message a user can act on.
@@ -19,6 +21,9 @@ pub enum Error {
     Render(#[from] wakey_render::RenderError),
     #[error(transparent)]
     Color(#[from] crate::color::ColorError),
+    /// A [`crate::Limits`] bound (size, frames, pixels, text length, time) was exceeded.
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitExceeded),
     #[error("{0}")]
     Invalid(String),
 }
@@ -142,10 +147,29 @@ impl Job {
 
     /// Tracks key points on the GIF with the built-in tracker.
     pub fn track(&self, gif: &DecodedGif) -> Result<KeypointTracks, Error> {
+        self.track_within(gif, &Budget::unlimited())
+    }
+
+    /// [`Job::shape`] within a budget: the text's length is checked against
+    /// [`crate::Limits::max_text_chars`] before any shaping (instead of the text crate's
+    /// fixed [`wakey_text::MAX_CHARS`]).
+    pub fn shape_within(&self, fonts: &[Font], budget: &Budget) -> Result<Outline, Error> {
+        self.validate()?;
+        budget.limits.check_text(&self.text.text)?;
+        budget.check_time_during("shaping the text")?;
+        Ok(wakey_text::layout_with_max(&self.text.text, fonts, &self.text.layout_options(), None)?)
+    }
+
+    /// [`Job::track`] within a budget: the GIF is checked against the size limits and the
+    /// time limit is checked before every frame.
+    pub fn track_within(&self, gif: &DecodedGif, budget: &Budget) -> Result<KeypointTracks, Error> {
+        budget.limits.check_gif(gif)?;
+        budget.check_time_during("tracking")?;
         let tracker = Tracker {
-            params: TrackerParams { count: self.params.keypoints, background: self.params.gif_background, ..Default::default() },
+            params: TrackerParams { count: self.params.keypoints, background: self.params.gif_background },
         };
-        Ok(tracker.keypoints(gif)?)
+        let stop = || budget.out_of_time();
+        tracker.track_until(gif, &stop).map(|r| r.0).map_err(|e| budget.stage_error(e))
     }
 
     /// Runs the whole job. `keypoints` replaces the tracker (a key point file, or
@@ -168,6 +192,61 @@ impl Job {
             }
         };
         self.run_with_tracks(&outline, &tracks, &gif_delays(gif), None, progress)
+    }
+
+    /// [`Job::run`] within a budget: [`crate::Limits`] on the GIF and the text, and the
+    /// time limit checked between frames of tracking and deformation.
+    pub fn run_within(
+        &self,
+        gif: &DecodedGif,
+        fonts: &[Font],
+        keypoints: Option<KeypointTracks>,
+        budget: &Budget,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+    ) -> Result<JobResult, Error> {
+        budget.limits.check_gif(gif)?;
+        let outline = self.shape_within(fonts, budget)?;
+        let tracks = match keypoints {
+            Some(t) => wakey_motion::FileKeypoints(t).keypoints(gif)?,
+            None => {
+                progress(Progress::Tracking, 0, 1);
+                let t = self.track_within(gif, budget)?;
+                progress(Progress::Tracking, 1, 1);
+                t
+            }
+        };
+        self.run_with_tracks_within(&outline, &tracks, &gif_delays(gif), None, budget, progress)
+    }
+
+    /// [`Job::run_with_tracks`] within a budget: the time limit is checked between frames.
+    pub fn run_with_tracks_within(
+        &self,
+        outline: &Outline,
+        tracks: &KeypointTracks,
+        delays_ms: &[u32],
+        text_anchors: Option<&[Point]>,
+        budget: &Budget,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+    ) -> Result<JobResult, Error> {
+        self.validate()?;
+        budget.check_time_during("deforming")?;
+        let stop = || budget.out_of_time();
+        let deformed = wakey_core::deform_until(
+            outline,
+            tracks,
+            delays_ms,
+            &self.params.deform,
+            text_anchors,
+            &mut |d, t| progress(Progress::Deforming, d, t),
+            &stop,
+        )
+        .map_err(|e| budget.stage_error(e))?;
+        Ok(JobResult {
+            animation: deformed.animation.clone(),
+            outline: outline.clone(),
+            tracks: tracks.clone(),
+            deformed,
+        })
     }
 
     /// The deformation alone, for when outline and tracks are at hand (edits in the

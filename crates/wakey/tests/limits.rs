@@ -1,0 +1,159 @@
+//! `wakey::Limits` and `Budget`: every bound stops what it should, says which bound, the
+//! value and the flag that raises it, and can be turned off. Time is a fake clock here,
+//! so the tests are exact and need no sleeping.
+
+use std::cell::Cell;
+use std::time::Duration;
+
+use wakey::core::deform::DeformParams;
+use wakey::{Budget, Error, Job, Limit, LimitExceeded, Limits};
+use wakey_synth::bad;
+
+fn limit_of(e: Error) -> LimitExceeded {
+    match e {
+        Error::Limit(l) => l,
+        other => panic!("expected a limit error, got {other:?}"),
+    }
+}
+
+#[test]
+fn defaults_admit_ordinary_input_and_every_bound_can_be_off() {
+    let l = Limits::default();
+    assert_eq!(l.max_width, Some(4096));
+    assert_eq!(l.max_frames, Some(2000));
+    assert!(l.timeout.is_some_and(|t| t >= Duration::from_secs(60)));
+    assert!(l.decode_gif(&bad::small_gif(4)).is_ok());
+    let none = Limits::none();
+    assert_eq!(none.decode_limits().max_frames, usize::MAX);
+    assert!(none.check_text(&bad::long_text(50_000)).is_ok());
+    assert!(none.decode_gif(&bad::many_frames_gif(3000)).is_ok());
+}
+
+#[test]
+fn decoding_names_the_bound() {
+    let l = Limits::default();
+    let e = limit_of(l.decode_gif(&bad::huge_screen_gif(30_000, 30_000)).unwrap_err());
+    assert_eq!((e.limit, e.value, e.max), (Limit::Width, 30_000, 4096));
+    let msg = e.to_string();
+    assert!(msg.contains("30000 px wide") && msg.contains("--max-width"), "{msg}");
+
+    let e = limit_of(l.decode_gif(&bad::many_frames_gif(2500)).unwrap_err());
+    assert_eq!((e.limit, e.max), (Limit::Frames, 2000));
+    let tight = Limits { max_frames: Some(3), ..Limits::default() };
+    assert_eq!(limit_of(tight.decode_gif(&bad::small_gif(4)).unwrap_err()).limit, Limit::Frames);
+    assert!(tight.decode_gif(&bad::small_gif(3)).is_ok());
+
+    // The bomb: 64×64 on screen, but every frame inflates 1024² pixels.
+    let bomb = bad::lzw_bomb_gif(1024, 8);
+    let small = Limits { max_pixels: Some(5_000_000), ..Limits::default() };
+    let e = limit_of(small.decode_gif(&bomb).unwrap_err());
+    assert_eq!(e.limit, Limit::Pixels);
+    assert!(e.value > 5_000_000 && e.value <= 5 * 1024 * 1024, "stopped at {}", e.value);
+    assert!(e.to_string().contains("--max-pixels"));
+    assert!(Limits::default().decode_gif(&bomb).is_ok());
+
+    // Broken files are not limits.
+    assert!(matches!(l.decode_gif(&bad::truncated_gif()), Err(Error::Motion(_))));
+    assert!(matches!(l.decode_gif(&bad::png_bytes()), Err(Error::Motion(_))));
+}
+
+#[test]
+fn text_length_is_checked_before_shaping() {
+    let fonts = [wakey::text::bundled::sans()];
+    let budget = Budget::new(Limits { max_text_chars: Some(10), ..Limits::default() }, None);
+    let e = limit_of(Job::new("eleven char").shape_within(&fonts, &budget).unwrap_err());
+    assert_eq!((e.limit, e.value, e.max), (Limit::TextChars, 11, 10));
+    assert!(e.to_string().contains("--max-text"));
+    assert!(Job::new("ten chars!").shape_within(&fonts, &budget).is_ok());
+    // Off: longer than the text crate's own fixed bound of 2,000.
+    let long = Job::new(&bad::long_text(2_100));
+    assert!(long.shape(&fonts).is_err());
+    let outline = long.shape_within(&fonts, &Budget::unlimited()).unwrap();
+    assert!(outline.parts.len() > 1500);
+}
+
+/// A fake clock: every reading is `step` later than the one before.
+fn ticking(step: Duration) -> (Cell<u32>, impl Fn(&Cell<u32>) -> Duration) {
+    (Cell::new(0), move |c: &Cell<u32>| {
+        c.set(c.get() + 1);
+        step * c.get()
+    })
+}
+
+#[test]
+fn time_is_checked_between_tracking_frames() {
+    let gif = Limits::default().decode_gif(&bad::small_gif(40)).unwrap();
+    let job = Job::new("Hi");
+    let (calls, read) = ticking(Duration::from_secs(1));
+    let clock = || read(&calls);
+    let limits = Limits { timeout: Some(Duration::from_secs(10)), ..Limits::default() };
+    let e = limit_of(job.track_within(&gif, &Budget::new(limits, Some(&clock))).unwrap_err());
+    assert_eq!(e.limit, Limit::Time);
+    assert_eq!(e.max, 10_000);
+    assert!(e.value > 10_000, "{e}");
+    // It stopped mid-way, not before the first frame or after the last.
+    let during = e.during.clone().unwrap();
+    let frame: usize = during.trim_start_matches("tracking frame ").parse().unwrap_or_else(|_| panic!("{during}"));
+    assert!((2..40).contains(&frame), "{during}");
+    assert!(e.to_string().contains("--timeout"), "{e}");
+    // No clock, or no time limit: the same job finishes.
+    assert!(job.track_within(&gif, &Budget::new(limits, None)).is_ok());
+    let (calls, read) = ticking(Duration::from_secs(1));
+    let clock = || read(&calls);
+    assert!(job.track_within(&gif, &Budget::new(Limits { timeout: None, ..limits }, Some(&clock))).is_ok());
+}
+
+#[test]
+fn time_is_checked_between_deformation_frames() {
+    let gif = Limits::default().decode_gif(&bad::small_gif(30)).unwrap();
+    let fonts = [wakey::text::bundled::sans()];
+    let mut job = Job::new("Hi");
+    // Frame by frame, so that there is a check before every frame's solve.
+    job.params.deform = DeformParams { smoothness: 0.0, ..DeformParams::default() };
+    let outline = job.shape(&fonts).unwrap();
+    let tracks = job.track(&gif).unwrap();
+    let delays = wakey::pipeline::gif_delays(&gif);
+    let (calls, read) = ticking(Duration::from_millis(100));
+    let clock = || read(&calls);
+    let limits = Limits { timeout: Some(Duration::from_secs(4)), ..Limits::default() };
+    let budget = Budget::new(limits, Some(&clock));
+    let mut seen = 0;
+    let e = job
+        .run_with_tracks_within(&outline, &tracks, &delays, None, &budget, &mut |_, done, _| seen = done)
+        .unwrap_err();
+    let e = limit_of(e);
+    assert_eq!(e.limit, Limit::Time);
+    let during = e.during.unwrap();
+    assert!(during.starts_with("aligning frame") || during.starts_with("solving frame"), "{during}");
+    assert!(seen < 30, "all {seen} frames ran");
+    // The whole run within a generous budget matches the unbudgeted one.
+    let free = job.run_with_tracks(&outline, &tracks, &delays, None, &mut |_, _, _| {}).unwrap();
+    let (calls, read) = ticking(Duration::from_millis(1));
+    let clock = || read(&calls);
+    let ok = job
+        .run_with_tracks_within(
+            &outline,
+            &tracks,
+            &delays,
+            None,
+            &Budget::new(Limits::default(), Some(&clock)),
+            &mut |_, _, _| {},
+        )
+        .unwrap();
+    assert_eq!(ok.animation.frames, free.animation.frames);
+}
+
+#[test]
+fn run_within_checks_gif_text_and_time_together() {
+    let gif = Limits::none().decode_gif(&bad::small_gif(12)).unwrap();
+    let fonts = [wakey::text::bundled::sans()];
+    let job = Job::new("Hey");
+    let few = Budget::new(Limits { max_frames: Some(10), ..Limits::default() }, None);
+    assert_eq!(limit_of(job.run_within(&gif, &fonts, None, &few, &mut |_, _, _| {}).unwrap_err()).limit, Limit::Frames);
+    let r = job.run_within(&gif, &fonts, None, &Budget::new(Limits::default(), None), &mut |_, _, _| {}).unwrap();
+    assert_eq!(r.animation.frames.len(), 12);
+    // Control characters (NUL, ESC, bidi override, ...) are dropped, not drawn.
+    let r = Job::new(&bad::control_text()).run_within(&gif, &fonts, None, &Budget::unlimited(), &mut |_, _, _| {});
+    let drawn: String = r.unwrap().outline.parts.iter().map(|p| p.text.as_str()).collect();
+    assert!(drawn.chars().all(|c| !c.is_control()) && drawn.contains('k'), "{drawn:?}");
+}
