@@ -144,7 +144,7 @@ async fn upload(
                 created_at: 0,
             };
             if body.starts_with(b"GIF87a") || body.starts_with(b"GIF89a") {
-                let gif = st.config.limits.job().decode_gif(&body).map_err(|e| ApiError::invalid(e.to_string()))?;
+                let gif = st.config.limits.job().decode_gif(&body).map_err(ApiError::from)?;
                 meta.width = Some(gif.width);
                 meta.height = Some(gif.height);
                 meta.frames = Some(gif.frames.len() as u32);
@@ -255,7 +255,7 @@ fn load_gif(s: &AppState, id: &str) -> ApiResult<Arc<DecodedGif>> {
         return Ok(g);
     }
     let (_, bytes) = s.store.upload_bytes(id, Kind::Gif)?;
-    let gif = Arc::new(s.config.limits.job().decode_gif(&bytes).map_err(|e| ApiError::invalid(e.to_string()))?);
+    let gif = Arc::new(s.config.limits.job().decode_gif(&bytes).map_err(ApiError::from)?);
     s.gifs.put(id.to_string(), gif.clone());
     Ok(gif)
 }
@@ -319,7 +319,7 @@ fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let (tracks, report) = tracker
         .track_until(&gif, &|| budget.out_of_time())
-        .map_err(|e| ApiError::invalid(budget.stage_error(e).to_string()))?;
+        .map_err(|e| ApiError::from(budget.stage_error(e)))?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps });
     s.tracks.put(key, t.clone());
     Ok(t)
@@ -559,7 +559,7 @@ fn check_text(s: &AppState, text: &str) -> ApiResult<()> {
     if text.trim().is_empty() {
         return Err(ApiError::invalid("type some text to animate"));
     }
-    s.config.limits.job().check_text(text).map_err(|e| ApiError::invalid(e.to_string()))
+    s.config.limits.job().check_text(text).map_err(ApiError::from)
 }
 
 fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {

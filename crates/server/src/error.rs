@@ -52,7 +52,18 @@ impl IntoResponse for ApiError {
 
 impl From<wakey::Error> for ApiError {
     fn from(e: wakey::Error) -> Self {
-        ApiError::invalid(e.to_string())
+        match e {
+            wakey::Error::Limit(l) => l.into(),
+            other => ApiError::invalid(other.to_string()),
+        }
+    }
+}
+
+/// A limit is refused like invalid input (422), with its own code so that clients can tell
+/// "too big for this server" from "broken".
+impl From<wakey::LimitExceeded> for ApiError {
+    fn from(e: wakey::LimitExceeded) -> Self {
+        Self::new(StatusCode::UNPROCESSABLE_ENTITY, "limit", e.to_string())
     }
 }
 

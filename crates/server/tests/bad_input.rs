@@ -62,15 +62,15 @@ async fn broken_and_hostile_gifs() {
         ("corrupt LZW", bad::bad_lzw_gif(), StatusCode::UNPROCESSABLE_ENTITY, "invalid", "corrupt"),
         ("unknown block", bad::bad_block_gif(), StatusCode::UNPROCESSABLE_ENTITY, "invalid", "corrupt"),
         ("0 frames", bad::zero_frame_gif(), StatusCode::UNPROCESSABLE_ENTITY, "invalid", "no frames"),
-        ("10,000 frames", bad::many_frames_gif(10_000), StatusCode::UNPROCESSABLE_ENTITY, "invalid", "frame"),
+        ("10,000 frames", bad::many_frames_gif(10_000), StatusCode::UNPROCESSABLE_ENTITY, "limit", "frame"),
         (
             "30,000×30,000 screen",
             bad::huge_screen_gif(30_000, 30_000),
             StatusCode::UNPROCESSABLE_ENTITY,
-            "invalid",
+            "limit",
             "limit",
         ),
-        ("LZW bomb", bad::bomb_gif(), StatusCode::UNPROCESSABLE_ENTITY, "invalid", "limit"),
+        ("LZW bomb", bad::bomb_gif(), StatusCode::UNPROCESSABLE_ENTITY, "limit", "limit"),
     ];
     for (what, bytes, status, code, word) in cases {
         let t = std::time::Instant::now();
@@ -175,7 +175,7 @@ async fn hostile_text() {
                 expect(&app, label, r, StatusCode::UNPROCESSABLE_ENTITY, "invalid", "text").await;
             }
             "long-10000" => {
-                let v = expect(&app, label, r, StatusCode::UNPROCESSABLE_ENTITY, "invalid", "limit").await;
+                let v = expect(&app, label, r, StatusCode::UNPROCESSABLE_ENTITY, "limit", "limit").await;
                 if let Some(max) = max {
                     assert!(v["message"].as_str().unwrap().contains(&max.to_string()), "{v}");
                 }
@@ -209,7 +209,7 @@ async fn hostile_text() {
     // Text over the limit on the other endpoints too (saving a project).
     let long = bad::long_text(10_000);
     let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": gif, "text": {"text": long}})).await;
-    expect(&app, "long text, project", r, StatusCode::UNPROCESSABLE_ENTITY, "invalid", "limit").await;
+    expect(&app, "long text, project", r, StatusCode::UNPROCESSABLE_ENTITY, "limit", "limit").await;
 }
 
 #[tokio::test]
