@@ -3,7 +3,7 @@
 
 use serde::Deserialize;
 use wakey::core::{KeypointTracks, Mode};
-use wakey::motion::{decode_gif, DecodeLimits, DecodedGif, FileKeypoints, KeypointSource};
+use wakey::motion::{DecodedGif, FileKeypoints, KeypointSource};
 use wakey::pipeline::{gif_delays, TextAlign};
 use wakey::text::{bundled, Font};
 use wakey::{export, FontRef, Format, GifRef, Job, Project, StyleSettings};
@@ -124,9 +124,10 @@ fn set<T>(slot: &mut T, v: Option<T>) {
     }
 }
 
-/// Decodes GIF bytes with the CLI's limits (a bomb is an error, not an out-of-memory abort).
+/// Decodes GIF bytes within the default [`wakey::Limits`], as the CLI does (a bomb is an
+/// error, not an out-of-memory abort).
 pub fn decode(bytes: &[u8]) -> Result<DecodedGif> {
-    decode_gif(bytes, &DecodeLimits::default()).map_err(|e| format!("cannot use the GIF: {e}"))
+    wakey::Limits::default().decode_gif(bytes).map_err(|e| format!("cannot use the GIF: {e}"))
 }
 
 /// Tracks key points with the built-in tracker (`keypoints`, `gifBackground` matter).
