@@ -187,6 +187,10 @@ struct DeformArgs {
     /// of itself on any frame (similarity residual); 0 = off. Needs the geometry guard.
     #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_DISTORTION)]
     max_distortion: f64,
+    /// Legibility guard: the most a glyph may grow or shrink against the word's median
+    /// glyph on any frame (a ratio ≥ 1); 0 = off. Needs the geometry guard.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_SCALE)]
+    max_glyph_scale: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -543,6 +547,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.smoothness = a.deform.smoothness;
     job.params.deform.guard = !a.deform.no_guard;
     job.params.deform.max_distortion = a.deform.max_distortion;
+    job.params.deform.max_glyph_scale = a.deform.max_glyph_scale;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),

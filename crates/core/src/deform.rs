@@ -52,6 +52,13 @@ pub struct DeformParams {
     /// defects, then blended towards their rigid fit just enough to meet it; a crushed
     /// "e" whose contours stay valid is still unreadable. 0 = off.
     pub max_distortion: f64,
+    /// Legibility guard (with `guard` on): the most a glyph's size may differ from the
+    /// word's on a frame, as the ratio of its similarity scale to the median over the
+    /// frame's glyphs. A glyph outside `[1/r, r]` is scaled about its centre back to the
+    /// bound, which keeps its shape, its position and (the clamp being continuous) its
+    /// motion's smoothness: a crouch that shrinks an "l" to a tick and swells the "o"
+    /// next to it leaves both readable. 0 = off.
+    pub max_glyph_scale: f64,
 }
 
 /// Most re-solves of the geometry guard; each multiplies the stiffness of the
@@ -67,6 +74,9 @@ const GUARD_BLEND: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
 /// frames whose worst glyph residual is at most 0.12 were read by OCR about as well as
 /// the rest text (≥ 0.9 of its accuracy) in 99 % of cases, those above it in 81 %.
 pub const DEFAULT_MAX_DISTORTION: f64 = 0.12;
+/// Default [`DeformParams::max_glyph_scale`]: a glyph may be at most 1.3× larger or
+/// smaller than the word's median glyph on any frame.
+pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
 
 /// Serialisable twin of [`MotionMode`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -100,6 +110,7 @@ impl Default for DeformParams {
             looping: None,
             guard: true,
             max_distortion: DEFAULT_MAX_DISTORTION,
+            max_glyph_scale: DEFAULT_MAX_GLYPH_SCALE,
         }
     }
 }
@@ -143,6 +154,9 @@ impl DeformParams {
         }
         if !(self.max_distortion.is_finite() && (0.0..=10.0).contains(&self.max_distortion)) {
             return bad(format!("max_distortion must be 0 (off) or a number up to 10, got {}", self.max_distortion));
+        }
+        if !(self.max_glyph_scale == 0.0 || (self.max_glyph_scale.is_finite() && self.max_glyph_scale >= 1.0)) {
+            return bad(format!("max_glyph_scale must be 0 (off) or a ratio ≥ 1, got {}", self.max_glyph_scale));
         }
         Ok(())
     }
@@ -377,6 +391,12 @@ pub fn deform_until(
             defects[f] = check.check(&frames[f]);
         }
     }
+    if params.guard && params.max_glyph_scale >= 1.0 && part_count > 1 {
+        let point_parts = outline.point_parts();
+        for frame in frames.iter_mut() {
+            clamp_glyph_scales(outline, &point_parts, frame, params.max_glyph_scale);
+        }
+    }
     let distortion: Vec<f64> = frames.iter().map(|f| residuals(f).into_iter().fold(0.0, f64::max)).collect();
     if joint {
         progress(total, total);
@@ -391,6 +411,42 @@ pub fn deform_until(
         guard_rounds,
         distortion,
     })
+}
+
+/// Scales each glyph of `frame` about its centre so that its similarity scale is within
+/// `[m / r, m · r]`, where m is the median over the frame's glyphs.
+fn clamp_glyph_scales(outline: &Outline, point_parts: &[u32], frame: &mut [Point], r: f64) {
+    let scales: Vec<Option<f64>> = (0..outline.parts.len())
+        .map(|p| {
+            crate::metrics::similarity_fit(outline, p, frame)
+                .map(|f| f.transform.as_coeffs()[0].hypot(f.transform.as_coeffs()[1]))
+        })
+        .collect();
+    let mut known: Vec<f64> = scales.iter().flatten().copied().filter(|s| s.is_finite() && *s > 0.0).collect();
+    if known.len() < 2 {
+        return;
+    }
+    known.sort_by(f64::total_cmp);
+    let median = known[known.len() / 2];
+    for (part, s) in scales.iter().enumerate() {
+        let Some(s) = *s else { continue };
+        let target = s.clamp(median / r, median * r);
+        if !(s > 0.0) || (target - s).abs() <= 1e-12 * s {
+            continue;
+        }
+        let k = target / s;
+        let members = || frame.iter().zip(point_parts).filter(|(_, &pp)| pp as usize == part).map(|(p, _)| *p);
+        let n = members().count();
+        if n == 0 {
+            continue;
+        }
+        let c = members().fold(kurbo::Vec2::ZERO, |a, p| a + p.to_vec2()) / n as f64;
+        for (p, &pp) in frame.iter_mut().zip(point_parts) {
+            if pp as usize == part {
+                *p = (c + (p.to_vec2() - c) * k).to_point();
+            }
+        }
+    }
 }
 
 /// The distinct nodes of each contour.
@@ -648,5 +704,48 @@ mod tests {
                 assert!((direct - r).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn glyph_scales_are_clamped_to_the_word() {
+        let p = Point::new;
+        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+        let mut points = Vec::new();
+        let mut contours = Vec::new();
+        for g in 0..3 {
+            let x = 30.0 * g as f64;
+            points.extend([p(x, 0.0), p(x + 20.0, 0.0), p(x + 20.0, 20.0), p(x, 20.0)]);
+            contours.push(Contour { part: g, verbs: verbs.clone(), first_point: 4 * g, point_count: 4 });
+        }
+        let outline = Outline {
+            points,
+            contours,
+            parts: (0..3).map(|_| Part { text: "x".into(), ..Part::default() }).collect(),
+            layout_box: kurbo::Rect::new(0.0, 0.0, 80.0, 20.0),
+        };
+        let scale_of = |f: &[Point], g: usize| {
+            let c = crate::metrics::similarity_fit(&outline, g, f).unwrap().transform.as_coeffs();
+            c[0].hypot(c[1])
+        };
+        // Glyph 1 shrunk to 0.4 about its centre (40, 10), glyph 2 grown to 2.
+        let mut frame = outline.points.clone();
+        for (i, q) in frame.iter_mut().enumerate() {
+            let (c, k) = match i / 4 {
+                1 => (p(40.0, 10.0), 0.4),
+                2 => (p(70.0, 10.0), 2.0),
+                _ => continue,
+            };
+            *q = c + (*q - c) * k;
+        }
+        clamp_glyph_scales(&outline, &outline.point_parts(), &mut frame, 1.3);
+        assert!((scale_of(&frame, 0) - 1.0).abs() < 1e-9);
+        // The median is glyph 0's 1: the others go to the bounds 1/1.3 and 1.3.
+        let (s1, s2) = (scale_of(&frame, 1), scale_of(&frame, 2));
+        assert!((s1 - 1.0 / 1.3).abs() < 1e-9, "{s1}");
+        assert!((s2 - 1.3).abs() < 1e-9, "{s2}");
+        // Shape and centre kept.
+        assert!(crate::metrics::similarity_fit(&outline, 2, &frame).unwrap().residual < 1e-9);
+        let centre = frame[8..12].iter().fold(kurbo::Vec2::ZERO, |a, q| a + q.to_vec2()) / 4.0;
+        assert!((centre - kurbo::Vec2::new(70.0, 10.0)).hypot() < 1e-9);
     }
 }
