@@ -143,6 +143,10 @@ fn settings() -> Vec<(String, DeformParams)> {
         }
     } else {
         v.push(("default, guard off".into(), DeformParams { amplitude: amp, guard: false, ..DeformParams::default() }));
+        v.push((
+            "default, geometry guard only".into(),
+            DeformParams { amplitude: amp, max_distortion: 0.0, max_glyph_scale: 0.0, ..DeformParams::default() },
+        ));
         v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
     }
     v
