@@ -50,8 +50,11 @@ impl Font {
     pub fn from_bytes(bytes: Vec<u8>, index: u32) -> Result<Font, TextError> {
         let format = sniff(&bytes)?;
         let sfnt = match format {
-            FontFormat::Woff => wuff::decompress_woff1(&bytes)
-                .map_err(|_| invalid("the WOFF data is corrupt or truncated"))?,
+            FontFormat::Woff => {
+                check_woff1(&bytes)?;
+                wuff::decompress_woff1(&bytes)
+                    .map_err(|_| invalid("the WOFF data is corrupt or truncated"))?
+            }
             FontFormat::Woff2 => wuff::decompress_woff2(&bytes)
                 .map_err(|_| invalid("the WOFF2 data is corrupt or truncated"))?,
             _ => bytes,
@@ -183,6 +186,45 @@ fn sniff(bytes: &[u8]) -> Result<FontFormat, TextError> {
             }
         ))
     })
+}
+
+/// Largest font a WOFF 1.0 file may unpack to.
+const MAX_WOFF1_SFNT: u64 = 64 * 1024 * 1024;
+
+/// WOFF 1.0 gives each table's unpacked size, and the decoder allocates that up front: bound it
+/// by zlib's largest expansion (about 1032:1) and [`MAX_WOFF1_SFNT`] in all, so that a few
+/// bytes cannot ask for gigabytes (WOFF2's decoder has such bounds of its own).
+fn check_woff1(bytes: &[u8]) -> Result<(), TextError> {
+    let truncated = || invalid("the WOFF data is corrupt or truncated");
+    let u32_at = |i: usize| {
+        bytes
+            .get(i..i + 4)
+            .map(|b| u64::from(u32::from_be_bytes([b[0], b[1], b[2], b[3]])))
+            .ok_or_else(truncated)
+    };
+    let tables = bytes
+        .get(12..14)
+        .map(|b| u16::from_be_bytes([b[0], b[1]]))
+        .ok_or_else(truncated)?;
+    let mut total = 0;
+    for i in 0..usize::from(tables) {
+        let entry = 44 + 20 * i;
+        let (packed, unpacked) = (u32_at(entry + 8)?, u32_at(entry + 12)?);
+        if unpacked > packed.saturating_mul(1032) + 64 {
+            return Err(invalid(format!(
+                "the WOFF data is corrupt: a {packed}-byte table claims to unpack to {unpacked} bytes"
+            )));
+        }
+        total += unpacked;
+    }
+    if total > MAX_WOFF1_SFNT {
+        return Err(invalid(format!(
+            "the WOFF font unpacks to {} MB; the limit is {} MB",
+            total >> 20,
+            MAX_WOFF1_SFNT >> 20
+        )));
+    }
+    Ok(())
 }
 
 fn invalid(msg: impl Into<String>) -> TextError {
