@@ -431,7 +431,7 @@ fn clamp_glyph_scales(outline: &Outline, point_parts: &[u32], frame: &mut [Point
     for (part, s) in scales.iter().enumerate() {
         let Some(s) = *s else { continue };
         let target = s.clamp(median / r, median * r);
-        if !(s > 0.0) || (target - s).abs() <= 1e-12 * s {
+        if s.is_nan() || s <= 0.0 || (target - s).abs() <= 1e-12 * s {
             continue;
         }
         let k = target / s;
