@@ -57,6 +57,11 @@ pub fn svg_outline(bytes: &[u8], opts: &SvgOptions) -> Result<SvgShape, ShapeErr
     if bytes.starts_with(&[0x1f, 0x8b]) {
         return err("compressed SVG (svgz) is not supported; unzip it first".into());
     }
+    if let Some(n) = huge_number(bytes) {
+        return err(format!(
+            "the SVG has a number too large to draw ({n}); numbers must be within ±{MAX_SVG_NUMBER:e}"
+        ));
+    }
     // No image is decoded or read from disk: images are left out anyway.
     let options = usvg::Options {
         image_href_resolver: usvg::ImageHrefResolver {
@@ -319,6 +324,63 @@ fn mean_stop(stops: &[usvg::Stop], opacity: f32) -> [u8; 4] {
     ]
 }
 
+/// Largest magnitude of any number in an SVG. Arcs and curves with coordinates near 1e38
+/// make the SVG parser subdivide without end (found by fuzzing: out of memory, or minutes).
+pub const MAX_SVG_NUMBER: f64 = 1e7;
+
+/// The first number in `bytes` beyond [`MAX_SVG_NUMBER`], as written. Digits inside words
+/// (ids, base64) and after `#` (colours) are not numbers and are skipped.
+fn huge_number(bytes: &[u8]) -> Option<String> {
+    let mut i = 0;
+    while i < bytes.len() {
+        let prev = |k: usize| if i >= k { bytes[i - k] } else { b' ' };
+        // After a letter only when it is a lone path command ("h999"), not part of a word
+        // ("path123", base64).
+        let after_command = b"MmLlHhVvCcSsQqTtAaZz".contains(&prev(1)) && !prev(2).is_ascii_alphabetic();
+        let starts = (bytes[i].is_ascii_digit() || bytes[i] == b'.')
+            && !(prev(1).is_ascii_digit() || prev(1) == b'#' || prev(1) == b'.')
+            && (!prev(1).is_ascii_alphabetic() || after_command);
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'.') {
+            i += 1;
+        }
+        let mant_end = i;
+        if i < bytes.len() && (bytes[i] == b'e' || bytes[i] == b'E') {
+            let mut j = i + 1;
+            if j < bytes.len() && (bytes[j] == b'+' || bytes[j] == b'-') {
+                j += 1;
+            }
+            if j < bytes.len() && bytes[j].is_ascii_digit() {
+                while j < bytes.len() && bytes[j].is_ascii_digit() {
+                    j += 1;
+                }
+                i = j;
+            }
+        }
+        // "1.2.3" is two numbers in path data: only the part up to a second dot counts.
+        let text = &bytes[start..i];
+        let first_dot = text.iter().position(|&b| b == b'.');
+        let second_dot = first_dot.and_then(|d| text[d + 1..].iter().position(|&b| b == b'.').map(|p| d + 1 + p));
+        let text = match second_dot {
+            Some(d) if d < mant_end - start => {
+                i = start + d;
+                &bytes[start..start + d]
+            }
+            _ => text,
+        };
+        if let Ok(v) = std::str::from_utf8(text).unwrap_or("").parse::<f64>() {
+            if !(v.abs() <= MAX_SVG_NUMBER) {
+                return Some(String::from_utf8_lossy(&text[..text.len().min(40)]).into_owned());
+            }
+        }
+    }
+    None
+}
+
 fn memfind(hay: &[u8], needle: &[u8]) -> bool {
     hay.windows(needle.len()).any(|w| w == needle)
 }
@@ -386,6 +448,19 @@ mod tests {
         assert!((126..=129).contains(&c[0]), "{c:?}");
         assert_eq!(s.warnings.len(), 1);
         assert!(s.warnings[0].contains("gradient"));
+    }
+
+    #[test]
+    fn huge_numbers_are_refused_and_names_colours_and_fractions_are_not() {
+        assert_eq!(huge_number(b"M10 10 h9999999999999999999 Z").as_deref(), Some("9999999999999999999"));
+        assert_eq!(huge_number(b"A10 1e38 30 1 0 20 40").as_deref(), Some("1e38"));
+        assert_eq!(huge_number(b"M.5.5L10000001 0").as_deref(), Some("10000001"));
+        assert!(huge_number(b"<path id=\"p123456789012\" fill=\"#99999999\" d=\"M0.123456789012 1e3 L-2.5e6 3\"/>")
+            .is_none());
+        assert!(huge_number(b"data:image/png;base64,iVBOR12345678901234w0KG").is_none());
+        let svg = br#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="M10 10 A10 1e38 30 1 0 20 40 Z"/></svg>"#;
+        let e = svg_outline(svg, &SvgOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("too large") && e.contains("1e38"), "{e}");
     }
 
     #[test]
