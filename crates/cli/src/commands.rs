@@ -44,6 +44,13 @@ pub struct Cli {
     quiet: bool,
 }
 
+impl Cli {
+    /// Whether the command writes to a pipe (all but the server, which talks to sockets).
+    pub fn is_filter(&self) -> bool {
+        !matches!(self.command, Command::Serve(_))
+    }
+}
+
 // Parsed once per run; boxing the big argument structs would buy nothing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
@@ -191,6 +198,14 @@ struct DeformArgs {
     /// glyph on any frame (a ratio ≥ 1); 0 = off. Needs the geometry guard.
     #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_SCALE)]
     max_glyph_scale: f64,
+    /// Legibility guard: the most a glyph may leave the line its word forms on a frame,
+    /// along it (spacing) or across it (baseline), in line heights; 0 = off.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_OFFSET)]
+    max_glyph_offset: f64,
+    /// Legibility guard: the most a glyph may turn against its word's line, in degrees;
+    /// 0 = off.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_TURN)]
+    max_glyph_turn: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -548,6 +563,8 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.guard = !a.deform.no_guard;
     job.params.deform.max_distortion = a.deform.max_distortion;
     job.params.deform.max_glyph_scale = a.deform.max_glyph_scale;
+    job.params.deform.max_glyph_offset = a.deform.max_glyph_offset;
+    job.params.deform.max_glyph_turn = a.deform.max_glyph_turn;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),

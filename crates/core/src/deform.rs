@@ -1,11 +1,12 @@
 //! The whole deformation for every frame: alignment, then position optimisation.
 
-use kurbo::Point;
+use kurbo::{Affine, Point};
 use serde::{Deserialize, Serialize};
 
 use crate::align::{text_keypoints, Aligner, LayoutMap, MotionMode, TextKeypoints};
 use crate::geometry::{Defect, GeometryCheck};
 use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
+use crate::metrics::{SimilarityFit, SimilarityFitter};
 use crate::{neighbors, Animation, CoreError, KeypointTracks, Outline, Verb};
 
 /// Parameters of the deformation. The defaults are the paper's (α = 2, e = 2, K = 3)
@@ -54,11 +55,23 @@ pub struct DeformParams {
     pub max_distortion: f64,
     /// Legibility guard (with `guard` on): the most a glyph's size may differ from the
     /// word's on a frame, as the ratio of its similarity scale to the median over the
-    /// frame's glyphs. A glyph outside `[1/r, r]` is scaled about its centre back to the
-    /// bound, which keeps its shape, its position and (the clamp being continuous) its
-    /// motion's smoothness: a crouch that shrinks an "l" to a tick and swells the "o"
-    /// next to it leaves both readable. 0 = off.
+    /// frame's glyphs, and to the size its line predicts (see `max_glyph_offset`). A
+    /// glyph outside `[1/r, r]` is scaled about its centre back to the bound, which keeps
+    /// its shape, its position and (the clamp being continuous) its motion's smoothness:
+    /// a crouch that shrinks an "l" to a tick and swells the "o" next to it leaves both
+    /// readable. 0 = off.
     pub max_glyph_scale: f64,
+    /// Legibility guard (with `guard` on): the most a glyph may leave the line its word
+    /// forms on a frame, in line heights, along the line (spacing) and across it
+    /// (baseline). The line is the similarity transform the glyphs of a text line
+    /// follow, fitted linearly along it, so tilts, stretches and smooth bends pass; a
+    /// glyph that drops below its neighbours or drifts away from them is moved back to
+    /// the bound. Such offsets are what OCR misreads most: a lowered "w" reads "W", a
+    /// gap splits a word. 0 = off.
+    pub max_glyph_offset: f64,
+    /// Legibility guard (with `guard` on): the most a glyph may turn against its line
+    /// (above), in degrees. 0 = off.
+    pub max_glyph_turn: f64,
 }
 
 /// Most re-solves of the geometry guard; each multiplies the stiffness of the
@@ -77,6 +90,17 @@ pub const DEFAULT_MAX_DISTORTION: f64 = 0.12;
 /// Default [`DeformParams::max_glyph_scale`]: a glyph may be at most 1.3× larger or
 /// smaller than the word's median glyph on any frame.
 pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
+/// Default [`DeformParams::max_glyph_offset`]: off. At 0.06 line heights (with a 12°
+/// turn) it read no better by OCR on the 69 legibility runs (55 and 49 of them over
+/// the bars, against 55 and 51 without) and added 15 % temporal jerk
+/// (docs/deformation.md), so it is opt-in.
+pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.0;
+/// Default [`DeformParams::max_glyph_turn`], in degrees: off, as the offset.
+pub const DEFAULT_MAX_GLYPH_TURN: f64 = 0.0;
+/// Guard rounds that glyphs over [`DeformParams::max_distortion`] (but geometrically
+/// valid) may trigger; past them the blend towards the rigid fit does the rest, which
+/// costs nothing, where each round re-solves the whole animation.
+pub const DISTORTION_ROUNDS: usize = 2;
 
 /// Serialisable twin of [`MotionMode`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -111,6 +135,8 @@ impl Default for DeformParams {
             guard: true,
             max_distortion: DEFAULT_MAX_DISTORTION,
             max_glyph_scale: DEFAULT_MAX_GLYPH_SCALE,
+            max_glyph_offset: DEFAULT_MAX_GLYPH_OFFSET,
+            max_glyph_turn: DEFAULT_MAX_GLYPH_TURN,
         }
     }
 }
@@ -154,6 +180,15 @@ impl DeformParams {
         }
         if !(self.max_distortion.is_finite() && (0.0..=10.0).contains(&self.max_distortion)) {
             return bad(format!("max_distortion must be 0 (off) or a number up to 10, got {}", self.max_distortion));
+        }
+        if !(self.max_glyph_offset.is_finite() && (0.0..=10.0).contains(&self.max_glyph_offset)) {
+            return bad(format!(
+                "max_glyph_offset must be 0 (off) or up to 10 line heights, got {}",
+                self.max_glyph_offset
+            ));
+        }
+        if !(self.max_glyph_turn.is_finite() && (0.0..=180.0).contains(&self.max_glyph_turn)) {
+            return bad(format!("max_glyph_turn must be 0 (off) or up to 180 degrees, got {}", self.max_glyph_turn));
         }
         if !(self.max_glyph_scale == 0.0 || (self.max_glyph_scale.is_finite() && self.max_glyph_scale >= 1.0)) {
             return bad(format!("max_glyph_scale must be 0 (off) or a ratio ≥ 1, got {}", self.max_glyph_scale));
@@ -284,8 +319,9 @@ pub fn deform_until(
     let check = GeometryCheck::new(outline);
     let cap = if params.guard { params.max_distortion } else { 0.0 };
     let part_count = outline.parts.len();
+    let fitter = SimilarityFitter::new(outline);
     let residuals = |f: &[Point]| -> Vec<f64> {
-        (0..part_count).map(|p| crate::metrics::similarity_fit(outline, p, f).map_or(0.0, |s| s.residual)).collect()
+        fitter.fit_all(outline, f).into_iter().map(|s| s.map_or(0.0, |s| s.residual)).collect()
     };
     // Per frame: geometry defects, and the glyphs over the distortion cap.
     let over_cap = |r: &[f64]| -> Vec<u32> {
@@ -299,6 +335,7 @@ pub fn deform_until(
     let mut distorted: Vec<Vec<u32>> =
         if cap > 0.0 { frames.iter().map(|f| over_cap(&residuals(f))).collect() } else { vec![Vec::new(); total] };
     let needs_work = |d: &[Vec<Defect>], x: &[Vec<u32>]| d.iter().zip(x).any(|(d, x)| !d.is_empty() || !x.is_empty());
+    let has_defects = |d: &[Vec<Defect>]| d.iter().any(|d| !d.is_empty());
     let mut guard_rounds = 0;
     if params.guard && params.alpha > 0.0 && needs_work(&defects, &distorted) {
         let m = nodes.len();
@@ -309,6 +346,9 @@ pub fn deform_until(
         }
         let mut stiffness = vec![1.0; total * m];
         while guard_rounds < GUARD_ROUNDS && needs_work(&defects, &distorted) {
+            if guard_rounds >= DISTORTION_ROUNDS && !has_defects(&defects) {
+                break; // only distortion left: the blend below is enough
+            }
             guard_rounds += 1;
             stopped(&format!("geometry guard round {guard_rounds}"))?;
             for f in 0..total {
@@ -370,7 +410,7 @@ pub fn deform_until(
             parts.sort_unstable();
             parts.dedup();
             for part in parts {
-                let Some(fit) = crate::metrics::similarity_fit(outline, part as usize, &frames[f]) else { continue };
+                let Some(fit) = fitter.fit(outline, part as usize, &frames[f]) else { continue };
                 let t_cap = if cap > 0.0 && fit.residual > cap { 1.0 - cap / fit.residual } else { 0.0 };
                 let solved = frames[f].clone();
                 let steps = std::iter::once(t_cap).chain(GUARD_BLEND.into_iter().filter(|&t| t > t_cap));
@@ -391,13 +431,22 @@ pub fn deform_until(
             defects[f] = check.check(&frames[f]);
         }
     }
-    if params.guard && params.max_glyph_scale >= 1.0 && part_count > 1 {
+    // Every glyph's fit on every frame, once: the layout clamps below keep them up to
+    // date (a similarity applied to a glyph maps its fit exactly), and the distortion
+    // report reads them.
+    let mut fits: Vec<Vec<Option<SimilarityFit>>> = frames.iter().map(|f| fitter.fit_all(outline, f)).collect();
+    if params.guard && part_count > 1 {
         let point_parts = outline.point_parts();
-        for frame in frames.iter_mut() {
-            clamp_glyph_scales(outline, &point_parts, frame, params.max_glyph_scale);
+        let layout = LineLayout::new(outline, params);
+        for (frame, fits) in frames.iter_mut().zip(fits.iter_mut()) {
+            if params.max_glyph_scale >= 1.0 {
+                clamp_glyph_scales(&point_parts, frame, fits, params.max_glyph_scale);
+            }
+            layout.clamp(&point_parts, frame, fits);
         }
     }
-    let distortion: Vec<f64> = frames.iter().map(|f| residuals(f).into_iter().fold(0.0, f64::max)).collect();
+    let distortion: Vec<f64> =
+        fits.iter().map(|f| f.iter().flatten().map(|s| s.residual).fold(0.0, f64::max)).collect();
     if joint {
         progress(total, total);
     }
@@ -414,14 +463,10 @@ pub fn deform_until(
 }
 
 /// Scales each glyph of `frame` about its centre so that its similarity scale is within
-/// `[m / r, m · r]`, where m is the median over the frame's glyphs.
-fn clamp_glyph_scales(outline: &Outline, point_parts: &[u32], frame: &mut [Point], r: f64) {
-    let scales: Vec<Option<f64>> = (0..outline.parts.len())
-        .map(|p| {
-            crate::metrics::similarity_fit(outline, p, frame)
-                .map(|f| f.transform.as_coeffs()[0].hypot(f.transform.as_coeffs()[1]))
-        })
-        .collect();
+/// `[m / r, m · r]`, where m is the median over the frame's glyphs; `fits` (one per
+/// glyph) follow.
+fn clamp_glyph_scales(point_parts: &[u32], frame: &mut [Point], fits: &mut [Option<SimilarityFit>], r: f64) {
+    let scales: Vec<Option<f64>> = fits.iter().map(|f| f.map(|f| scale_of(&f.transform))).collect();
     let mut known: Vec<f64> = scales.iter().flatten().copied().filter(|s| s.is_finite() && *s > 0.0).collect();
     if known.len() < 2 {
         return;
@@ -434,18 +479,192 @@ fn clamp_glyph_scales(outline: &Outline, point_parts: &[u32], frame: &mut [Point
         if s.is_nan() || s <= 0.0 || (target - s).abs() <= 1e-12 * s {
             continue;
         }
+        let Some(c) = part_centre(point_parts, frame, part) else { continue };
         let k = target / s;
-        let members = || frame.iter().zip(point_parts).filter(|(_, &pp)| pp as usize == part).map(|(p, _)| *p);
-        let n = members().count();
-        if n == 0 {
-            continue;
-        }
-        let c = members().fold(kurbo::Vec2::ZERO, |a, p| a + p.to_vec2()) / n as f64;
-        for (p, &pp) in frame.iter_mut().zip(point_parts) {
-            if pp as usize == part {
-                *p = (c + (p.to_vec2() - c) * k).to_point();
+        let about = Affine::translate(c.to_vec2()) * Affine::scale(k) * Affine::translate(-c.to_vec2());
+        apply_to_part(point_parts, frame, &mut fits[part], part, about);
+    }
+}
+
+/// The legibility guard's line clamp ([`DeformParams::max_glyph_offset`] and
+/// [`DeformParams::max_glyph_turn`]): per text line, the glyphs in order and where each
+/// sits at rest.
+struct LineLayout {
+    /// Per line: (part, rest centre) from left to right, parts with contours only.
+    lines: Vec<Vec<(usize, Point)>>,
+    max_offset: f64,
+    max_turn: f64,
+    /// ln of the most a glyph may grow or shrink against its line (0 = off).
+    max_log_scale: f64,
+}
+
+impl LineLayout {
+    fn new(outline: &Outline, params: &DeformParams) -> Self {
+        let mut boxes: Vec<Option<kurbo::Rect>> = vec![None; outline.parts.len()];
+        for c in &outline.contours {
+            let s = c.first_point as usize;
+            for &q in &outline.points[s..s + c.point_count as usize] {
+                let b = &mut boxes[c.part as usize];
+                *b = Some(b.map_or(kurbo::Rect::from_points(q, q), |b| b.union_pt(q)));
             }
         }
+        let line_count = outline.parts.iter().map(|p| p.line as usize + 1).max().unwrap_or(0);
+        let mut lines = vec![Vec::new(); line_count];
+        for (p, part) in outline.parts.iter().enumerate() {
+            if let Some(b) = boxes[p] {
+                lines[part.line as usize].push((p, b.center()));
+            }
+        }
+        for line in &mut lines {
+            line.sort_by(|a: &(usize, Point), b| a.1.x.total_cmp(&b.1.x));
+        }
+        let h = outline.line_height();
+        LineLayout {
+            lines,
+            max_offset: params.max_glyph_offset * h,
+            max_turn: params.max_glyph_turn.to_radians(),
+            max_log_scale: if params.max_glyph_scale >= 1.0 { params.max_glyph_scale.ln() } else { 0.0 },
+        }
+    }
+
+    /// Moves and turns each glyph that leaves its line by more than the bounds back onto
+    /// them. The line is fitted to the glyphs' similarity coefficients, linear in each
+    /// glyph's rest position along the line, so a word may tilt, stretch, shrink and bend
+    /// smoothly; only a glyph's own departure from it is bounded. Two passes, as the line
+    /// is fitted to the glyphs it then corrects.
+    fn clamp(&self, point_parts: &[u32], frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
+        // Off unless an offset or turn bound is set; the scale bound then joins them.
+        if self.max_offset <= 0.0 && self.max_turn <= 0.0 {
+            return;
+        }
+        // Two passes, each correcting every glyph against lines drawn from the fits
+        // before it: the robust line ignores the glyph it corrects, so one pass nearly
+        // settles it, and the correction stays a continuous function of the motion
+        // (no choice of which glyph goes first, which would pop between frames).
+        for _ in 0..2 {
+            for line in &self.lines {
+                let glyphs: Vec<(usize, Point, Affine)> =
+                    line.iter().filter_map(|&(p, c)| fits[p].map(|f| (p, c, f.transform))).collect();
+                // A line through two glyphs is theirs: it needs three to tell.
+                if glyphs.len() < 3 {
+                    continue;
+                }
+                for (line_t, &(part, c, t)) in robust_lines(&glyphs).into_iter().zip(&glyphs) {
+                    if let Some(fix) = self.fix(line_t, c, t) {
+                        apply_to_part(point_parts, frame, &mut fits[part], part, fix);
+                    }
+                }
+            }
+        }
+    }
+
+    /// For a glyph of rest centre `c` and fit `t` against its line `line_t`: the
+    /// similarity that brings it back within the bounds; `None` when it is within them.
+    fn fix(&self, line_t: Affine, c: Point, t: Affine) -> Option<Affine> {
+        if line_t.determinant().abs() < 1e-18 {
+            return None;
+        }
+        // The glyph against its line, in rest units: D = L⁻¹ T.
+        let d = line_t.inverse() * t;
+        let dc = d.as_coeffs();
+        let turn = dc[1].atan2(dc[0]);
+        let offset = (d * c) - c;
+        let log_scale = dc[0].hypot(dc[1]).ln();
+        let ratio = |v: f64, m: f64| if m > 0.0 { v.abs() / m } else { 0.0 };
+        let over = ratio(turn, self.max_turn)
+            .max(ratio(offset.x, self.max_offset))
+            .max(ratio(offset.y, self.max_offset))
+            .max(ratio(log_scale, self.max_log_scale));
+        if over <= 1.0 {
+            return None;
+        }
+        let clamp = |v: f64, m: f64| if m > 0.0 { v.clamp(-m, m) } else { v };
+        let turn2 = clamp(turn, self.max_turn);
+        let offset2 = kurbo::Vec2::new(clamp(offset.x, self.max_offset), clamp(offset.y, self.max_offset));
+        let scale2 = clamp(log_scale, self.max_log_scale).exp();
+        // D' takes the bounded turn, scale and offset, about c.
+        let a = Affine::rotate(turn2) * Affine::scale(scale2);
+        let d2 = Affine::translate(c.to_vec2() + offset2) * a * Affine::translate(-c.to_vec2());
+        Some(line_t * d2 * t.inverse())
+    }
+}
+
+/// Glyphs on each side of a glyph that draw its line (so a line bends over a long text).
+const LINE_WINDOW: usize = 3;
+
+/// For each glyph (rest centre, fit, in reading order), the similarity its line
+/// predicts for it: per coefficient (a, b, tx, ty of z ↦ (a + ib) z + t), a Theil–Sen
+/// line against rest x through the glyphs of its window: the median of the pairwise
+/// slopes, then the median intercept. Robust, so that a glyph that left the line drags
+/// neither its own line nor its neighbours' along.
+fn robust_lines(glyphs: &[(usize, Point, Affine)]) -> Vec<Affine> {
+    let coeffs = |t: &Affine| {
+        let c = t.as_coeffs();
+        [c[0], c[1], c[4], c[5]]
+    };
+    let values: Vec<[f64; 4]> = glyphs.iter().map(|g| coeffs(&g.2)).collect();
+    let n = glyphs.len();
+    let width = (2 * LINE_WINDOW + 1).min(n);
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let m = v.len() / 2;
+        if v.len() % 2 == 1 {
+            v[m]
+        } else {
+            0.5 * (v[m - 1] + v[m])
+        }
+    };
+    (0..n)
+        .map(|g| {
+            let start = g.saturating_sub(LINE_WINDOW).min(n - width);
+            let window = start..start + width;
+            let x = glyphs[g].1.x;
+            let at = |k: usize| {
+                let mut slopes = Vec::new();
+                for i in window.clone() {
+                    for j in i + 1..window.end {
+                        let dx = glyphs[j].1.x - glyphs[i].1.x;
+                        if dx.abs() > 1e-9 {
+                            slopes.push((values[j][k] - values[i][k]) / dx);
+                        }
+                    }
+                }
+                let slope = if slopes.is_empty() { 0.0 } else { median(&mut slopes) };
+                let mut icepts: Vec<f64> = window.clone().map(|i| values[i][k] - slope * (glyphs[i].1.x - x)).collect();
+                median(&mut icepts)
+            };
+            Affine::new([at(0), at(1), -at(1), at(0), at(2), at(3)])
+        })
+        .collect()
+}
+
+fn scale_of(t: &Affine) -> f64 {
+    let c = t.as_coeffs();
+    c[0].hypot(c[1])
+}
+
+/// The mean of a part's points on `frame`.
+fn part_centre(point_parts: &[u32], frame: &[Point], part: usize) -> Option<Point> {
+    let (sum, n) = frame
+        .iter()
+        .zip(point_parts)
+        .filter(|(_, &pp)| pp as usize == part)
+        .fold((kurbo::Vec2::ZERO, 0usize), |(a, n), (p, _)| (a + p.to_vec2(), n + 1));
+    (n > 0).then(|| (sum / n as f64).to_point())
+}
+
+/// Applies the similarity `t` to one part's points and keeps its fit exact: the best
+/// fit of a similar copy is the same similarity of the fit, and the residual (relative
+/// to the rest size) scales with it.
+fn apply_to_part(point_parts: &[u32], frame: &mut [Point], fit: &mut Option<SimilarityFit>, part: usize, t: Affine) {
+    for (p, &pp) in frame.iter_mut().zip(point_parts) {
+        if pp as usize == part {
+            *p = t * *p;
+        }
+    }
+    if let Some(f) = fit {
+        f.transform = t * f.transform;
+        f.residual *= scale_of(&t);
     }
 }
 
@@ -737,7 +956,15 @@ mod tests {
             };
             *q = c + (*q - c) * k;
         }
-        clamp_glyph_scales(&outline, &outline.point_parts(), &mut frame, 1.3);
+        let fitter = SimilarityFitter::new(&outline);
+        let mut fits = fitter.fit_all(&outline, &frame);
+        clamp_glyph_scales(&outline.point_parts(), &mut frame, &mut fits, 1.3);
+        // The fits were kept exact.
+        for (g, fit) in fits.iter().enumerate() {
+            let direct = fitter.fit(&outline, g, &frame).unwrap();
+            assert!((fit.unwrap().residual - direct.residual).abs() < 1e-9);
+            assert!((super::scale_of(&fit.unwrap().transform) - super::scale_of(&direct.transform)).abs() < 1e-9);
+        }
         assert!((scale_of(&frame, 0) - 1.0).abs() < 1e-9);
         // The median is glyph 0's 1: the others go to the bounds 1/1.3 and 1.3.
         let (s1, s2) = (scale_of(&frame, 1), scale_of(&frame, 2));
@@ -747,5 +974,65 @@ mod tests {
         assert!(crate::metrics::similarity_fit(&outline, 2, &frame).unwrap().residual < 1e-9);
         let centre = frame[8..12].iter().fold(kurbo::Vec2::ZERO, |a, q| a + q.to_vec2()) / 4.0;
         assert!((centre - kurbo::Vec2::new(70.0, 10.0)).hypot() < 1e-9);
+    }
+
+    /// Five 20×20 squares in a row, 30 apart, as one line of five glyphs.
+    fn row_of_squares() -> Outline {
+        let p = Point::new;
+        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+        let mut points = Vec::new();
+        let mut contours = Vec::new();
+        for g in 0..5 {
+            let x = 30.0 * g as f64;
+            points.extend([p(x, 0.0), p(x + 20.0, 0.0), p(x + 20.0, 20.0), p(x, 20.0)]);
+            contours.push(Contour { part: g, verbs: verbs.clone(), first_point: 4 * g, point_count: 4 });
+        }
+        Outline {
+            points,
+            contours,
+            parts: (0..5).map(|_| Part { text: "x".into(), ..Part::default() }).collect(),
+            layout_box: kurbo::Rect::new(0.0, 0.0, 140.0, 20.0),
+        }
+    }
+
+    #[test]
+    fn a_glyph_that_leaves_its_line_is_brought_back_and_a_tilted_word_is_not() {
+        let outline = row_of_squares();
+        let params = DeformParams { max_glyph_offset: 0.05, max_glyph_turn: 5.0, ..DeformParams::default() };
+        let layout = LineLayout::new(&outline, &params);
+        let fitter = SimilarityFitter::new(&outline);
+        let parts = outline.point_parts();
+        // The whole word turned by 20°, scaled by 1.5 and moved: a line, left alone.
+        let word = Affine::translate((7.0, -3.0)) * Affine::rotate(0.35) * Affine::scale(1.5);
+        let mut tilted: Vec<Point> = outline.points.iter().map(|&q| word * q).collect();
+        let before = tilted.clone();
+        let mut fits = fitter.fit_all(&outline, &tilted);
+        layout.clamp(&parts, &mut tilted, &mut fits);
+        assert!(tilted.iter().zip(&before).all(|(a, b)| (*a - *b).hypot() < 1e-9));
+        // Glyph 2 dropped by 8 (0.4 line heights) and turned by 30° about its centre.
+        let c = Point::new(70.0, 10.0);
+        let off = Affine::translate((0.0, 8.0))
+            * Affine::translate(c.to_vec2())
+            * Affine::rotate(0.52)
+            * Affine::translate(-c.to_vec2());
+        let mut frame = outline.points.clone();
+        for q in &mut frame[8..12] {
+            *q = off * *q;
+        }
+        let mut fits = fitter.fit_all(&outline, &frame);
+        layout.clamp(&parts, &mut frame, &mut fits);
+        let fit2 = fitter.fit(&outline, 2, &frame).unwrap();
+        let k = fit2.transform.as_coeffs();
+        let turn = k[1].atan2(k[0]).to_degrees();
+        assert!(turn.abs() <= 5.0 + 0.5, "turned {turn}°");
+        let drop = (fit2.transform * c).y - c.y;
+        assert!(drop.abs() <= 0.05 * 20.0 + 0.3, "dropped {drop}");
+        assert!(drop > 0.3, "still a little low, not snapped: {drop}");
+        // The fits were kept exact, and the glyph's shape too.
+        assert!((fits[2].unwrap().transform.as_coeffs()[5] - k[5]).abs() < 1e-9);
+        assert!(fit2.residual < 1e-9);
+        // Its neighbours hardly moved (they follow the line the dropped glyph pulled).
+        let moved = (0..8).map(|i| (frame[i] - outline.points[i]).hypot()).fold(0.0, f64::max);
+        assert!(moved < 1.5, "{moved}");
     }
 }

@@ -198,7 +198,16 @@ impl GeometryCheck {
                     if p == q {
                         continue;
                     }
-                    segs.push(Seg { contour: c, index: i, len: count, closed, p, q, x0: p.x.min(q.x), x1: p.x.max(q.x) });
+                    segs.push(Seg {
+                        contour: c,
+                        index: i,
+                        len: count,
+                        closed,
+                        p,
+                        q,
+                        x0: p.x.min(q.x),
+                        x1: p.x.max(q.x),
+                    });
                 }
             }
             segs.sort_by(|a, b| a.x0.total_cmp(&b.x0));
@@ -329,7 +338,7 @@ mod tests {
 
     fn square(points: &mut Vec<Point>, x: f64, y: f64, size: f64, clockwise: bool) -> (u32, u32) {
         let first = points.len() as u32;
-        let mut corners = vec![(x, y), (x + size, y), (x + size, y + size), (x, y + size)];
+        let mut corners = [(x, y), (x + size, y), (x + size, y + size), (x, y + size)];
         if !clockwise {
             corners.reverse();
         }

@@ -93,6 +93,10 @@ pub struct LaplacianSolver {
     pair_pos: Vec<u32>,
     diag_pos: Vec<u32>,
     system: Option<NormalSystem>,
+    /// The joint (temporal) system of the last [`solve_sequence`](Self::solve_sequence):
+    /// its pattern and symbolic factor do not change with the values (stiffness, the
+    /// aligned frames), so the geometry guard's re-solves only factor it again.
+    temporal: Option<temporal::TemporalSystem>,
     // Per-frame scratch, kept to avoid reallocating.
     frame_w: Vec<f64>,
     glyph_w: Vec<f64>,
@@ -115,6 +119,52 @@ struct NormalSystem {
 }
 
 impl NormalSystem {
+    /// The system of an n × n symmetric matrix whose upper triangle has nonzeros at
+    /// `entries` ((column, row) with row ≤ column, sorted, distinct), with the symbolic
+    /// factor (AMD ordering) and scratch for a numeric factorisation and a 2-column solve.
+    fn with_pattern(n: usize, entries: &[(usize, usize)]) -> Result<Self, CoreError> {
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(c, _) in entries {
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let row_idx: Vec<usize> = entries.iter().map(|&(_, r)| r).collect();
+        let nnz = row_idx.len();
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| CoreError::Solve(format!("symbolic factorisation failed: {e:?}")))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(2, Par::Seq),
+        ]);
+        let scratch =
+            MemBuffer::try_new(req).map_err(|_| CoreError::Solve("out of memory for the factorisation".into()))?;
+        Ok(NormalSystem {
+            pattern,
+            values: vec![0.0; nnz],
+            l_values: vec![0.0; symbolic.len_val()],
+            symbolic,
+            scratch,
+            rhs: vec![0.0; 2 * n],
+        })
+    }
+
+    /// Where (column, row) lies in `values`; the entry must be in the pattern.
+    fn position(&self, row: usize, col: usize) -> u32 {
+        let (ptr, idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
+        let range = ptr[col]..ptr[col + 1];
+        // Present by construction; rows within a column are sorted.
+        let k = idx[range.clone()].binary_search(&row).unwrap_or(0);
+        (range.start + k) as u32
+    }
+
     fn factor_and_solve(&mut self) -> Result<(), CoreError> {
         let n = self.pattern.nrows();
         let a = SparseColMatRef::new(self.pattern.as_ref(), &self.values);
@@ -232,6 +282,7 @@ impl LaplacianSolver {
             pair_pos: Vec::new(),
             diag_pos: Vec::new(),
             system: None,
+            temporal: None,
             frame_w: Vec::new(),
             glyph_w: vec![1.0; n],
             motion_w: vec![1.0; n],
@@ -270,21 +321,8 @@ impl LaplacianSolver {
         if entries.len() > u32::MAX as usize {
             return Err(CoreError::InvalidParameter("the neighbourhoods are too large".into()));
         }
-        let mut col_ptr = vec![0usize; n + 1];
-        for &(c, _) in &entries {
-            col_ptr[c + 1] += 1;
-        }
-        for c in 0..n {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let row_idx: Vec<usize> = entries.iter().map(|&(_, r)| r).collect();
-        let pos = |row: usize, col: usize| -> u32 {
-            let range = col_ptr[col]..col_ptr[col + 1];
-            // Present by construction; rows within a column are sorted.
-            let k = row_idx[range.clone()].binary_search(&row).unwrap_or(0);
-            (range.start + k) as u32
-        };
-        self.diag_pos = (0..n).map(|i| pos(i, i)).collect();
+        let system = NormalSystem::with_pattern(n, &entries)?;
+        self.diag_pos = (0..n).map(|i| system.position(i, i)).collect();
         self.pair_ptr = Vec::with_capacity(n + 1);
         self.pair_ptr.push(0);
         for j in 0..n {
@@ -292,35 +330,12 @@ impl LaplacianSolver {
             for p in 0..slots.len() {
                 for q in p..slots.len() {
                     let (a, b) = (slots[p].min(slots[q]), slots[p].max(slots[q]));
-                    self.pair_pos.push(pos(a, b));
+                    self.pair_pos.push(system.position(a, b));
                 }
             }
             self.pair_ptr.push(self.pair_pos.len());
         }
-
-        let nnz = row_idx.len();
-        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.as_ref(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| CoreError::Solve(format!("symbolic factorisation failed: {e:?}")))?;
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(2, Par::Seq),
-        ]);
-        let scratch =
-            MemBuffer::try_new(req).map_err(|_| CoreError::Solve("out of memory for the factorisation".into()))?;
-        self.system = Some(NormalSystem {
-            pattern,
-            values: vec![0.0; nnz],
-            l_values: vec![0.0; symbolic.len_val()],
-            symbolic,
-            scratch,
-            rhs: vec![0.0; 2 * n],
-        });
+        self.system = Some(system);
         Ok(())
     }
 

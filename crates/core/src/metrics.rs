@@ -92,59 +92,135 @@ pub struct SimilarityFit {
 
 /// Fits [`SimilarityFit`] for `part` on `frame` (positions in outline order), from
 /// points sampled along its curves at the same parameters on both shapes. `None` for
-/// a part without extent or a frame of the wrong length.
+/// a part without extent or a frame of the wrong length. To fit many frames, build a
+/// [`SimilarityFitter`] once.
 pub fn similarity_fit(outline: &Outline, part: usize, frame: &[Point]) -> Option<SimilarityFit> {
-    if frame.len() != outline.len() || part >= outline.parts.len() {
+    if part >= outline.parts.len() {
         return None;
     }
-    let rest_path = outline.part_path(part, &outline.points);
-    let size = {
-        let b = kurbo::Shape::bounding_box(&rest_path);
-        (b.width().hypot(b.height())).max(1e-12)
-    };
-    let h = size / 64.0;
-    let frame_path = outline.part_path(part, frame);
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for (r, f) in rest_path.segments().zip(frame_path.segments()) {
-        let n = ((r.arclen(1e-3) / h).ceil() as usize).clamp(1, 1000);
-        for i in 0..n {
-            let t = i as f64 / n as f64;
-            xs.push(r.eval(t).to_vec2());
-            ys.push(f.eval(t).to_vec2());
-        }
+    PartSamples::new(outline, part).fit(outline, frame)
+}
+
+/// The rest shape moved, turned and scaled like `frame` as a whole: the best
+/// similarity (least squares over the control points) from the rest points onto the
+/// frame's, applied to the rest points. What the frame would be if the text only moved
+/// rigidly, the fair reference for how legible its deformation left it: OCR misreads
+/// a tilted word even when it is not deformed at all.
+pub fn posed_rest(outline: &Outline, frame: &[Point]) -> Vec<Point> {
+    let rest = &outline.points;
+    let n = rest.len().min(frame.len());
+    if n == 0 {
+        return rest.clone();
     }
-    if xs.len() < 2 {
-        return None;
-    }
-    let k = xs.len() as f64;
-    let cx = xs.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
-    let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
-    // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
+    let cx = rest[..n].iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / n as f64;
+    let cy = frame[..n].iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / n as f64;
     let (mut re, mut im, mut xx) = (0.0, 0.0, 0.0);
-    for (x, y) in xs.iter().zip(&ys) {
-        let (x, y) = (*x - cx, *y - cy);
+    for (x, y) in rest[..n].iter().zip(&frame[..n]) {
+        let (x, y) = (x.to_vec2() - cx, y.to_vec2() - cy);
         re += x.x * y.x + x.y * y.y;
         im += x.x * y.y - x.y * y.x;
         xx += x.hypot2();
     }
-    if xx <= 0.0 {
-        return None;
-    }
-    let (ar, ai) = (re / xx, im / xx);
-    let resid: f64 = xs
-        .iter()
-        .zip(&ys)
-        .map(|(x, y)| {
-            let (x, y) = (*x - cx, *y - cy);
-            (y - Vec2::new(ar * x.x - ai * x.y, ai * x.x + ar * x.y)).hypot2()
+    let (ar, ai) = if xx > 0.0 { (re / xx, im / xx) } else { (1.0, 0.0) };
+    rest.iter()
+        .map(|p| {
+            let x = p.to_vec2() - cx;
+            (cy + Vec2::new(ar * x.x - ai * x.y, ai * x.x + ar * x.y)).to_point()
         })
-        .sum();
-    // y ≈ a (x − cx) + cy as an affine map.
-    let t = cy - Vec2::new(ar * cx.x - ai * cx.y, ai * cx.x + ar * cx.y);
-    Some(SimilarityFit {
-        transform: kurbo::Affine::new([ar, ai, -ai, ar, t.x, t.y]),
-        residual: (resid / xx).sqrt(),
-    })
+        .collect()
+}
+
+/// [`similarity_fit`] for every part of an outline, with the rest shape's curve samples
+/// (arc lengths and all) computed once rather than on every call.
+#[derive(Debug, Clone)]
+pub struct SimilarityFitter {
+    parts: Vec<PartSamples>,
+}
+
+impl SimilarityFitter {
+    pub fn new(outline: &Outline) -> Self {
+        SimilarityFitter { parts: (0..outline.parts.len()).map(|p| PartSamples::new(outline, p)).collect() }
+    }
+
+    /// The fit of `part` on `frame`, as [`similarity_fit`] gives it.
+    pub fn fit(&self, outline: &Outline, part: usize, frame: &[Point]) -> Option<SimilarityFit> {
+        self.parts.get(part)?.fit(outline, frame)
+    }
+
+    /// Every part's fit on `frame`.
+    pub fn fit_all(&self, outline: &Outline, frame: &[Point]) -> Vec<Option<SimilarityFit>> {
+        self.parts.iter().map(|p| p.fit(outline, frame)).collect()
+    }
+}
+
+/// One part's rest samples: which segment and parameter each comes from, and where it
+/// lies on the rest shape (centred on their mean).
+#[derive(Debug, Clone)]
+struct PartSamples {
+    part: usize,
+    at: Vec<(u32, f64)>,
+    rest: Vec<Vec2>,
+    centre: Vec2,
+    /// Σ |x − centre|² over the rest samples.
+    spread: f64,
+}
+
+impl PartSamples {
+    fn new(outline: &Outline, part: usize) -> Self {
+        let rest_path = outline.part_path(part, &outline.points);
+        let size = {
+            let b = kurbo::Shape::bounding_box(&rest_path);
+            (b.width().hypot(b.height())).max(1e-12)
+        };
+        let h = size / 64.0;
+        let (mut at, mut rest) = (Vec::new(), Vec::new());
+        for (i, r) in rest_path.segments().enumerate() {
+            let n = ((r.arclen(1e-3) / h).ceil() as usize).clamp(1, 1000);
+            for k in 0..n {
+                let t = k as f64 / n as f64;
+                at.push((i as u32, t));
+                rest.push(r.eval(t).to_vec2());
+            }
+        }
+        let centre =
+            if rest.is_empty() { Vec2::ZERO } else { rest.iter().fold(Vec2::ZERO, |a, v| a + *v) / rest.len() as f64 };
+        let spread = rest.iter().map(|x| (*x - centre).hypot2()).sum();
+        PartSamples { part, at, rest, centre, spread }
+    }
+
+    fn fit(&self, outline: &Outline, frame: &[Point]) -> Option<SimilarityFit> {
+        if frame.len() != outline.len() || self.rest.len() < 2 || self.spread <= 0.0 {
+            return None;
+        }
+        let segs: Vec<kurbo::PathSeg> = outline.part_path(self.part, frame).segments().collect();
+        let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| segs[i as usize].eval(t).to_vec2()).collect();
+        let (cx, k) = (self.centre, ys.len() as f64);
+        let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
+        // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
+        let (mut re, mut im) = (0.0, 0.0);
+        for (x, y) in self.rest.iter().zip(&ys) {
+            let (x, y) = (*x - cx, *y - cy);
+            re += x.x * y.x + x.y * y.y;
+            im += x.x * y.y - x.y * y.x;
+        }
+        let xx = self.spread;
+        let (ar, ai) = (re / xx, im / xx);
+        let resid: f64 = self
+            .rest
+            .iter()
+            .zip(&ys)
+            .map(|(x, y)| {
+                let (x, y) = (*x - cx, *y - cy);
+                (y - Vec2::new(ar * x.x - ai * x.y, ai * x.x + ar * x.y)).hypot2()
+            })
+            .sum();
+        // y ≈ a (x − cx) + cy as an affine map.
+        let t = cy - Vec2::new(ar * cx.x - ai * cx.y, ai * cx.x + ar * cx.y);
+        Some(SimilarityFit {
+            transform: kurbo::Affine::new([ar, ai, -ai, ar, t.x, t.y]),
+            residual: (resid / xx).sqrt(),
+        })
+    }
 }
 
 /// Geometry validity of one frame: how many contours turned inside out, i.e. whose

@@ -373,7 +373,7 @@ fn huge_number(bytes: &[u8]) -> Option<String> {
             _ => text,
         };
         if let Ok(v) = std::str::from_utf8(text).unwrap_or("").parse::<f64>() {
-            if !(v.abs() <= MAX_SVG_NUMBER) {
+            if v.is_nan() || v.abs() > MAX_SVG_NUMBER {
                 return Some(String::from_utf8_lossy(&text[..text.len().min(40)]).into_owned());
             }
         }

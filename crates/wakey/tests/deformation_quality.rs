@@ -5,11 +5,11 @@
 
 use std::path::PathBuf;
 
-use wakey::core::metrics::{flipped_contours, motion_correlation, motion_ratio, shape_distortion, temporal_jerk};
 use wakey::core::geometry::GeometryCheck;
+use wakey::core::metrics::{flipped_contours, motion_correlation, motion_ratio, shape_distortion, temporal_jerk};
 use wakey::core::{DeformParams, KeypointTracks, Outline};
-use wakey::render::quality::shape_iou;
 use wakey::motion::{decode_gif, DecodeLimits};
+use wakey::render::quality::shape_iou;
 use wakey::Job;
 
 fn driving_dir() -> Option<PathBuf> {
@@ -147,7 +147,15 @@ fn settings() -> Vec<(String, DeformParams)> {
             "default, geometry guard only".into(),
             DeformParams { amplitude: amp, max_distortion: 0.0, max_glyph_scale: 0.0, ..DeformParams::default() },
         ));
+        v.push((
+            "default, frames one by one (λ = 0)".into(),
+            DeformParams { amplitude: amp, smoothness: 0.0, ..DeformParams::default() },
+        ));
         v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
+        v.push((
+            "default + line clamp (0.06, 12°)".into(),
+            DeformParams { amplitude: amp, max_glyph_offset: 0.06, max_glyph_turn: 12.0, ..DeformParams::default() },
+        ));
     }
     v
 }

@@ -20,12 +20,10 @@
 //! weights of each frame are taken from its per-frame IRLS solution, so the joint solve
 //! minimises the objective's quadratic model there (a majoriser for e ≤ 2).
 
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Side};
+use faer::sparse::Triplet;
 use kurbo::Point;
 
-use super::{LaplacianSolver, IRLS_FLOOR};
+use super::{LaplacianSolver, NormalSystem, IRLS_FLOOR};
 use crate::CoreError;
 
 /// How frames are tied together in time.
@@ -37,6 +35,34 @@ pub struct TemporalParams {
     pub looping: bool,
     /// Keep the first frame at its own per-frame solution.
     pub pin_first: bool,
+}
+
+/// The joint system's pattern and symbolic factor, with where each assembly triplet
+/// lands in its values.
+pub(super) struct TemporalSystem {
+    /// (frames, pinned frames, looping, triplet count): what the pattern depends on.
+    key: (usize, usize, bool, usize),
+    slots: Vec<u32>,
+    system: NormalSystem,
+}
+
+impl TemporalSystem {
+    fn new(
+        key: (usize, usize, bool, usize),
+        unknowns: usize,
+        triplets: &[Triplet<usize, usize, f64>],
+    ) -> Result<Self, CoreError> {
+        // (column, row) with row ≤ column, as the triplets are pushed.
+        let mut entries: Vec<(usize, usize)> = triplets.iter().map(|t| (t.col, t.row)).collect();
+        entries.sort_unstable();
+        entries.dedup();
+        if entries.len() > u32::MAX as usize {
+            return Err(CoreError::InvalidParameter("the temporal system is too large".into()));
+        }
+        let system = NormalSystem::with_pattern(unknowns, &entries)?;
+        let slots = triplets.iter().map(|t| system.position(t.row, t.col)).collect();
+        Ok(TemporalSystem { key, slots, system })
+    }
 }
 
 impl LaplacianSolver {
@@ -190,13 +216,23 @@ impl LaplacianSolver {
                 }
             }
         }
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(unknowns, unknowns, &triplets)
-            .map_err(|e| CoreError::Solve(format!("temporal system: {e:?}")))?;
+        // The pattern depends only on the structure (frames, pinning, looping and the
+        // neighbourhoods, fixed per solver), and `triplets` come in the same order each
+        // time: build it and its symbolic factor once, then only scatter the values.
+        let key = (frames, first, t.looping, triplets.len());
+        if self.temporal.as_ref().is_none_or(|c| c.key != key) {
+            self.temporal = Some(TemporalSystem::new(key, unknowns, &triplets)?);
+        }
+        let cache = self.temporal.as_mut().expect("just built");
+        let system = &mut cache.system;
+        system.values.fill(0.0);
+        for (tr, &slot) in triplets.iter().zip(&cache.slots) {
+            system.values[slot as usize] += tr.val;
+        }
         drop(triplets);
-        let llt = mat
-            .sp_cholesky(Side::Upper)
-            .map_err(|e| CoreError::Solve(format!("temporal Cholesky factorisation failed: {e:?}")))?;
-        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(&mut rhs, unknowns, 2));
+        system.rhs.copy_from_slice(&rhs);
+        system.factor_and_solve().map_err(|e| CoreError::Solve(format!("temporal system: {e}")))?;
+        let rhs = &system.rhs;
         let mut out = per_frame;
         for (f, frame) in out.iter_mut().enumerate().skip(first) {
             let base = (f - first) * n;
@@ -216,8 +252,8 @@ mod tests {
     use super::*;
     use crate::laplacian::LaplacianParams;
     use crate::metrics::temporal_jerk;
-    use kurbo::Vec2;
     use crate::test_rng::Rng;
+    use kurbo::Vec2;
 
     fn rest() -> Vec<Point> {
         let mut pts = Vec::new();
