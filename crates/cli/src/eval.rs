@@ -19,6 +19,7 @@ Examples:
   wakey eval hello.json --json > hello-quality.json
   wakey eval hello.gif --text Hello          # an output file: OCR only
   wakey eval hello.json --no-ocr             # without Tesseract
+  wakey eval hello.json --ocr-dir read/      # keep the images OCR read
 
 OCR needs Tesseract: `apt install tesseract-ocr` (scripts/setup.sh installs it).";
 
@@ -38,6 +39,11 @@ pub struct EvalArgs {
     /// The Tesseract binary.
     #[arg(long, default_value = "tesseract", value_name = "PATH")]
     tesseract: PathBuf,
+    /// Keep the images OCR read in this folder (rest.png, frame-0001.png, …, and each
+    /// frame's posed rest, posed-0001.png, …), to see
+    /// what a low score means.
+    #[arg(long, value_name = "DIR")]
+    ocr_dir: Option<PathBuf>,
 }
 
 pub fn eval(ui: &Ui, a: EvalArgs) -> Result<()> {
@@ -57,13 +63,22 @@ pub fn eval(ui: &Ui, a: EvalArgs) -> Result<()> {
         let report = QualityReport {
             frames: frames
                 .iter()
-                .map(|_| FrameQuality { shape_iou_mean: f64::NAN, shape_iou_worst: f64::NAN, defects: 0, ocr: None })
+                .map(|_| FrameQuality {
+                    shape_iou_mean: f64::NAN,
+                    shape_iou_worst: f64::NAN,
+                    defects: 0,
+                    ocr: None,
+                    ocr_text: None,
+                    ocr_posed: None,
+                    ocr_posed_text: None,
+                })
                 .collect(),
             motion_ratio: f64::NAN,
             motion_correlation: f64::NAN,
             jerk: f64::NAN,
             loop_gap: f64::NAN,
             rest_ocr: None,
+            rest_ocr_text: None,
         };
         // No rest shape in a GIF: the first frame stands in for it.
         let mut images = vec![frames[0].clone()];
@@ -73,14 +88,34 @@ pub fn eval(ui: &Ui, a: EvalArgs) -> Result<()> {
         let text = std::str::from_utf8(&bytes).context("the input is neither a GIF nor a project file")?;
         let project = Project::from_json(text).with_context(|| format!("reading {}", a.input.display()))?;
         let report = evaluate(&project)?;
-        let images = if a.no_ocr { Vec::new() } else { ocr_images(&project.animation)? };
+        let images = if a.no_ocr { Vec::new() } else { ocr_images(&project.animation, true)? };
         (report, images, a.text.clone().unwrap_or(project.text.text.clone()))
     };
     if !a.no_ocr {
         let read = ocr(ui, &a.tesseract, &images, text.contains('\n'))?;
         report.rest_ocr = Some(char_accuracy(&text, &read[0]));
+        report.rest_ocr_text = Some(read[0].clone());
+        let n = report.frames.len();
         for (f, got) in report.frames.iter_mut().zip(&read[1..]) {
             f.ocr = Some(char_accuracy(&text, got));
+            f.ocr_text = Some(got.clone());
+        }
+        // Project files also have each frame's posed rest, after the frames.
+        for (f, got) in report.frames.iter_mut().zip(read.get(1 + n..).unwrap_or_default()) {
+            f.ocr_posed = Some(char_accuracy(&text, got));
+            f.ocr_posed_text = Some(got.clone());
+        }
+        if let Some(dir) = &a.ocr_dir {
+            std::fs::create_dir_all(dir).with_context(|| format!("making {}", dir.display()))?;
+            for (i, img) in images.iter().enumerate() {
+                let name = match i {
+                    0 => "rest.png".to_string(),
+                    i if i <= n => format!("frame-{i:04}.png"),
+                    i => format!("posed-{:04}.png", i - n),
+                };
+                let path = dir.join(name);
+                std::fs::write(&path, encode_png(img)?).with_context(|| format!("writing {}", path.display()))?;
+            }
         }
     }
     if a.json {
@@ -149,25 +184,42 @@ fn ocr(ui: &Ui, tesseract: &Path, images: &[Rgba], multiline: bool) -> Result<Ve
 fn print_tables(r: &QualityReport, gif: bool) {
     let f3 = |v: f64| if v.is_finite() { format!("{v:.3}") } else { "–".into() };
     let ocr = |v: Option<f64>| v.map_or("–".into(), f3);
-    println!("frame  OCR    glyph IoU (mean / worst)  defects");
+    let posed = r.frames.iter().any(|f| f.ocr_posed.is_some());
+    if posed {
+        println!("frame  OCR    posed  glyph IoU (mean / worst)  defects  read");
+    } else {
+        println!("frame  OCR    glyph IoU (mean / worst)  defects  read");
+    }
     for (i, f) in r.frames.iter().enumerate() {
         println!(
-            "{:>5}  {:<5}  {:>5} / {:<5}             {}",
+            "{:>5}  {:<5}  {}{:>5} / {:<5}             {:<7}  {}",
             i + 1,
             ocr(f.ocr),
+            if posed { format!("{:<5}  ", ocr(f.ocr_posed)) } else { String::new() },
             f3(f.shape_iou_mean),
             f3(f.shape_iou_worst),
-            if gif { "–".into() } else { f.defects.to_string() }
+            if gif { "–".into() } else { f.defects.to_string() },
+            f.ocr_text.as_deref().unwrap_or("–").replace('\n', " ⏎ ")
         );
     }
     println!();
     println!("| measure | value |");
     println!("|---|---|");
     if let (Some(rest), Some((m, w))) = (r.rest_ocr, r.ocr_mean_worst()) {
-        let rel = |v: f64| if rest > 0.0 { format!(" ({:.0} % of the rest text's)", 100.0 * v / rest) } else { String::new() };
+        let rel = |v: f64| {
+            if rest > 0.0 {
+                format!(" ({:.0} % of the rest text's)", 100.0 * v / rest)
+            } else {
+                String::new()
+            }
+        };
         println!("| OCR accuracy, rest text | {} |", f3(rest));
         println!("| OCR accuracy, mean | {}{} |", f3(m), rel(m));
         println!("| OCR accuracy, worst frame | {}{} |", f3(w), rel(w));
+    }
+    if let Some((m, w)) = r.ocr_posed_mean_worst() {
+        println!("| OCR against the posed rest (rigid text moved like the frame), mean | {} |", f3(m));
+        println!("| OCR against the posed rest, worst frame | {} |", f3(w));
     }
     if !gif {
         println!("| glyph IoU after best similarity, mean | {} |", f3(r.shape_iou_mean()));

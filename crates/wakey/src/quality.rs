@@ -23,6 +23,26 @@ pub struct FrameQuality {
     pub defects: usize,
     /// OCR character accuracy, when OCR ran.
     pub ocr: Option<f64>,
+    /// What OCR read, when it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ocr_text: Option<String>,
+    /// OCR accuracy on the frame's posed rest ([`wakey_core::metrics::posed_rest`]):
+    /// the undeformed text placed, turned and scaled like the frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ocr_posed: Option<f64>,
+    /// What OCR read on the posed rest.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ocr_posed_text: Option<String>,
+}
+
+impl FrameQuality {
+    /// The frame's OCR accuracy over its posed rest's, at most 1: how much of the
+    /// legibility the rigid motion left did the deformation keep. 1 when the posed rest
+    /// was not read at all (nothing to lose).
+    pub fn ocr_against_posed(&self) -> Option<f64> {
+        let (o, p) = (self.ocr?, self.ocr_posed?);
+        Some(if p > 0.0 { (o / p).min(1.0) } else { 1.0 })
+    }
 }
 
 /// The whole animation's measures.
@@ -40,6 +60,9 @@ pub struct QualityReport {
     pub loop_gap: f64,
     /// OCR accuracy on the rest text, the reference for the frames'.
     pub rest_ocr: Option<f64>,
+    /// What OCR read on the rest text, when it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rest_ocr_text: Option<String>,
 }
 
 impl QualityReport {
@@ -51,6 +74,11 @@ impl QualityReport {
     }
     pub fn invalid_frames(&self) -> usize {
         self.frames.iter().filter(|f| f.defects > 0).count()
+    }
+    /// Mean and worst of [`FrameQuality::ocr_against_posed`] over the frames.
+    pub fn ocr_posed_mean_worst(&self) -> Option<(f64, f64)> {
+        let v: Vec<f64> = self.frames.iter().filter_map(FrameQuality::ocr_against_posed).collect();
+        (!v.is_empty()).then(|| (mean(v.iter().copied()), v.iter().copied().fold(1.0, f64::min)))
     }
     /// Mean and worst OCR accuracy over the frames that were read.
     pub fn ocr_mean_worst(&self) -> Option<(f64, f64)> {
@@ -97,6 +125,9 @@ pub fn evaluate_animation(anim: &Animation, aligned: Option<&[Vec<Point>]>) -> Q
                 shape_iou_worst: ious.iter().copied().fold(1.0, f64::min),
                 defects: check.check(f).len(),
                 ocr: None,
+                ocr_text: None,
+                ocr_posed: None,
+                ocr_posed_text: None,
             }
         })
         .collect();
@@ -108,6 +139,7 @@ pub fn evaluate_animation(anim: &Animation, aligned: Option<&[Vec<Point>]>) -> Q
         jerk: temporal_jerk(&anim.frames),
         loop_gap: loop_gap(&anim.frames),
         rest_ocr: None,
+        rest_ocr_text: None,
     }
 }
 
@@ -136,17 +168,20 @@ fn loop_gap(frames: &[Vec<Point>]) -> f64 {
 /// capitals about 30–40 px tall.
 pub const OCR_LINE_PX: f64 = 64.0;
 
-/// The rest text and every frame, black on white at [`OCR_LINE_PX`] per line, on one
-/// canvas: what OCR reads. The first image is the rest shape.
-pub fn ocr_images(anim: &Animation) -> Result<Vec<Rgba>, Error> {
+/// What OCR reads, black on white at [`OCR_LINE_PX`] per line, all on one canvas: the
+/// rest text first, then every frame, then (with `posed`) every frame's posed rest
+/// ([`wakey_core::metrics::posed_rest`]) in the same order.
+pub fn ocr_images(anim: &Animation, posed: bool) -> Result<Vec<Rgba>, Error> {
     let scale = OCR_LINE_PX / anim.outline.line_height().max(1e-9);
-    let canvas = Canvas::fit(anim, 24.0, scale.clamp(0.01, 100.0));
+    let mut all = anim.clone();
+    all.frames.insert(0, anim.outline.points.clone());
+    if posed {
+        all.frames.extend(anim.frames.iter().map(|f| wakey_core::metrics::posed_rest(&anim.outline, f)));
+    }
+    all.delays_ms = vec![0; all.frames.len()];
+    let canvas = Canvas::fit(&all, 24.0, scale.clamp(0.01, 100.0));
     let style = Style { color: [0, 0, 0, 255], background: Background::Color([255, 255, 255, 255]) };
-    let mut rest = anim.clone();
-    rest.frames = vec![anim.outline.points.clone()];
-    let mut out = vec![wakey_render::render_frame(&rest, 0, &style, &canvas)?];
-    out.extend(wakey_render::render_all(anim, &style, &canvas)?);
-    Ok(out)
+    Ok(wakey_render::render_all(&all, &style, &canvas)?)
 }
 
 /// Character accuracy of `got` against `expected`: 1 − edit distance / length of the
