@@ -10,8 +10,8 @@ mod eval;
 mod fonts;
 mod io;
 mod output;
-mod shapes_cmd;
 mod serve;
+mod shapes_cmd;
 
 use std::process::ExitCode;
 
@@ -19,6 +19,15 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = commands::Cli::parse();
+    // Rust ignores SIGPIPE, so `println!` into a closed pipe panics; take the default
+    // action (end quietly) like every other Unix filter. Not for the server.
+    #[cfg(unix)]
+    if cli.is_filter() {
+        // SAFETY: before any thread exists; SIG_DFL is a valid handler.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        }
+    }
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

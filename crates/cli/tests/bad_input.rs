@@ -445,7 +445,38 @@ fn batch_rows_take_limits_as_columns() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.status.success());
-    assert!(err.contains("out/many.gif") && err.contains("limit of 20 frames") && err.contains("--max-frames"), "{err}");
+    assert!(
+        err.contains("out/many.gif") && err.contains("limit of 20 frames") && err.contains("--max-frames"),
+        "{err}"
+    );
     // The row within its limit is written; the other left nothing behind.
     assert_eq!(s.outputs(), vec!["ok.json".to_string()]);
+}
+
+// ---------------------------------------------------------------- pipes
+
+#[test]
+#[cfg(unix)]
+fn a_closed_pipe_ends_quietly() {
+    // `wakey eval x.json | head -3`: the reader goes away while wakey still prints.
+    use std::os::unix::process::ExitStatusExt;
+    let s = Scratch::new();
+    succeeds(&mut animate(&s, &s.sample(), "Hi", &[]));
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("wakey"))
+        .args(["-q", "eval", "--no-ocr"])
+        .arg(s.out("o.json"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "panic: {err}");
+    assert!(out.status.success() || out.status.signal() == Some(libc_sigpipe()), "{:?}: {err}", out.status);
+}
+
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13 // SIGPIPE on Linux and the BSDs
 }
