@@ -7,7 +7,7 @@
 //! Only changes from the rest shape count: fonts whose contours overlap at rest (many
 //! variable and display fonts) are not flagged for what the designer drew.
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 
 use kurbo::Point;
 use serde::{Deserialize, Serialize};
@@ -69,8 +69,10 @@ struct FlatContour {
 #[derive(Debug, Clone)]
 pub struct GeometryCheck {
     contours: Vec<FlatContour>,
-    /// Contour pairs (a ≤ b) that already cross at rest.
-    rest_crossings: HashSet<(u32, u32)>,
+    /// Contour pairs (a ≤ b) that already cross at rest, with how many times: a
+    /// glyph drawn with overlapping strokes (Inter's "w" is one contour crossing
+    /// itself) may still fold, which shows as more crossings than it was drawn with.
+    rest_crossings: HashMap<(u32, u32), usize>,
     /// Contours grouped by part, for the crossing tests.
     by_part: Vec<Vec<u32>>,
     /// (inner, outer) contour pairs of one part where inner lies inside outer at rest.
@@ -85,7 +87,7 @@ impl GeometryCheck {
         for (i, c) in contours.iter().enumerate() {
             by_part[c.part as usize].push(i as u32);
         }
-        let mut check = GeometryCheck { contours, rest_crossings: HashSet::new(), by_part, nested: Vec::new() };
+        let mut check = GeometryCheck { contours, rest_crossings: HashMap::new(), by_part, nested: Vec::new() };
         let rest = check.polylines(&outline.points);
         for (i, c) in check.contours.iter_mut().enumerate() {
             c.rest_area = signed_area(&rest[i]);
@@ -96,7 +98,7 @@ impl GeometryCheck {
                 for &b in members {
                     let key = (a.min(b), a.max(b));
                     let closed = check.contours[b as usize].closed && !rest[b as usize].is_empty();
-                    if a != b && closed && !check.rest_crossings.contains(&key) {
+                    if a != b && closed && !check.rest_crossings.contains_key(&key) {
                         if let Some(&p) = rest[a as usize].first() {
                             if winding(&rest[b as usize], p) != 0 {
                                 check.nested.push((a, b));
@@ -132,7 +134,7 @@ impl GeometryCheck {
         let crossing = self.crossings(&lines);
         for &(a, b) in &self.nested {
             let key = (a.min(b), a.max(b));
-            if crossing.contains(&key) {
+            if crossing.contains_key(&key) {
                 continue;
             }
             if let Some(&p) = lines[a as usize].first() {
@@ -141,7 +143,11 @@ impl GeometryCheck {
                 }
             }
         }
-        let mut pairs: Vec<(u32, u32)> = crossing.into_iter().filter(|p| !self.rest_crossings.contains(p)).collect();
+        let mut pairs: Vec<(u32, u32)> = crossing
+            .into_iter()
+            .filter(|(p, n)| *n > self.rest_crossings.get(p).copied().unwrap_or(0))
+            .map(|(p, _)| p)
+            .collect();
         pairs.sort_unstable();
         out.extend(pairs.into_iter().map(|(a, b)| Defect::Crossing { a, b }));
         out
@@ -169,9 +175,9 @@ impl GeometryCheck {
             .collect()
     }
 
-    /// Contour pairs (a ≤ b) of one part whose polylines properly cross, found by a
-    /// sweep over the segments' x extents.
-    fn crossings(&self, lines: &[Vec<Point>]) -> HashSet<(u32, u32)> {
+    /// Contour pairs (a ≤ b) of one part whose polylines properly cross, with the
+    /// number of crossing segment pairs, found by a sweep over the segments' x extents.
+    fn crossings(&self, lines: &[Vec<Point>]) -> HashMap<(u32, u32), usize> {
         struct Seg {
             contour: u32,
             index: usize,
@@ -182,7 +188,7 @@ impl GeometryCheck {
             x0: f64,
             x1: f64,
         }
-        let mut found = HashSet::new();
+        let mut found = HashMap::new();
         let mut segs = Vec::new();
         for members in &self.by_part {
             segs.clear();
@@ -218,9 +224,6 @@ impl GeometryCheck {
                         break;
                     }
                     let key = (s.contour.min(t.contour), s.contour.max(t.contour));
-                    if found.contains(&key) {
-                        continue;
-                    }
                     if s.contour == t.contour {
                         // Neighbouring segments share an end point; that is no crossing.
                         let d = s.index.abs_diff(t.index);
@@ -229,7 +232,7 @@ impl GeometryCheck {
                         }
                     }
                     if segments_cross(s.p, s.q, t.p, t.q) {
-                        found.insert(key);
+                        *found.entry(key).or_insert(0) += 1;
                     }
                 }
             }
@@ -414,6 +417,41 @@ mod tests {
             p.y = 5.0 + (p.y - 5.0) * 0.05;
         }
         assert_eq!(GeometryCheck::new(&o).check(&f), vec![Defect::Collapsed { contour: 1 }]);
+    }
+
+    #[test]
+    fn a_contour_drawn_crossing_itself_may_still_fold() {
+        // One contour that crosses itself once at rest, as Inter draws its "w".
+        let pts = [(0.0, 0.0), (100.0, 0.0), (100.0, 100.0), (50.0, 100.0), (50.0, -50.0), (0.0, -50.0), (0.0, 0.0)];
+        let o = Outline {
+            points: pts.iter().map(|&(x, y)| Point::new(x, y)).collect(),
+            contours: vec![Contour {
+                part: 0,
+                verbs: vec![
+                    Verb::Move,
+                    Verb::Line,
+                    Verb::Line,
+                    Verb::Line,
+                    Verb::Line,
+                    Verb::Line,
+                    Verb::Line,
+                    Verb::Close,
+                ],
+                first_point: 0,
+                point_count: 7,
+            }],
+            parts: vec![Part { text: "w".into(), ..Default::default() }],
+            layout_box: Rect::new(0.0, -50.0, 100.0, 100.0),
+        };
+        let check = GeometryCheck::new(&o);
+        assert!(check.check(&o.points).is_empty());
+        let turned: Vec<Point> = o.points.iter().map(|p| Point::new(-p.y, p.x)).collect();
+        assert!(check.check(&turned).is_empty());
+        // A fold elsewhere on it adds a second crossing.
+        let mut f = o.points.clone();
+        f[2] = Point::new(-20.0, 50.0);
+        let d = check.check(&f);
+        assert!(d.contains(&Defect::Crossing { a: 0, b: 0 }), "{d:?}");
     }
 
     #[test]
