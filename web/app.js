@@ -17,7 +17,10 @@ function h(tag, attrs = {}, ...children) {
   return el;
 }
 
-const DEFAULT_PARAMS = { alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitude: 1, densify: 0, couple_glyphs: false, smoothness: 0.06 };
+const DEFAULT_PARAMS = {
+  alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitude: 1, densify: 0, couple_glyphs: false, smoothness: 0.06,
+  max_distortion: 0.12, max_glyph_scale: 1.3,
+};
 
 const state = {
   view: 'input',
@@ -552,12 +555,14 @@ function pointerUp() {
 
 // ---------- refinement controls ----------
 
-const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude'];
+const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude', 'max_distortion', 'max_glyph_scale'];
+// Sliders whose 0 turns the feature off.
+const OFF_AT_ZERO = new Set(['densify', 'max_distortion']);
 function syncControls() {
   for (const id of SLIDERS) {
     const el = $(`#${id}`);
     el.value = state.params[id];
-    el.nextElementSibling.textContent = id === 'densify' && !Number(el.value) ? 'off' : el.value;
+    el.nextElementSibling.textContent = OFF_AT_ZERO.has(id) && !Number(el.value) ? 'off' : el.value;
   }
   $('#mode').value = state.params.mode;
   $('#couple').checked = !!state.params.couple_glyphs;
@@ -739,7 +744,7 @@ function wire() {
   for (const id of SLIDERS) {
     $(`#${id}`).addEventListener('input', (e) => {
       state.params[id] = Number(e.target.value);
-      e.target.nextElementSibling.textContent = id === 'densify' && !state.params[id] ? 'off' : e.target.value;
+      e.target.nextElementSibling.textContent = OFF_AT_ZERO.has(id) && !state.params[id] ? 'off' : e.target.value;
       setDirty();
       schedulePreview(true);
     });

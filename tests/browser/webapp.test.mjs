@@ -200,6 +200,24 @@ test('slider changes preview live; latency', async () => {
   assert.ok(times.some((t) => t.draft), 'drafts while dragging');
 });
 
+test('the legibility sliders reach the deformation', async () => {
+  // The distortion cap at 0 (off) lets the glyphs deform more than at its default.
+  const set = async (v) => {
+    await page.locator('#max_distortion').fill(String(v));
+    await page.locator('#max_distortion').dispatchEvent('change');
+    await page.waitForTimeout(100);
+    await page.waitForFunction(() => !window.wakey.previewing());
+  };
+  assert.equal(await page.evaluate(() => window.wakey.state.params.max_distortion), 0.12);
+  const frames = () => page.evaluate(() => JSON.stringify(window.wakey.state.preview.frames));
+  const capped = await frames();
+  await set(0);
+  assert.equal(await page.locator('#max_distortion + output').textContent(), 'off');
+  assert.equal(await page.evaluate(() => window.wakey.state.params.max_distortion), 0);
+  assert.notEqual(await frames(), capped, 'the preview changed with the cap');
+  await set(0.12);
+});
+
 test('download a GIF and decode it', async () => {
   await page.selectOption('#format', 'gif');
   const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
