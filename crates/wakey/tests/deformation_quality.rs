@@ -156,6 +156,10 @@ fn settings() -> Vec<(String, DeformParams)> {
             "default + line clamp (0.06, 12°)".into(),
             DeformParams { amplitude: amp, max_glyph_offset: 0.06, max_glyph_turn: 12.0, ..DeformParams::default() },
         ));
+        v.push((
+            "default + turn clamp (15°)".into(),
+            DeformParams { amplitude: amp, max_glyph_turn: 15.0, ..DeformParams::default() },
+        ));
     }
     v
 }
