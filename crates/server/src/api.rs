@@ -109,7 +109,6 @@ struct UploadQuery {
     name: Option<String>,
 }
 
-
 async fn upload(
     State(s): St,
     Query(q): Query<UploadQuery>,
@@ -152,7 +151,7 @@ async fn upload(
                 st.gifs.put(m.id.clone(), Arc::new(gif));
                 Ok((m, vec![]))
             } else if FontFormat::sniff(&body).is_some() {
-                crate::fontcheck::check_font_tables(&body)?;
+                // Font::from_bytes also refuses a file cut short (wakey-text's table check).
                 let font = Font::from_bytes(body.to_vec(), 0).map_err(|e| ApiError::invalid(e.to_string()))?;
                 meta.kind = Kind::Font;
                 meta.family = Some(font.family_name());
@@ -317,9 +316,8 @@ fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>
     let start = Instant::now();
     let clock = move || start.elapsed();
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
-    let (tracks, report) = tracker
-        .track_until(&gif, &|| budget.out_of_time())
-        .map_err(|e| ApiError::from(budget.stage_error(e)))?;
+    let (tracks, report) =
+        tracker.track_until(&gif, &|| budget.out_of_time()).map_err(|e| ApiError::from(budget.stage_error(e)))?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps });
     s.tracks.put(key, t.clone());
     Ok(t)

@@ -14,7 +14,6 @@ mod api;
 mod assets;
 pub mod detect;
 pub mod error;
-mod fontcheck;
 pub mod guard;
 pub mod store;
 pub use api::MAX_SVG_BYTES;

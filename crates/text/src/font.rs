@@ -72,6 +72,7 @@ impl Font {
 
     fn new(data: Data, index: u32, format: FontFormat) -> Result<Font, TextError> {
         let bytes = (*data).as_ref();
+        crate::tables::check_table_directories(bytes)?;
         if let Some(n) = ttf_parser::fonts_in_collection(bytes) {
             // ttf-parser asserts (in debug builds) that the offset table fits in 4 GB; a
             // corrupt font count must be an error before that.

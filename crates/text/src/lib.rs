@@ -18,6 +18,7 @@ mod font;
 mod layout;
 #[cfg(feature = "system-fonts")]
 mod system;
+mod tables;
 
 pub use error::TextError;
 pub use font::{Font, FontFormat};

@@ -1,10 +1,11 @@
-//! A structural check of uploaded sfnt fonts (TTF, OTF, TTC) before they are stored.
+//! A structural check of sfnt data (TTF, OTF, TTC, and WOFF/WOFF2 once decoded) before
+//! it is parsed.
 //!
-//! The font parser reads tables lazily, so a file cut short still "opens" when its first
-//! tables are intact, and only fails later, at shaping, with a misleading message. Every
-//! table the directory lists must lie inside the file.
+//! ttf-parser reads tables lazily, so a file cut short still "opens" when its first
+//! tables are intact and only fails later, at shaping, with a misleading message. Every
+//! table a face's directory lists must lie inside the data.
 
-use crate::error::{ApiError, ApiResult};
+use crate::TextError;
 
 fn be32(b: &[u8], at: usize) -> Option<u32> {
     b.get(at..at + 4).map(|s| u32::from_be_bytes([s[0], s[1], s[2], s[3]]))
@@ -14,12 +15,12 @@ fn be16(b: &[u8], at: usize) -> Option<u16> {
     b.get(at..at + 2).map(|s| u16::from_be_bytes([s[0], s[1]]))
 }
 
-fn cut(msg: String) -> ApiError {
-    ApiError::invalid(format!("invalid font: the file is cut short or corrupt ({msg})"))
+fn cut(msg: String) -> TextError {
+    TextError::InvalidFont(format!("the file is cut short or corrupt ({msg})"))
 }
 
 /// One face's table directory at `start`.
-fn check_face(b: &[u8], start: usize) -> ApiResult<()> {
+fn check_face(b: &[u8], start: usize) -> Result<(), TextError> {
     let n = be16(b, start + 4).ok_or_else(|| cut("no table directory".into()))? as usize;
     for i in 0..n {
         let rec = start + 12 + 16 * i;
@@ -35,9 +36,9 @@ fn check_face(b: &[u8], start: usize) -> ApiResult<()> {
     Ok(())
 }
 
-/// Checks TTF/OTF (`00 01 00 00`, `OTTO`, `true`) and TTC (`ttcf`) files; other formats
-/// (WOFF, WOFF2) are checked by their decoders.
-pub fn check_font_tables(b: &[u8]) -> ApiResult<()> {
+/// Checks sfnt data (`00 01 00 00`, `OTTO`, `true`) and collections (`ttcf`); anything
+/// else is left to the parser.
+pub(crate) fn check_table_directories(b: &[u8]) -> Result<(), TextError> {
     match b.get(..4) {
         Some([0, 1, 0, 0]) | Some(b"OTTO") | Some(b"true") => check_face(b, 0),
         Some(b"ttcf") => {
@@ -60,10 +61,13 @@ mod tests {
     #[test]
     fn whole_fonts_pass_and_cut_ones_do_not() {
         let inter = include_bytes!("../../../assets/fonts/Inter-Bold.ttf");
-        assert!(check_font_tables(inter).is_ok());
-        let e = check_font_tables(&inter[..inter.len() / 3]).unwrap_err();
-        assert!(e.message.contains("cut short"), "{}", e.message);
-        assert!(check_font_tables(&inter[..20]).is_err());
-        assert!(check_font_tables(b"wOF2....").is_ok(), "left to the WOFF2 decoder");
+        assert!(check_table_directories(inter).is_ok());
+        let e = check_table_directories(&inter[..inter.len() / 3]).unwrap_err().to_string();
+        assert!(e.contains("cut short") && e.contains("ends at byte"), "{e}");
+        assert!(check_table_directories(&inter[..20]).is_err());
+        assert!(check_table_directories(b"wOF2....").is_ok(), "left to the WOFF2 decoder");
+        // Through the public API, as a user's file.
+        let e = crate::Font::from_bytes(inter[..inter.len() / 3].to_vec(), 0).unwrap_err().to_string();
+        assert!(e.starts_with("invalid font: the file is cut short"), "{e}");
     }
 }
