@@ -64,10 +64,10 @@ pub struct DeformParams {
     /// Legibility guard (with `guard` on): the most a glyph may leave the line its word
     /// forms on a frame, in line heights, along the line (spacing) and across it
     /// (baseline). The line is the similarity transform the glyphs of a text line
-    /// follow, fitted linearly along it, so tilts, stretches and smooth bends pass; a
-    /// glyph that drops below its neighbours or drifts away from them is moved back to
-    /// the bound. Such offsets are what OCR misreads most: a lowered "w" reads "W", a
-    /// gap splits a word. 0 = off.
+    /// follow, fitted robustly and linearly along it, so tilts, stretches and smooth
+    /// bends pass; a glyph that drops below its neighbours or drifts away from them is
+    /// moved back to the bound on the alignment's targets, before the joint solve
+    /// smooths them. 0 = off.
     pub max_glyph_offset: f64,
     /// Legibility guard (with `guard` on): the most a glyph may turn against its line
     /// (above), in degrees. 0 = off.
@@ -91,9 +91,8 @@ pub const DEFAULT_MAX_DISTORTION: f64 = 0.12;
 /// smaller than the word's median glyph on any frame.
 pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
 /// Default [`DeformParams::max_glyph_offset`]: off. At 0.06 line heights (with a 12°
-/// turn) it read no better by OCR on the 69 legibility runs (55 and 49 of them over
-/// the bars, against 55 and 51 without) and added 15 % temporal jerk
-/// (docs/deformation.md), so it is opt-in.
+/// turn) it read no measurably better by OCR on the 69 legibility runs and added 7 %
+/// temporal jerk (docs/deformation.md), so it is opt-in.
 pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.0;
 /// Default [`DeformParams::max_glyph_turn`], in degrees: off, as the offset.
 pub const DEFAULT_MAX_GLYPH_TURN: f64 = 0.0;
@@ -289,10 +288,24 @@ pub fn deform_until(
     let total = tk.frames.len();
     let mut aligned_all = Vec::with_capacity(total);
     let mut node_aligned = Vec::with_capacity(total);
+    let fitter = SimilarityFitter::new(outline);
+    let point_parts = outline.point_parts();
+    let layout = LineLayout::new(outline, params);
+    let clamp_targets = params.guard && outline.parts.len() > 1 && layout.is_on();
     for (f, kps) in tk.frames.iter().enumerate() {
         stopped(&format!("aligning frame {}", f + 1))?;
         let aligned = aligner.apply(rest, kps)?;
-        node_aligned.push(nodes.iter().map(|&j| aligned[j]).collect::<Vec<Point>>());
+        // The line clamp acts on the targets, so that the joint solve smooths what it
+        // changes (clamping its result would put kinks into the glyphs' paths).
+        let target = if clamp_targets {
+            let mut t = aligned.clone();
+            let mut fits = fitter.fit_all(outline, &t);
+            layout.clamp(&point_parts, &mut t, &mut fits);
+            t
+        } else {
+            aligned.clone()
+        };
+        node_aligned.push(nodes.iter().map(|&j| target[j]).collect::<Vec<Point>>());
         aligned_all.push(aligned);
     }
     let joint = params.smoothness > 0.0 && params.alpha > 0.0;
@@ -319,7 +332,6 @@ pub fn deform_until(
     let check = GeometryCheck::new(outline);
     let cap = if params.guard { params.max_distortion } else { 0.0 };
     let part_count = outline.parts.len();
-    let fitter = SimilarityFitter::new(outline);
     let residuals = |f: &[Point]| -> Vec<f64> {
         fitter.fit_all(outline, f).into_iter().map(|s| s.map_or(0.0, |s| s.residual)).collect()
     };
@@ -435,14 +447,9 @@ pub fn deform_until(
     // date (a similarity applied to a glyph maps its fit exactly), and the distortion
     // report reads them.
     let mut fits: Vec<Vec<Option<SimilarityFit>>> = frames.iter().map(|f| fitter.fit_all(outline, f)).collect();
-    if params.guard && part_count > 1 {
-        let point_parts = outline.point_parts();
-        let layout = LineLayout::new(outline, params);
+    if params.guard && part_count > 1 && params.max_glyph_scale >= 1.0 {
         for (frame, fits) in frames.iter_mut().zip(fits.iter_mut()) {
-            if params.max_glyph_scale >= 1.0 {
-                clamp_glyph_scales(&point_parts, frame, fits, params.max_glyph_scale);
-            }
-            layout.clamp(&point_parts, frame, fits);
+            clamp_glyph_scales(&point_parts, frame, fits, params.max_glyph_scale);
         }
     }
     let distortion: Vec<f64> =
@@ -532,9 +539,14 @@ impl LineLayout {
     /// glyph's rest position along the line, so a word may tilt, stretch, shrink and bend
     /// smoothly; only a glyph's own departure from it is bounded. Two passes, as the line
     /// is fitted to the glyphs it then corrects.
+    /// Whether any bound is set: off unless an offset or turn bound is, and the scale
+    /// bound then joins them.
+    fn is_on(&self) -> bool {
+        self.max_offset > 0.0 || self.max_turn > 0.0
+    }
+
     fn clamp(&self, point_parts: &[u32], frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
-        // Off unless an offset or turn bound is set; the scale bound then joins them.
-        if self.max_offset <= 0.0 && self.max_turn <= 0.0 {
+        if !self.is_on() {
             return;
         }
         // Two passes, each correcting every glyph against lines drawn from the fits
