@@ -99,57 +99,71 @@ const MAX_SAMPLES: usize = 700;
 const OUTSIDE_PENALTY: f32 = 40.0;
 
 /// One pyramid level of a frame: 4 features per pixel (R, G, B, 255·foreground).
+/// They are stored × 16 as integers: level 0 holds integers 0..=255 and each level
+/// averages 2×2, so up to level 2 every feature is a multiple of 1/16 and this is
+/// exact; the cost's sums are then exact too, in any order.
 struct Level {
     w: usize,
     h: usize,
-    feat: Vec<[f32; 4]>,
+    q: Vec<[u16; 4]>,
     /// What lies outside the image: the background.
-    outside: [f32; 4],
+    outside: [u16; 4],
 }
 
+const _: () = assert!(LEVELS <= 3 && MASK_WEIGHT == 1.0, "features must stay multiples of 1/16 below 256");
+// ... and the sums of up to MAX_SAMPLES truncated costs below 2^24 / 16, exact in f32.
+const _: () = assert!(MAX_SAMPLES * 800 * 16 < 1 << 24 && TRUNC == 800.0);
+
 impl Level {
+    /// The features (R, G, B, 255·foreground) at a pixel.
     #[inline]
-    fn at(&self, x: i32, y: i32) -> &[f32; 4] {
+    fn at(&self, x: i32, y: i32) -> [f32; 4] {
+        self.at_q(x, y).map(|v| f32::from(v) / 16.0)
+    }
+
+    #[inline]
+    fn at_q(&self, x: i32, y: i32) -> &[u16; 4] {
         if x < 0 || y < 0 || x as usize >= self.w || y as usize >= self.h {
             &self.outside
         } else {
-            &self.feat[y as usize * self.w + x as usize]
+            &self.q[y as usize * self.w + x as usize]
         }
     }
 
     fn half(&self) -> Level {
         let (w, h) = (self.w.div_ceil(2), self.h.div_ceil(2));
-        let mut feat = vec![[0.0; 4]; w * h];
+        let mut q = vec![[0u16; 4]; w * h];
         for y in 0..h {
             for x in 0..w {
-                let mut s = [0.0f32; 4];
+                let mut s = [0u16; 4];
                 for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let p = self.at((2 * x + dx) as i32, (2 * y + dy) as i32);
+                    let p = self.at_q((2 * x + dx) as i32, (2 * y + dy) as i32);
                     for c in 0..4 {
                         s[c] += p[c];
                     }
                 }
-                feat[y * w + x] = s.map(|v| v * 0.25);
+                // Exact: the mean of four multiples of 1/16 that is itself one.
+                q[y * w + x] = s.map(|v| v / 4);
             }
         }
-        Level { w, h, feat, outside: self.outside }
+        Level { w, h, q, outside: self.outside }
     }
 }
 
 fn pyramid(rgba: &[u8], mask: &Mask, bg: [u8; 3]) -> Vec<Level> {
     let (w, h) = (mask.width as usize, mask.height as usize);
-    let bgf = [f32::from(bg[0]), f32::from(bg[1]), f32::from(bg[2]), 0.0];
-    let feat = (0..w * h)
-        .map(|i| {
-            let p = &rgba[i * 4..i * 4 + 4];
+    let bgq = [u16::from(bg[0]) * 16, u16::from(bg[1]) * 16, u16::from(bg[2]) * 16, 0];
+    let q = rgba
+        .chunks_exact(4)
+        .zip(&mask.data)
+        .take(w * h)
+        .map(|(p, &m)| {
             // Transparent pixels carry arbitrary colours: show them as background.
-            let rgb =
-                if p[3] < 128 { [bgf[0], bgf[1], bgf[2]] } else { [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])] };
-            let m = if mask.data[i] { 255.0 * MASK_WEIGHT } else { 0.0 };
-            [rgb[0], rgb[1], rgb[2], m]
+            let rgb = if p[3] < 128 { [bgq[0], bgq[1], bgq[2]] } else { [p[0], p[1], p[2]].map(|v| u16::from(v) * 16) };
+            [rgb[0], rgb[1], rgb[2], if m { 255 * 16 } else { 0 }]
         })
         .collect();
-    let mut levels = vec![Level { w, h, feat, outside: bgf }];
+    let mut levels = vec![Level { w, h, q, outside: bgq }];
     for _ in 1..LEVELS {
         let next = levels[levels.len() - 1].half();
         levels.push(next);
@@ -172,48 +186,117 @@ fn lin_apply(m: &Lin, v: (f64, f64)) -> (f64, f64) {
 /// A part's template at one level: positions (in the level's pixels) and frame-1 features.
 struct Template {
     pos: Vec<(f32, f32)>,
-    feat: Vec<[f32; 4]>,
+    /// Features × 16, as in [`Level`].
+    q: Vec<[u16; 4]>,
 }
 
 impl Template {
     /// Sample positions under p ↦ anchor + lin (p − anchor), rounded; integer shifts
-    /// are then added exactly.
-    fn warp(&self, lin: &Lin, anchor: (f64, f64)) -> Vec<(i32, i32)> {
+    /// are then added exactly. `w` is the width of the level they will be read from.
+    fn warp(&self, lin: &Lin, anchor: (f64, f64), w: usize) -> Warped {
         let m = lin.map(|v| v as f32);
         let (ax, ay) = (anchor.0 as f32, anchor.1 as f32);
-        self.pos
+        let pts: Vec<(i32, i32)> = self
+            .pos
             .iter()
             .map(|&(x, y)| {
                 let (u, v) = (x - ax, y - ay);
                 (round_i32(ax + m[0] * u + m[1] * v), round_i32(ay + m[2] * u + m[3] * v))
             })
-            .collect()
+            .collect();
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        for &(x, y) in &pts {
+            lo = (lo.0.min(x), lo.1.min(y));
+            hi = (hi.0.max(x), hi.1.max(y));
+        }
+        // Offsets only when they cannot overflow; otherwise every shift takes the
+        // bounds-checked path.
+        let small = |v: i32| v.unsigned_abs() < 1 << 14;
+        let ok = w < 1 << 14 && [lo.0, lo.1, hi.0, hi.1].into_iter().all(small);
+        let off = if ok { pts.iter().map(|&(x, y)| y * w as i32 + x).collect() } else { Vec::new() };
+        Warped { pts, off, w: if ok { w } else { usize::MAX }, lo, hi }
     }
 
-    fn cost(&self, warped: &[(i32, i32)], img: &Level, dx: i32, dy: i32) -> f32 {
+    fn cost(&self, warped: &Warped, img: &Level, dx: i32, dy: i32) -> f32 {
         self.cost_below(warped, img, dx, dy, f32::MAX)
     }
 
     /// [`Template::cost`], but gives up (returning at least `bound`) as soon as the
     /// mean can no longer come out below `bound`: most shifts of a search lose early.
-    fn cost_below(&self, warped: &[(i32, i32)], img: &Level, dx: i32, dy: i32, bound: f32) -> f32 {
-        if warped.is_empty() {
+    fn cost_below(&self, warped: &Warped, img: &Level, dx: i32, dy: i32, bound: f32) -> f32 {
+        if warped.pts.is_empty() {
             return 0.0;
         }
-        let len = warped.len() as f32;
+        let len = warped.pts.len() as f32;
         let limit = if bound == f32::MAX { f32::MAX } else { bound * len };
-        let mut sum = 0.0;
-        for (chunk, feats) in warped.chunks(32).zip(self.feat.chunks(32)) {
-            for (&(x, y), f) in chunk.iter().zip(feats) {
-                let g = img.at(x + dx, y + dy);
-                let d = (g[0] - f[0]).abs() + (g[1] - f[1]).abs() + (g[2] - f[2]).abs() + (g[3] - f[3]).abs();
-                sum += d.min(TRUNC);
+        // The running sum × 16 (see [`Level`]): `isum / 16` is exactly the f32 sum of
+        // the per-sample costs, checked against the bound every 32 samples.
+        let mut isum = 0u32;
+        // When the whole shifted template lies inside the level, read it by offsets
+        // without per-sample bounds tests (the same samples in the same order).
+        let inside = warped.w == img.w
+            && warped.lo.0 + dx >= 0
+            && warped.lo.1 + dy >= 0
+            && ((warped.hi.0 + dx) as usize) < img.w
+            && ((warped.hi.1 + dy) as usize) < img.h;
+        if inside {
+            let base = dy * img.w as i32 + dx;
+            let q = &img.q[..];
+            for (chunk, feats) in warped.off.chunks(32).zip(self.q.chunks(32)) {
+                for (&o, f) in chunk.iter().zip(feats) {
+                    isum += sample_cost(&q[(base + o) as usize], f);
+                }
+                let sum = isum as f32 / 16.0;
+                if sum > limit {
+                    return bound.max(sum / len);
+                }
             }
-            if sum > limit {
-                return bound.max(sum / len);
+        } else {
+            for (chunk, feats) in warped.pts.chunks(32).zip(self.q.chunks(32)) {
+                for (&(x, y), f) in chunk.iter().zip(feats) {
+                    isum += sample_cost(img.at_q(x + dx, y + dy), f);
+                }
+                let sum = isum as f32 / 16.0;
+                if sum > limit {
+                    return bound.max(sum / len);
+                }
             }
         }
+        let sum = isum as f32 / 16.0;
         sum / len
+    }
+}
+
+/// A template's sample positions under one linear part, at one level.
+struct Warped {
+    pts: Vec<(i32, i32)>,
+    /// `y · w + x` of each sample (empty when `w` is `usize::MAX`).
+    off: Vec<i32>,
+    w: usize,
+    /// Bounding box of `pts`, inclusive.
+    lo: (i32, i32),
+    hi: (i32, i32),
+}
+
+/// Truncated difference of one sample, × 16. Features are multiples of 1/16 in
+/// 0..=255 and a template has at most 700 samples, so the f32 sums this replaces were
+/// exact (below 2^24 / 16) and equal `isum / 16`.
+#[inline]
+fn sample_cost(g: &[u16; 4], f: &[u16; 4]) -> u32 {
+    let d = |a: u16, b: u16| u32::from(a.abs_diff(b));
+    (d(g[0], f[0]) + d(g[1], f[1]) + d(g[2], f[2]) + d(g[3], f[3])).min(TRUNC as u32 * 16)
+}
+
+/// The next f32 above `v` (`f32::next_up`, which needs a newer Rust than the MSRV).
+fn next_up(v: f32) -> f32 {
+    if v.is_nan() || v == f32::INFINITY {
+        v
+    } else if v == 0.0 {
+        f32::from_bits(1)
+    } else if v > 0.0 {
+        f32::from_bits(v.to_bits() + 1)
+    } else {
+        f32::from_bits(v.to_bits() - 1)
     }
 }
 
@@ -337,8 +420,8 @@ fn templates(region: &[(i32, i32)], levels: &[Level]) -> Vec<Template> {
             let step = pos.len().div_ceil(cap);
             pos = pos.into_iter().step_by(step).collect();
         }
-        let feat = pos.iter().map(|&(x, y)| *img.at(x, y)).collect();
-        out.push(Template { pos: pos.into_iter().map(|(x, y)| (x as f32, y as f32)).collect(), feat });
+        let q = pos.iter().map(|&(x, y)| *img.at_q(x, y)).collect();
+        out.push(Template { pos: pos.into_iter().map(|(x, y)| (x as f32, y as f32)).collect(), q });
     }
     out
 }
@@ -370,15 +453,24 @@ struct Found {
 }
 
 impl Search<'_> {
-    /// Best integer shift within `radius` of `centre` at level `l` for a fixed linear part.
-    fn shifts(&self, pyr: &[Level], l: usize, lin: &Lin, centre: (i32, i32), radius: i32) -> ((i32, i32), f32) {
+    /// Best integer shift within `radius` of `centre` at level `l` for a fixed linear part,
+    /// among those that cost less than `bound` (`(centre, bound)` when none does).
+    fn shifts(
+        &self,
+        pyr: &[Level],
+        l: usize,
+        lin: &Lin,
+        centre: (i32, i32),
+        radius: i32,
+        bound: f32,
+    ) -> ((i32, i32), f32) {
         let s = f64::from(1u32 << l);
         let img = &pyr[l];
         let a = (self.anchor.0 / s, self.anchor.1 / s);
-        let warped = self.tpl[l].warp(lin, a);
+        let warped = self.tpl[l].warp(lin, a, img.w);
         let prior = ((self.prior.0 / s) as f32, (self.prior.1 / s) as f32);
         let pull = self.pull / s as f32;
-        let mut best = (centre, f32::MAX);
+        let mut best = (centre, bound);
         for dy in -radius..=radius {
             for dx in -radius..=radius {
                 let (x, y) = (centre.0 + dx, centre.1 + dy);
@@ -410,7 +502,8 @@ impl Search<'_> {
         let mut best = ((0, 0), IDENTITY, f32::MAX);
         for (st, lin) in starts {
             let c = ((st.0 / s).round() as i32, (st.1 / s).round() as i32);
-            let (d, cost) = self.shifts(pyr, top, lin, c, self.radius);
+            // A start is only taken if it beats the best so far, so that bounds its search.
+            let (d, cost) = self.shifts(pyr, top, lin, c, self.radius, best.2);
             if cost < best.2 {
                 best = (d, *lin, cost);
             }
@@ -418,7 +511,7 @@ impl Search<'_> {
         let (mut d, mut lin) = (best.0, best.1);
         for l in (0..top).rev() {
             d = (d.0 * 2, d.1 * 2);
-            let (nd, mut cost) = self.shifts(pyr, l, &lin, d, 2);
+            let (nd, mut cost) = self.shifts(pyr, l, &lin, d, 2, f32::MAX);
             d = nd;
             // Refine the linear part at ½ resolution: enough samples, still cheap.
             if let (Some((target, lambda, step0, rounds)), 1) = (self.refine, l) {
@@ -441,8 +534,20 @@ impl Search<'_> {
                     ];
                     for g in &gens {
                         let cand = lin_mul(&lin, g);
-                        let (cd, cc) = self.shifts(pyr, l, &cand, d, 1);
-                        let cc = cc + reg(&cand);
+                        let r = reg(&cand);
+                        // Only a shift cheaper than `bound` can be accepted below, so the
+                        // others may be pruned; the bound is nudged up until any cost at
+                        // or above it is certain to fail the test, rounding included.
+                        let target = cost - 1e-3;
+                        let mut bound = target - r;
+                        while bound + r < target {
+                            bound = next_up(bound);
+                        }
+                        let (cd, cc) = self.shifts(pyr, l, &cand, d, 1, bound);
+                        if cc >= bound {
+                            continue;
+                        }
+                        let cc = cc + r;
                         if cc < cost - 1e-3 {
                             (d, lin, cost, improved) = (cd, cand, cc, true);
                         }
@@ -457,7 +562,7 @@ impl Search<'_> {
             }
         }
         // Sub-pixel refinement by a parabola through the neighbours on each axis.
-        let warped = self.tpl[0].warp(&lin, self.anchor);
+        let warped = self.tpl[0].warp(&lin, self.anchor, pyr[0].w);
         let at = |dx: i32, dy: i32| self.tpl[0].cost(&warped, &pyr[0], d.0 + dx, d.1 + dy);
         let c0 = at(0, 0);
         let sub = |a: f32, b: f32| {
@@ -559,11 +664,11 @@ impl Tracker {
         let whole: Vec<(i32, i32)> = regions.iter().flatten().copied().collect();
         let whole_tpl = templates(&whole, &pyr1);
         // Cost of a part against background only: the scale for confidence.
-        let empty = Level { w: 0, h: 0, feat: Vec::new(), outside: pyr1[0].outside };
+        let empty = Level { w: 0, h: 0, q: Vec::new(), outside: pyr1[0].outside };
         let scale: Vec<f32> = tpls
             .iter()
             .map(|t| {
-                let w = t[0].warp(&IDENTITY, (0.0, 0.0));
+                let w = t[0].warp(&IDENTITY, (0.0, 0.0), 0);
                 t[0].cost(&w, &empty, 0, 0).max(1.0)
             })
             .collect();
@@ -707,6 +812,8 @@ pub fn initial_keypoints(gif: &DecodedGif, params: &TrackerParams) -> Result<Vec
 
 /// Cell size (px) of the coarse grid the silhouette fit works on.
 const FIT_CELL: usize = 4;
+/// A grid index off the silhouette fit's grid.
+const NO_CELL: u32 = u32::MAX;
 /// Weight of the squared deviation from the tracked position (in units of the
 /// character's size) against the IoU gain.
 const FIT_PULL: f64 = 0.3;
@@ -720,9 +827,9 @@ struct SilhouetteFit {
     cells: Vec<(f64, f64)>,
     /// Normalised blend weights, `cells.len() × n`, row-major.
     weights: Vec<f64>,
-    /// Per key point, the cells it moves noticeably (weight ≥ 2%); the others are
-    /// left in place when only that key point moves.
-    near: Vec<Vec<usize>>,
+    /// Per key point, the cells it moves noticeably (weight ≥ 2%) with that weight;
+    /// the others are left in place when only that key point moves.
+    near: Vec<Vec<(u32, f64)>>,
     kps1: Vec<Point>,
 }
 
@@ -755,18 +862,30 @@ impl SilhouetteFit {
             let s: f64 = w.iter().sum();
             weights.extend(w.iter().map(|v| v / s));
         }
-        let near = (0..n).map(|k| (0..cells.len()).filter(|&i| weights[i * n + k] >= 0.02).collect()).collect();
+        let near = (0..n)
+            .map(|k| {
+                (0..cells.len())
+                    .filter(|&i| weights[i * n + k] >= 0.02)
+                    .map(|i| (i as u32, weights[i * n + k]))
+                    .collect()
+            })
+            .collect();
         Self { gw, gh, cells, weights, near, kps1: kps1.to_vec() }
     }
 
-    fn cell_of(&self, p: (f64, f64)) -> Option<usize> {
-        let c = FIT_CELL as f64;
-        if p.0 < -0.5 || p.1 < -0.5 {
-            return None;
+    /// Cell column (or row, with `g = gh`) of a coordinate, or [`NO_CELL`] off the grid.
+    #[inline]
+    fn axis(v: f64, g: usize) -> u32 {
+        if v < -0.5 {
+            return NO_CELL;
         }
         // Truncation is floor here (non-negative), and avoids a libm call.
-        let (x, y) = (((p.0 + 0.5) / c) as usize, ((p.1 + 0.5) / c) as usize);
-        (x < self.gw && y < self.gh).then(|| y * self.gw + x)
+        let i = ((v + 0.5) / FIT_CELL as f64) as usize;
+        if i < g {
+            i as u32
+        } else {
+            NO_CELL
+        }
     }
 
     /// Moves the tracked points (by coordinate search, at most 40 % of the
@@ -779,7 +898,7 @@ impl SilhouetteFit {
         }
         let d0: Vec<(f64, f64)> = tracked.iter().zip(&self.kps1).map(|(p, k)| (p.x - k.x, p.y - k.y)).collect();
         let mut d = d0.clone();
-        let mut pos: Vec<(f64, f64)> = self
+        let pos: Vec<(f64, f64)> = self
             .cells
             .iter()
             .enumerate()
@@ -793,8 +912,7 @@ impl SilhouetteFit {
         let n_target = target.iter().filter(|&&b| b).count() as i64;
         // Cells covered: in the target, and outside it.
         let (mut hit, mut spill) = (0i64, 0i64);
-        let add = |count: &mut [u16], c: Option<usize>, up: bool, hit: &mut i64, spill: &mut i64| {
-            let Some(c) = c else { return };
+        let bump = |count: &mut [u16], c: usize, up: bool, hit: &mut i64, spill: &mut i64| {
             let was = count[c] > 0;
             if up {
                 count[c] += 1;
@@ -811,11 +929,16 @@ impl SilhouetteFit {
                 }
             }
         };
-        let mut cell: Vec<Option<usize>> = pos.iter().map(|&p| self.cell_of(p)).collect();
-        for &c in &cell {
-            add(&mut count, c, true, &mut hit, &mut spill);
+        // Each sample's position and grid column and row, kept apart: a move along x
+        // leaves the row alone (y + w·0 = y), so only one coordinate is recomputed.
+        let (mut px, mut py): (Vec<f64>, Vec<f64>) = pos.iter().copied().unzip();
+        let mut ax: Vec<u32> = px.iter().map(|&x| Self::axis(x, gw)).collect();
+        let mut ay: Vec<u32> = py.iter().map(|&y| Self::axis(y, gh)).collect();
+        for (&x, &y) in ax.iter().zip(&ay) {
+            if x != NO_CELL && y != NO_CELL {
+                bump(&mut count, y as usize * gw + x as usize, true, &mut hit, &mut spill);
+            }
         }
-        let mut scratch_cell = cell.clone();
         let size2 = size.max(1.0).powi(2);
         // Points that match their frame-1 appearance well are trusted: the pull grows
         // 30-fold from confidence 0.8 to 0.9, so clean tracks are left alone.
@@ -828,7 +951,7 @@ impl SilhouetteFit {
             iou - dev
         };
         let mut best = score(hit, spill, &d);
-        let mut scratch = pos.clone();
+        let mut changed: Vec<(Option<usize>, Option<usize>)> = Vec::new();
         let limit2 = (0.4 * size).powi(2);
         for step in [12.0, 6.0, 3.0, 1.5] {
             for _ in 0..3 {
@@ -840,16 +963,31 @@ impl SilhouetteFit {
                             continue;
                         }
                         let (h0, s0) = (hit, spill);
-                        for &i in &self.near[k] {
-                            let w = self.weights[i * n + k];
-                            let q = (pos[i].0 + w * sx, pos[i].1 + w * sy);
-                            scratch[i] = q;
+                        // The moving coordinate, its grid index, the fixed index, and
+                        // the cell index strides of both.
+                        let (v, a, fixed, sm, sf, g, st) = if sy == 0.0 {
+                            (&mut px, &mut ax, &ay, 1, gw, gw, sx)
+                        } else {
+                            (&mut py, &mut ay, &ax, gw, 1, gh, sy)
+                        };
+                        // Cells that changed, as (old cell, new cell), to undo
+                        // a rejected move without another pass.
+                        changed.clear();
+                        for &(i, w) in &self.near[k] {
+                            let i = i as usize;
+                            let nb = Self::axis(v[i] + w * st, g);
                             // Each sample's cell is cached: one lookup per move.
-                            let (a, b) = (cell[i], self.cell_of(q));
-                            scratch_cell[i] = b;
-                            if a != b {
-                                add(&mut count, a, false, &mut hit, &mut spill);
-                                add(&mut count, b, true, &mut hit, &mut spill);
+                            if nb != a[i] && fixed[i] != NO_CELL {
+                                let f = fixed[i] as usize * sf;
+                                let old = (a[i] != NO_CELL).then(|| f + a[i] as usize * sm);
+                                let new = (nb != NO_CELL).then(|| f + nb as usize * sm);
+                                if let Some(c) = old {
+                                    bump(&mut count, c, false, &mut hit, &mut spill);
+                                }
+                                if let Some(c) = new {
+                                    bump(&mut count, c, true, &mut hit, &mut spill);
+                                }
+                                changed.push((old, new));
                             }
                         }
                         let old = d[k];
@@ -858,17 +996,20 @@ impl SilhouetteFit {
                         if s > best + 1e-9 {
                             best = s;
                             improved = true;
-                            for &i in &self.near[k] {
-                                pos[i] = scratch[i];
-                                cell[i] = scratch_cell[i];
+                            // The same sums as in the trial, so the same positions.
+                            for &(i, w) in &self.near[k] {
+                                let i = i as usize;
+                                v[i] += w * st;
+                                a[i] = Self::axis(v[i], g);
                             }
                         } else {
                             d[k] = old;
-                            for &i in &self.near[k] {
-                                let (a, b) = (cell[i], scratch_cell[i]);
-                                if a != b {
-                                    add(&mut count, b, false, &mut hit, &mut spill);
-                                    add(&mut count, a, true, &mut hit, &mut spill);
+                            for &(old, new) in &changed {
+                                if let Some(c) = new {
+                                    bump(&mut count, c, false, &mut hit, &mut spill);
+                                }
+                                if let Some(c) = old {
+                                    bump(&mut count, c, true, &mut hit, &mut spill);
                                 }
                             }
                             debug_assert_eq!((hit, spill), (h0, s0));
