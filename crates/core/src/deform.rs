@@ -289,7 +289,6 @@ pub fn deform_until(
     let mut aligned_all = Vec::with_capacity(total);
     let mut node_aligned = Vec::with_capacity(total);
     let fitter = SimilarityFitter::new(outline);
-    let point_parts = outline.point_parts();
     let layout = LineLayout::new(outline, params);
     let clamp_targets = params.guard && outline.parts.len() > 1 && layout.is_on();
     for (f, kps) in tk.frames.iter().enumerate() {
@@ -297,13 +296,15 @@ pub fn deform_until(
         let aligned = aligner.apply(rest, kps)?;
         // The line clamp acts on the targets, so that the joint solve smooths what it
         // changes (clamping its result would put kinks into the glyphs' paths).
+        let clamped;
         let target = if clamp_targets {
             let mut t = aligned.clone();
             let mut fits = fitter.fit_all(outline, &t);
             layout.clamp(&point_parts, &mut t, &mut fits);
-            t
+            clamped = t;
+            &clamped
         } else {
-            aligned.clone()
+            &aligned
         };
         node_aligned.push(nodes.iter().map(|&j| target[j]).collect::<Vec<Point>>());
         aligned_all.push(aligned);
@@ -408,7 +409,6 @@ pub fn deform_until(
         // towards their best rigid fit — a similarity of a valid rest glyph, so valid —
         // as little as makes the frame valid and the glyph within the cap. The blend
         // scales the residual by (1 − t) at most, so t = 1 − cap / residual meets the cap.
-        let point_parts = outline.point_parts();
         for f in 0..total {
             if defects[f].is_empty() && distorted[f].is_empty() {
                 continue;
