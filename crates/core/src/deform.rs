@@ -937,23 +937,29 @@ mod tests {
         }
     }
 
-    #[test]
-    fn glyph_scales_are_clamped_to_the_word() {
+    /// `n` 20×20 squares in a row, 30 apart, as one line of `n` glyphs.
+    fn row_of_squares(n: u32) -> Outline {
         let p = Point::new;
         let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
         let mut points = Vec::new();
         let mut contours = Vec::new();
-        for g in 0..3 {
+        for g in 0..n {
             let x = 30.0 * g as f64;
             points.extend([p(x, 0.0), p(x + 20.0, 0.0), p(x + 20.0, 20.0), p(x, 20.0)]);
             contours.push(Contour { part: g, verbs: verbs.clone(), first_point: 4 * g, point_count: 4 });
         }
-        let outline = Outline {
+        Outline {
             points,
             contours,
-            parts: (0..3).map(|_| Part { text: "x".into(), ..Part::default() }).collect(),
-            layout_box: kurbo::Rect::new(0.0, 0.0, 80.0, 20.0),
-        };
+            parts: (0..n).map(|_| Part { text: "x".into(), ..Part::default() }).collect(),
+            layout_box: kurbo::Rect::new(0.0, 0.0, 30.0 * (n as f64 - 1.0) + 20.0, 20.0),
+        }
+    }
+
+    #[test]
+    fn glyph_scales_are_clamped_to_the_word() {
+        let p = Point::new;
+        let outline = row_of_squares(3);
         let scale_of = |f: &[Point], g: usize| {
             let c = crate::metrics::similarity_fit(&outline, g, f).unwrap().transform.as_coeffs();
             c[0].hypot(c[1])
@@ -988,28 +994,9 @@ mod tests {
         assert!((centre - kurbo::Vec2::new(70.0, 10.0)).hypot() < 1e-9);
     }
 
-    /// Five 20×20 squares in a row, 30 apart, as one line of five glyphs.
-    fn row_of_squares() -> Outline {
-        let p = Point::new;
-        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
-        let mut points = Vec::new();
-        let mut contours = Vec::new();
-        for g in 0..5 {
-            let x = 30.0 * g as f64;
-            points.extend([p(x, 0.0), p(x + 20.0, 0.0), p(x + 20.0, 20.0), p(x, 20.0)]);
-            contours.push(Contour { part: g, verbs: verbs.clone(), first_point: 4 * g, point_count: 4 });
-        }
-        Outline {
-            points,
-            contours,
-            parts: (0..5).map(|_| Part { text: "x".into(), ..Part::default() }).collect(),
-            layout_box: kurbo::Rect::new(0.0, 0.0, 140.0, 20.0),
-        }
-    }
-
     #[test]
     fn a_glyph_that_leaves_its_line_is_brought_back_and_a_tilted_word_is_not() {
-        let outline = row_of_squares();
+        let outline = row_of_squares(5);
         let params = DeformParams { max_glyph_offset: 0.05, max_glyph_turn: 5.0, ..DeformParams::default() };
         let layout = LineLayout::new(&outline, &params);
         let fitter = SimilarityFitter::new(&outline);
