@@ -4,6 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
+# One full run gains nothing from incremental caches, and they cost gigabytes of disk.
+export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
 cargo test --workspace --locked "$@"
 # The optional FOMM detector in the CLI and the server. The same workspace-wide feature set
 # plus fomm, so little is rebuilt; it also leaves target/debug/wakey (used by the browser
@@ -11,3 +13,5 @@ cargo test --workspace --locked "$@"
 cargo test --workspace --locked --features wakey-cli/fomm,wakey-server/fomm --test detector --test fomm
 ./scripts/build-wasm.sh              # target/wasm-pkg and extension/pkg, for the wasm and extension tests
 (cd tests/browser && npm test)
+# Disk is a CI limit too: report what the run left in the target dir.
+du -sh "${CARGO_TARGET_DIR:-target}" 2>/dev/null || true
