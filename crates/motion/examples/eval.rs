@@ -2,7 +2,10 @@
 //! 1. synthetic ground truth (`wakey-synth` families): key point error in px;
 //! 2. real driving GIFs: silhouette reconstruction IoU against the baselines.
 //!
-//! cargo run --release -p wakey-motion --example eval [-- DATA_DIR]
+//! cargo run --release -p wakey-motion --example eval [-- DATA_DIR [NAME ...]]
+//!
+//! NAMEs keep only the driving GIFs whose file names contain one of them; with any
+//! NAME the synthetic table is skipped.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -19,14 +22,17 @@ fn main() {
         .nth(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    synthetic();
-    real(&data);
+    let only: Vec<String> = std::env::args().skip(2).collect();
+    if only.is_empty() {
+        synthetic();
+    }
+    real(&data, &only);
 }
 
 fn synthetic() {
     println!("### Synthetic ground truth (256×256, 24 frames, the 8 truth points tracked)\n");
-    println!("| family | mean px | p95 px | max px | mean conf | jumps |");
-    println!("|---|---:|---:|---:|---:|---:|");
+    println!("| family | mean px | p95 px | max px | mean conf | jumps | hidden |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
     let (mut sm, mut sp) = (0.0, 0.0);
     for name in wakey_synth::FAMILIES {
         let s = wakey_synth::family(name).expect("family");
@@ -37,32 +43,37 @@ fn synthetic() {
         };
         let init: Vec<Point> = s.truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
         let (t, rep) = Tracker::default().track_points(&gif, &init).expect("track");
-        let (mean, p95) = point_error(&t.frames, &s.truth);
+        let (mean, p95) = point_error(&t.frames, &s.truth, Some(&s.visible));
         let max = t
             .frames
             .iter()
             .zip(&s.truth)
-            .flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p.x - q.0).hypot(p.y - q.1)))
+            .zip(&s.visible)
+            .flat_map(|((a, b), v)| {
+                a.iter().zip(b).zip(v).filter(|x| *x.1).map(|((p, q), _)| (p.x - q.0).hypot(p.y - q.1))
+            })
             .fold(0.0, f64::max);
+        let hidden = s.visible.iter().flatten().filter(|&&v| !v).count();
         let conf = t.confidence.as_deref().map_or(0.0, mean_of);
         let jumps = rep.jumps.iter().flatten().filter(|&&j| j).count();
-        println!("| {name} | {mean:.2} | {p95:.2} | {max:.2} | {conf:.2} | {jumps} |");
+        println!("| {name} | {mean:.2} | {p95:.2} | {max:.2} | {conf:.2} | {jumps} | {hidden} |");
         sm += mean;
         sp += p95;
     }
     let k = wakey_synth::FAMILIES.len() as f64;
-    println!("| **mean** | {:.2} | {:.2} | | | |\n", sm / k, sp / k);
+    println!("| **mean** | {:.2} | {:.2} | | | | |\n", sm / k, sp / k);
 }
 
 fn mean_of(c: &[Vec<f32>]) -> f64 {
     c.iter().flatten().map(|&v| f64::from(v)).sum::<f64>() / c.iter().map(Vec::len).sum::<usize>().max(1) as f64
 }
 
-fn real(data: &Path) {
+fn real(data: &Path, only: &[String]) {
     let mut names: Vec<PathBuf> = std::fs::read_dir(data.join("driving"))
         .expect("driving folder")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "gif"))
+        .filter(|p| only.is_empty() || only.iter().any(|o| p.to_string_lossy().contains(o.as_str())))
         .collect();
     names.sort();
     println!("### Real GIFs: silhouette reconstruction IoU (mean over frames, frame 1 included)\n");

@@ -151,12 +151,17 @@ pub fn best_affine(from: &Mask, to: &Mask) -> (Affine, f64) {
 }
 
 /// Mean and 95th percentile of the distances between tracked points and the truth,
-/// over every frame and point both have.
-pub fn point_error(tracked: &[Vec<Point>], truth: &[Vec<(f64, f64)>]) -> (f64, f64) {
+/// over every frame and point both have, skipping those `visible` marks hidden (a
+/// point behind another part can't be tracked by its looks; TAP-Vid scores alike).
+pub fn point_error(tracked: &[Vec<Point>], truth: &[Vec<(f64, f64)>], visible: Option<&[Vec<bool>]>) -> (f64, f64) {
+    let seen = |f: usize, k: usize| visible.is_none_or(|v| v.get(f).and_then(|r| r.get(k)).copied().unwrap_or(true));
     let mut e: Vec<f64> = tracked
         .iter()
         .zip(truth)
-        .flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p.x - q.0).hypot(p.y - q.1)))
+        .enumerate()
+        .flat_map(|(f, (a, b))| {
+            a.iter().zip(b).enumerate().filter(move |&(k, _)| seen(f, k)).map(|(_, (p, q))| (p.x - q.0).hypot(p.y - q.1))
+        })
         .collect();
     if e.is_empty() {
         return (0.0, 0.0);

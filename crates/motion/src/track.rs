@@ -95,6 +95,15 @@ const TRUNC: f32 = 800.0;
 const MASK_WEIGHT: f32 = 1.0;
 /// Samples per part at full resolution (more are thinned out for speed).
 const MAX_SAMPLES: usize = 700;
+/// A start re-checked at full resolution replaces the coarse-to-fine result only when it
+/// costs this much less: that result's linear part was refined, the start's was not.
+const START_MARGIN: f32 = 0.95;
+/// How much more confident a part's core must be than the whole part for the core's
+/// wider search to win: real characters change their looks, and a small gain is noise.
+const CORE_MARGIN: f32 = 0.2;
+/// The share of a core's pixels off the silhouette that marks a limb's end (a hand's core
+/// is about a quarter rim; cores of the built-in k-means key points rarely reach a fifth).
+const CORE_RIM: f64 = 0.22;
 /// Cost of a key point landing off the character (in truncated-difference units).
 const OUTSIDE_PENALTY: f32 = 40.0;
 
@@ -427,6 +436,7 @@ fn templates(region: &[(i32, i32)], levels: &[Level]) -> Vec<Template> {
 }
 
 /// How one template is searched for on a frame.
+#[derive(Clone, Copy)]
 struct Search<'a> {
     tpl: &'a [Template],
     /// Full-resolution point the template's linear map is centred on; the tracked
@@ -464,12 +474,26 @@ impl Search<'_> {
         radius: i32,
         bound: f32,
     ) -> ((i32, i32), f32) {
+        self.shifts_pulled(pyr, l, lin, centre, radius, bound, self.pull / (1u32 << l) as f32)
+    }
+
+    /// [`Search::shifts`] with the pull per squared level pixel given.
+    #[allow(clippy::too_many_arguments)]
+    fn shifts_pulled(
+        &self,
+        pyr: &[Level],
+        l: usize,
+        lin: &Lin,
+        centre: (i32, i32),
+        radius: i32,
+        bound: f32,
+        pull: f32,
+    ) -> ((i32, i32), f32) {
         let s = f64::from(1u32 << l);
         let img = &pyr[l];
         let a = (self.anchor.0 / s, self.anchor.1 / s);
         let warped = self.tpl[l].warp(lin, a, img.w);
         let prior = ((self.prior.0 / s) as f32, (self.prior.1 / s) as f32);
-        let pull = self.pull / s as f32;
         let mut best = (centre, bound);
         for dy in -radius..=radius {
             for dx in -radius..=radius {
@@ -559,6 +583,20 @@ impl Search<'_> {
                         }
                     }
                 }
+            }
+        }
+        // The coarse levels can mislead, most where the match is ambiguous (an arc of
+        // a round outline fits anywhere along it): a start that scores better at full
+        // resolution, close to where it was, wins. The pull is the coarsest level's, as
+        // in the search that chose between the starts.
+        let pull = self.pull / (s * s * s) as f32;
+        let mut score = self.shifts_pulled(pyr, 0, &lin, d, 0, f32::MAX, pull).1;
+        for (st, slin) in starts {
+            let c = (st.0.round() as i32, st.1.round() as i32);
+            let bound = score * START_MARGIN;
+            let (sd, sc) = self.shifts_pulled(pyr, 0, slin, c, 2, bound, pull);
+            if sc < bound {
+                (d, lin, score) = (sd, *slin, sc);
             }
         }
         // Sub-pixel refinement by a parabola through the neighbours on each axis.
@@ -661,17 +699,42 @@ impl Tracker {
         let pyr1 = pyramid(&first.rgba, &mask1, bg);
         let regions = part_regions(&mask1, &kps1);
         let tpls: Vec<Vec<Template>> = regions.iter().map(|r| templates(r, &pyr1)).collect();
+        // Each part's core: its pixels near the key point. A thin limb's part is mostly
+        // the body behind it; when the part matches badly, its core alone is searched
+        // for over a wider range (a swung arm's hand looks like itself, its part does not).
+        let cores: Vec<Vec<Template>> = regions
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let nn = (0..n).filter(|&j| j != k).map(|j| (kps1[j] - kps1[k]).hypot()).fold(f64::MAX, f64::min);
+                let rho = (0.6 * nn).clamp(6.0, 40.0);
+                let (x, y) = (kps1[k].x, kps1[k].y);
+                let core: Vec<(i32, i32)> = r
+                    .iter()
+                    .copied()
+                    .filter(|&(px, py)| (f64::from(px) - x).hypot(f64::from(py) - y) <= rho)
+                    .collect();
+                // Only a limb's end is searched for this way: inside a flat-coloured body a
+                // core would match anywhere. At an end, much of the core is the 3-px rim of
+                // background around the silhouette.
+                let off = core.iter().filter(|&&(px, py)| !mask1.get(i64::from(px), i64::from(py))).count();
+                if (off as f64) < CORE_RIM * core.len() as f64 {
+                    return Vec::new();
+                }
+                templates(&core, &pyr1)
+            })
+            .collect();
         let whole: Vec<(i32, i32)> = regions.iter().flatten().copied().collect();
         let whole_tpl = templates(&whole, &pyr1);
         // Cost of a part against background only: the scale for confidence.
         let empty = Level { w: 0, h: 0, q: Vec::new(), outside: pyr1[0].outside };
-        let scale: Vec<f32> = tpls
-            .iter()
-            .map(|t| {
-                let w = t[0].warp(&IDENTITY, (0.0, 0.0), 0);
-                t[0].cost(&w, &empty, 0, 0).max(1.0)
-            })
-            .collect();
+        let background_cost = |t: &[Template]| {
+            let w = t[0].warp(&IDENTITY, (0.0, 0.0), 0);
+            t[0].cost(&w, &empty, 0, 0).max(1.0)
+        };
+        let scale: Vec<f32> = tpls.iter().map(|t| background_cost(t)).collect();
+        let core_scale: Vec<f32> =
+            cores.iter().map(|t| if t.is_empty() { 1.0 } else { background_cost(t) }).collect();
         let size = subject.width().max(subject.height());
         // The built-in key points exist to drive the inverse-distance blend, so they
         // are nudged to reproduce each frame's silhouette under it; given points are
@@ -731,9 +794,26 @@ impl Tracker {
                     stay_inside: on_char[k],
                 };
                 let r = search.run(&pyr, &[(carried, lin_prev[k]), (pred, glin)]);
+                let c = (1.0 - r.cost / (0.6 * scale[k])).clamp(0.0, 1.0);
+                let (r, c) = if c < 0.5 && !cores[k].is_empty() {
+                    // A hand or a foot keeps its shape while the body squashes: the core
+                    // moves rigidly, and since a limb swings about its joint it is tried
+                    // turned, too.
+                    let wide = Search { tpl: &cores[k], radius: 14, refine: Some((IDENTITY, 1.0, 0.15, 4)), ..search };
+                    let mut starts = vec![(carried, lin_prev[k]), (carried, IDENTITY), (pred, IDENTITY)];
+                    for turn in [-1.2f64, -0.6, 0.6, 1.2] {
+                        let (sn, cs) = turn.sin_cos();
+                        starts.push((pred, [cs, -sn, sn, cs]));
+                    }
+                    let rc = wide.run(&pyr, &starts);
+                    let cc = (1.0 - rc.cost / (0.6 * core_scale[k])).clamp(0.0, 1.0);
+                    if cc > 0.5 && cc >= c + CORE_MARGIN { (rc, cc) } else { (r, c) }
+                } else {
+                    (r, c)
+                };
                 d.push(r.d);
                 lins.push(r.lin);
-                conf.push((1.0 - r.cost / (0.6 * scale[k])).clamp(0.0, 1.0));
+                conf.push(c);
             }
             // Parts that match badly follow their confident neighbours (inverse distance).
             let d_fixed: Vec<(f64, f64)> = (0..n)

@@ -103,8 +103,9 @@ impl Pose {
         } else {
             self.right_arm
         };
-        // Arms hang in screen space, turned with the body's tilt.
-        let a = angle * side + self.tilt;
+        // Arms hang in screen space and turn with the body: `warp` turns by +tilt
+        // clockwise, and (sin a, cos a) turns clockwise as a falls, so tilt is subtracted.
+        let a = angle * side - self.tilt;
         let len = 0.72 * self.r();
         self.shoulder(side) + Vec2::new(a.sin(), a.cos()) * len
     }
@@ -121,6 +122,26 @@ impl Pose {
     fn eye(&self, side: f64) -> Point {
         self.warp(Point::new(0.34 * side, -0.22))
     }
+}
+
+/// The body: a unit circle, a little wider at the bottom, then warped.
+fn body_path(pose: &Pose) -> BezPath {
+    map_path(
+        &Ellipse::new(Point::ZERO, Vec2::new(1.0, 1.0), 0.0).to_path(1e-3),
+        |p| pose.warp(Point::new(p.x * (1.0 + 0.07 * p.y), p.y)),
+    )
+}
+
+/// Which of [`TRUTH_NAMES`] can be seen: the feet are drawn behind the body, so a foot
+/// lifted behind it is hidden (its centre is inside the body). The rest are always seen.
+pub fn visible(pose: &Pose) -> Vec<bool> {
+    let body = body_path(pose);
+    let t = truth(pose);
+    TRUTH_NAMES
+        .iter()
+        .zip(&t)
+        .map(|(name, &(x, y))| !(name.ends_with("_foot") && body.contains(Point::new(x, y))))
+        .collect()
 }
 
 /// The true positions of [`TRUTH_NAMES`] for a pose.
@@ -185,11 +206,7 @@ pub fn draw(pose: &Pose, width: u32, height: u32) -> Vec<u8> {
         fill_outlined(&mut pm, &foot.to_path(0.1), BODY, ink_w);
     }
 
-    // Body: a unit circle, a little wider at the bottom, then warped.
-    let body = map_path(
-        &Ellipse::new(Point::ZERO, Vec2::new(1.0, 1.0), 0.0).to_path(1e-3),
-        |p| pose.warp(Point::new(p.x * (1.0 + 0.07 * p.y), p.y)),
-    );
+    let body = body_path(pose);
     fill_outlined(&mut pm, &body, BODY, ink_w);
     let sheen = map_path(
         &Ellipse::new(Point::new(-0.42, -0.55), Vec2::new(0.2, 0.12), -0.6).to_path(1e-3),

@@ -12,7 +12,7 @@ pub mod bad;
 mod draw;
 mod motion;
 
-pub use draw::{draw, truth, Pose, TRUTH_NAMES};
+pub use draw::{draw, truth, visible, Pose, TRUTH_NAMES};
 pub use motion::{family, sample_blob, FAMILIES};
 
 /// One frame as straight (non-premultiplied) RGBA8, row by row.
@@ -23,12 +23,14 @@ pub struct SynthFrame {
 }
 
 /// An animation with ground truth: `truth[f][k]` is the pixel position of body point
-/// `truth_names[k]` on frame `f`.
+/// `truth_names[k]` on frame `f`, and `visible[f][k]` says whether it can be seen there
+/// (trackers are scored on the points they can see, as in TAP-Vid).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SynthGif {
     pub width: u32,
     pub height: u32,
     pub frames: Vec<SynthFrame>,
     pub truth: Vec<Vec<(f64, f64)>>,
+    pub visible: Vec<Vec<bool>>,
     pub truth_names: Vec<&'static str>,
 }

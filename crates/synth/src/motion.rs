@@ -5,7 +5,7 @@ use std::f64::consts::{PI, TAU};
 
 use kurbo::{Point, Vec2};
 
-use crate::draw::{draw, truth, Pose, TRUTH_NAMES};
+use crate::draw::{draw, truth, visible, Pose, TRUTH_NAMES};
 use crate::{SynthFrame, SynthGif};
 
 const SIZE: u32 = 256;
@@ -60,6 +60,7 @@ fn render(pose_at: fn(f64) -> Pose) -> SynthGif {
             })
             .collect(),
         truth: poses.iter().map(truth).collect(),
+        visible: poses.iter().map(visible).collect(),
         truth_names: TRUTH_NAMES.to_vec(),
     }
 }

@@ -99,3 +99,27 @@ fn families_all_render() {
     }
     assert!(family("nope").is_none());
 }
+
+#[test]
+fn rotate_turns_the_whole_character_rigidly() {
+    // Every truth point keeps its distance to the body centre and turns by the same angle
+    // (the hands used to turn against the body).
+    let g = family("rotate").unwrap();
+    let rel = |f: usize, k: usize| {
+        let (c, p) = (g.truth[f][0], g.truth[f][k]);
+        (p.0 - c.0, p.1 - c.1)
+    };
+    for f in 1..g.truth.len() {
+        let (hx, hy) = rel(f, 1);
+        let (hx0, hy0) = rel(0, 1);
+        let turn = hy.atan2(hx) - hy0.atan2(hx0);
+        for k in 1..g.truth[f].len() {
+            let (x0, y0) = rel(0, k);
+            let (s, c) = turn.sin_cos();
+            let want = (c * x0 - s * y0, s * x0 + c * y0);
+            let got = rel(f, k);
+            let err = (got.0 - want.0).hypot(got.1 - want.1);
+            assert!(err < 0.5, "frame {f}, {}: {err:.2} px off a rigid turn", g.truth_names[k]);
+        }
+    }
+}
