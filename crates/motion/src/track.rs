@@ -316,8 +316,13 @@ fn round_i32(v: f32) -> i32 {
     (v + 1_048_576.5) as i32 - 1_048_576
 }
 
-/// Spatial k-means over foreground pixels with farthest-point seeding; returns the
-/// centres snapped to the nearest foreground pixel. Deterministic.
+/// How far each k-means centre moves towards its cluster's outermost pixel (see
+/// [`place_keypoints`]; docs/motion.md has the sweep this was chosen from).
+const TO_RIM: f64 = 0.85;
+
+/// Spatial k-means over foreground pixels with farthest-point seeding, each centre then
+/// moved out towards the rim; returns them snapped to the nearest foreground pixel.
+/// Deterministic.
 fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
     let w = mask.width as usize;
     let all: Vec<(f64, f64)> =
@@ -365,6 +370,25 @@ fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
         }
         if moved < 0.01 {
             break;
+        }
+    }
+    // Out towards the rim: each centre moves most of the way to its cluster's pixel
+    // farthest from the character's centre. The text follows the inverse-distance blend,
+    // which can only stretch the silhouette as far as key points reach (FOMM's sit on
+    // and around the outline); the key points then also track edges, not flat insides.
+    for (a, &p) in assign.iter_mut().zip(&pts) {
+        *a = nearest(&centres, p);
+    }
+    let mut far = vec![(f64::MIN, (0.0, 0.0)); n];
+    for (&a, &p) in assign.iter().zip(&pts) {
+        let d = d2(p, mean);
+        if d > far[a].0 {
+            far[a] = (d, p);
+        }
+    }
+    for (c, f) in centres.iter_mut().zip(&far) {
+        if f.0 > f64::MIN {
+            *c = (c.0 + TO_RIM * (f.1 .0 - c.0), c.1 + TO_RIM * (f.1 .1 - c.1));
         }
     }
     // Snap to the nearest foreground pixel (a centre of a bent part may fall outside);
@@ -892,6 +916,8 @@ pub fn initial_keypoints(gif: &DecodedGif, params: &TrackerParams) -> Result<Vec
 
 /// Cell size (px) of the coarse grid the silhouette fit works on.
 const FIT_CELL: usize = 4;
+/// Confidence from which the silhouette fit leaves a tracked point where it is.
+const FIT_FROZEN: f32 = 0.97;
 /// A grid index off the silhouette fit's grid.
 const NO_CELL: u32 = u32::MAX;
 /// Weight of the squared deviation from the tracked position (in units of the
@@ -1036,7 +1062,10 @@ impl SilhouetteFit {
         for step in [12.0, 6.0, 3.0, 1.5] {
             for _ in 0..3 {
                 let mut improved = false;
-                for k in 0..n {
+                // A point that matches its frame-1 looks almost exactly stays put: on the
+                // coarse grid, nudging a point on the rim can gain a few cells of IoU that
+                // are not really there.
+                for k in (0..n).filter(|&k| conf[k] < FIT_FROZEN) {
                     for (sx, sy) in [(step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)] {
                         let nd = (d[k].0 + sx, d[k].1 + sy);
                         if (nd.0 - d0[k].0).powi(2) + (nd.1 - d0[k].1).powi(2) > limit2 {
