@@ -117,6 +117,9 @@ struct Level {
     q: Vec<[u16; 4]>,
     /// What lies outside the image: the background.
     outside: [u16; 4],
+    /// Whether a template sample that falls outside the image is left out of the cost
+    /// (a frame: the character may go on past the edge) or compared with `outside`.
+    unseen_outside: bool,
 }
 
 const _: () = assert!(LEVELS <= 3 && MASK_WEIGHT == 1.0, "features must stay multiples of 1/16 below 256");
@@ -155,7 +158,7 @@ impl Level {
                 q[y * w + x] = s.map(|v| v / 4);
             }
         }
-        Level { w, h, q, outside: self.outside }
+        Level { w, h, q, outside: self.outside, unseen_outside: self.unseen_outside }
     }
 }
 
@@ -172,7 +175,7 @@ fn pyramid(rgba: &[u8], mask: &Mask, bg: [u8; 3]) -> Vec<Level> {
             [rgb[0], rgb[1], rgb[2], if m { 255 * 16 } else { 0 }]
         })
         .collect();
-    let mut levels = vec![Level { w, h, q, outside: bgq }];
+    let mut levels = vec![Level { w, h, q, outside: bgq, unseen_outside: true }];
     for _ in 1..LEVELS {
         let next = levels[levels.len() - 1].half();
         levels.push(next);
@@ -260,6 +263,24 @@ impl Template {
                     return bound.max(sum / len);
                 }
             }
+        } else if img.unseen_outside {
+            // A sample past the image's edge is unseen: the character may go on there, so
+            // it costs a fixed fraction of a mismatch rather than a comparison with the
+            // background (which would push parts away from the edge).
+            for (chunk, feats) in warped.pts.chunks(32).zip(self.q.chunks(32)) {
+                for (&(x, y), f) in chunk.iter().zip(feats) {
+                    let (x, y) = (x + dx, y + dy);
+                    isum += if x >= 0 && y >= 0 && (x as usize) < img.w && (y as usize) < img.h {
+                        sample_cost(&img.q[y as usize * img.w + x as usize], f)
+                    } else {
+                        unseen_q()
+                    };
+                }
+                let sum = isum as f32 / 16.0;
+                if sum > limit {
+                    return bound.max(sum / len);
+                }
+            }
         } else {
             for (chunk, feats) in warped.pts.chunks(32).zip(self.q.chunks(32)) {
                 for (&(x, y), f) in chunk.iter().zip(feats) {
@@ -286,6 +307,15 @@ struct Warped {
     lo: (i32, i32),
     hi: (i32, i32),
 }
+
+/// Cost × 16 of a template sample that falls outside the frame (see `Level::unseen_outside`):
+/// less than a fifth of a full mismatch, so a part may follow the character past the edge,
+/// but enough that sliding a template off the frame does not pay.
+#[inline]
+fn unseen_q() -> u32 {
+    UNSEEN_COST * 16
+}
+const UNSEEN_COST: u32 = 150;
 
 /// Truncated difference of one sample, × 16. Features are multiples of 1/16 in
 /// 0..=255 and a template has at most 700 samples, so the f32 sums this replaces were
@@ -751,7 +781,7 @@ impl Tracker {
         let whole: Vec<(i32, i32)> = regions.iter().flatten().copied().collect();
         let whole_tpl = templates(&whole, &pyr1);
         // Cost of a part against background only: the scale for confidence.
-        let empty = Level { w: 0, h: 0, q: Vec::new(), outside: pyr1[0].outside };
+        let empty = Level { w: 0, h: 0, q: Vec::new(), outside: pyr1[0].outside, unseen_outside: false };
         let background_cost = |t: &[Template]| {
             let w = t[0].warp(&IDENTITY, (0.0, 0.0), 0);
             t[0].cost(&w, &empty, 0, 0).max(1.0)
@@ -831,7 +861,15 @@ impl Tracker {
                     }
                     let rc = wide.run(&pyr, &starts);
                     let cc = (1.0 - rc.cost / (0.6 * core_scale[k])).clamp(0.0, 1.0);
-                    if cc > 0.5 && cc >= c + CORE_MARGIN { (rc, cc) } else { (r, c) }
+                    // A core found mostly past the frame's edge is no evidence.
+                    let in_view = {
+                        let w = cores[k][0].warp(&rc.lin, (kps1[k].x, kps1[k].y), pyr[0].w);
+                        let (dx, dy) = (rc.d.0.round() as i32, rc.d.1.round() as i32);
+                        let (fw, fh) = (pyr[0].w as i32, pyr[0].h as i32);
+                        let seen = w.pts.iter().filter(|&&(x, y)| (0..fw).contains(&(x + dx)) && (0..fh).contains(&(y + dy))).count();
+                        seen * 4 >= w.pts.len() * 3
+                    };
+                    if in_view && cc > 0.5 && cc >= c + CORE_MARGIN { (rc, cc) } else { (r, c) }
                 } else {
                     (r, c)
                 };

@@ -82,3 +82,72 @@ fn best_affine_recovers_a_known_affine() {
     let (_, iou) = best_affine(&m, &target);
     assert!(iou > 0.93, "IoU {iou}");
 }
+
+/// `jump` played five times over (120 frames): every frame is matched against frame 1, so
+/// nothing drifts and each loop ends where it began.
+#[test]
+fn a_long_loop_neither_drifts_nor_opens() {
+    let s = wakey_synth::family("jump").unwrap();
+    let loops = 5;
+    let n = s.frames.len();
+    let mut gif = gif_of(&s);
+    gif.frames = (0..loops).flat_map(|_| gif.frames.clone()).collect();
+    let truth: Vec<_> = (0..loops).flat_map(|_| s.truth.clone()).collect();
+    let visible: Vec<_> = (0..loops).flat_map(|_| s.visible.clone()).collect();
+    let init: Vec<Point> = s.truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
+    let (t, _) = Tracker::default().track_points(&gif, &init).unwrap();
+    assert_eq!(t.frames.len(), loops * n);
+    // The last loop is tracked as well as the first.
+    let (first, _) = point_error(&t.frames[..n], &truth[..n], Some(&visible[..n]));
+    let (last, p95) = point_error(&t.frames[(loops - 1) * n..], &truth[(loops - 1) * n..], Some(&visible[..n]));
+    assert!(last <= first + 0.3 && p95 <= 6.0, "first loop {first:.2} px, last {last:.2} px (p95 {p95:.2})");
+    // Each loop's start is back at frame 1's points.
+    for l in 1..loops {
+        for (p, q) in t.frames[l * n].iter().zip(&t.frames[0]) {
+            assert!(p.distance(*q) < 1.0, "loop {l} starts at {p:?}, not {q:?}");
+        }
+    }
+}
+
+/// `translate` pushed 60 px further each way, so that the character leaves the frame by
+/// up to half its width on both sides; points outside the canvas are not scored.
+#[test]
+fn a_character_crossing_the_frame_edge_is_followed() {
+    let s = wakey_synth::family("translate").unwrap();
+    let (w, h) = (s.width as usize, s.height as usize);
+    let n = s.frames.len();
+    let shift = |f: usize| (60.0 * (std::f64::consts::TAU * f as f64 / n as f64).sin()).round() as i64;
+    let mut gif = gif_of(&s);
+    for (f, frame) in gif.frames.iter_mut().enumerate() {
+        let dx = shift(f);
+        let src = frame.rgba.clone();
+        for y in 0..h {
+            for x in 0..w {
+                let sx = x as i64 - dx;
+                let px = if (0..w as i64).contains(&sx) {
+                    let i = (y * w + sx as usize) * 4;
+                    [src[i], src[i + 1], src[i + 2], src[i + 3]]
+                } else {
+                    [255, 255, 255, 255]
+                };
+                frame.rgba[(y * w + x) * 4..(y * w + x) * 4 + 4].copy_from_slice(&px);
+            }
+        }
+    }
+    let truth: Vec<Vec<(f64, f64)>> = s
+        .truth
+        .iter()
+        .enumerate()
+        .map(|(f, t)| t.iter().map(|&(x, y)| (x + shift(f) as f64, y)).collect())
+        .collect();
+    let visible: Vec<Vec<bool>> = truth
+        .iter()
+        .zip(&s.visible)
+        .map(|(t, v)| t.iter().zip(v).map(|(p, &v)| v && (2.0..w as f64 - 2.0).contains(&p.0)).collect())
+        .collect();
+    assert!(visible.iter().flatten().any(|&v| !v), "the character does leave the frame");
+    let init: Vec<Point> = truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
+    let (t, _) = Tracker::default().track_points(&gif, &init).unwrap();
+    let (mean, p95) = point_error(&t.frames, &truth, Some(&visible));
+    assert!(mean <= 3.0 && p95 <= 8.0, "mean {mean:.2} px, p95 {p95:.2} px");
+}
