@@ -26,27 +26,8 @@ fn main() {
     let init: Vec<Point> = s.truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
     // SHIFT=A pushes the character A px further left and right (it leaves the frame).
     if let Some(a) = std::env::var("SHIFT").ok().and_then(|v| v.parse::<f64>().ok()) {
-        let (w, h, n) = (s.width as usize, s.height as usize, s.frames.len());
-        for f in 0..n {
-            let dx = (a * (std::f64::consts::TAU * f as f64 / n as f64).sin()).round() as i64;
-            let src = s.frames[f].rgba.clone();
-            for y in 0..h {
-                for x in 0..w {
-                    let sx = x as i64 - dx;
-                    let px = if (0..w as i64).contains(&sx) {
-                        let i = (y * w + sx as usize) * 4;
-                        [src[i], src[i + 1], src[i + 2], src[i + 3]]
-                    } else {
-                        [255, 255, 255, 255]
-                    };
-                    s.frames[f].rgba[(y * w + x) * 4..(y * w + x) * 4 + 4].copy_from_slice(&px);
-                }
-            }
-            for (p, v) in s.truth[f].iter_mut().zip(s.visible[f].iter_mut()) {
-                p.0 += dx as f64;
-                *v = *v && (2.0..w as f64 - 2.0).contains(&p.0);
-            }
-        }
+        let n = s.frames.len();
+        s.shift_x(|f| (a * (std::f64::consts::TAU * f as f64 / n as f64).sin()).round() as i64);
     }
     let gif = DecodedGif {
         width: s.width,

@@ -113,38 +113,11 @@ fn a_long_loop_neither_drifts_nor_opens() {
 /// up to half its width on both sides; points outside the canvas are not scored.
 #[test]
 fn a_character_crossing_the_frame_edge_is_followed() {
-    let s = wakey_synth::family("translate").unwrap();
-    let (w, h) = (s.width as usize, s.height as usize);
+    let mut s = wakey_synth::family("translate").unwrap();
     let n = s.frames.len();
-    let shift = |f: usize| (60.0 * (std::f64::consts::TAU * f as f64 / n as f64).sin()).round() as i64;
-    let mut gif = gif_of(&s);
-    for (f, frame) in gif.frames.iter_mut().enumerate() {
-        let dx = shift(f);
-        let src = frame.rgba.clone();
-        for y in 0..h {
-            for x in 0..w {
-                let sx = x as i64 - dx;
-                let px = if (0..w as i64).contains(&sx) {
-                    let i = (y * w + sx as usize) * 4;
-                    [src[i], src[i + 1], src[i + 2], src[i + 3]]
-                } else {
-                    [255, 255, 255, 255]
-                };
-                frame.rgba[(y * w + x) * 4..(y * w + x) * 4 + 4].copy_from_slice(&px);
-            }
-        }
-    }
-    let truth: Vec<Vec<(f64, f64)>> = s
-        .truth
-        .iter()
-        .enumerate()
-        .map(|(f, t)| t.iter().map(|&(x, y)| (x + shift(f) as f64, y)).collect())
-        .collect();
-    let visible: Vec<Vec<bool>> = truth
-        .iter()
-        .zip(&s.visible)
-        .map(|(t, v)| t.iter().zip(v).map(|(p, &v)| v && (2.0..w as f64 - 2.0).contains(&p.0)).collect())
-        .collect();
+    s.shift_x(|f| (60.0 * (std::f64::consts::TAU * f as f64 / n as f64).sin()).round() as i64);
+    let gif = gif_of(&s);
+    let (truth, visible) = (s.truth, s.visible);
     assert!(visible.iter().flatten().any(|&v| !v), "the character does leave the frame");
     let init: Vec<Point> = truth[0].iter().map(|&(x, y)| Point::new(x, y)).collect();
     let (t, _) = Tracker::default().track_points(&gif, &init).unwrap();

@@ -34,3 +34,32 @@ pub struct SynthGif {
     pub visible: Vec<Vec<bool>>,
     pub truth_names: Vec<&'static str>,
 }
+
+impl SynthGif {
+    /// Moves frame `f` right by `dx(f)` whole pixels (left when negative), filling with the
+    /// white background; truth points that leave the canvas become hidden. For characters
+    /// that cross the frame's edge.
+    pub fn shift_x(&mut self, dx: impl Fn(usize) -> i64) {
+        let (w, h) = (self.width as usize, self.height as usize);
+        for (f, frame) in self.frames.iter_mut().enumerate() {
+            let d = dx(f);
+            let src = frame.rgba.clone();
+            for y in 0..h {
+                for x in 0..w {
+                    let sx = x as i64 - d;
+                    let px = if (0..w as i64).contains(&sx) {
+                        let i = (y * w + sx as usize) * 4;
+                        [src[i], src[i + 1], src[i + 2], src[i + 3]]
+                    } else {
+                        [255; 4]
+                    };
+                    frame.rgba[(y * w + x) * 4..(y * w + x) * 4 + 4].copy_from_slice(&px);
+                }
+            }
+            for (p, v) in self.truth[f].iter_mut().zip(self.visible[f].iter_mut()) {
+                p.0 += d as f64;
+                *v = *v && (2.0..w as f64 - 2.0).contains(&p.0);
+            }
+        }
+    }
+}
