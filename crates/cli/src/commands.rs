@@ -151,6 +151,10 @@ struct MotionArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
+    /// Move the tracker's key points this share of the way out to the character's rim
+    /// (0 to 1): the text follows limbs and ears more closely, at some cost in legibility.
+    #[arg(long, default_value_t = 0.0)]
+    keypoint_rim: f64,
     #[command(flatten)]
     detector: crate::detector::DetectorArgs,
 }
@@ -264,6 +268,9 @@ struct KeypointsArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
+    /// Move the key points this share of the way out to the character's rim (0 to 1).
+    #[arg(long, default_value_t = 0.0)]
+    keypoint_rim: f64,
     #[command(flatten)]
     detector: crate::detector::DetectorArgs,
     #[command(flatten)]
@@ -553,6 +560,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.text.line_height = a.text.line_height;
     job.params.keypoints = a.motion.keypoints;
     job.params.gif_background = a.motion.gif_background.as_deref().map(parse_rgb).transpose()?;
+    job.params.keypoint_rim = a.motion.keypoint_rim;
     job.params.deform.alpha = a.deform.alpha;
     job.params.deform.e = a.deform.e;
     job.params.deform.neighbors = a.deform.neighbors;
@@ -618,6 +626,7 @@ fn keypoints(ui: &Ui, a: KeypointsArgs) -> Result<()> {
     let mut job = Job::default();
     job.params.keypoints = a.keypoints;
     job.params.gif_background = a.gif_background.as_deref().map(parse_rgb).transpose()?;
+    job.params.keypoint_rim = a.keypoint_rim;
     job.validate()?;
     let fomm = a.detector.fomm()?;
     let s = ui.spinner("tracking");

@@ -43,7 +43,7 @@ fn check(root: &Path) {
         ["sample-64px-6f.gif", "sample-32px-12f-global.gif", "sample-128px-1f.gif", "handmade-interlaced-disposal.gif"]
     {
         let gif = decode_gif(&read("gif_track", n), &wakey_harness::GIF_LIMITS).unwrap_or_else(|e| panic!("{n}: {e}"));
-        Tracker::new(TrackerParams { count: 3, background: None })
+        Tracker::new(TrackerParams { count: 3, ..TrackerParams::default() })
             .keypoints(&gif)
             .unwrap_or_else(|e| panic!("{n}: {e}"));
     }
@@ -464,7 +464,7 @@ fn small_sample() -> wakey::motion::DecodedGif {
 
 fn json_seeds() -> Vec<(String, Vec<u8>)> {
     let gif = small_sample();
-    let tracks = Tracker::new(TrackerParams { count: 3, background: None }).keypoints(&gif).unwrap();
+    let tracks = Tracker::new(TrackerParams { count: 3, ..TrackerParams::default() }).keypoints(&gif).unwrap();
     let tagged = |tag: u8, s: &str| {
         let mut v = vec![tag];
         v.extend_from_slice(s.as_bytes());

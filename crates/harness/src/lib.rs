@@ -36,7 +36,7 @@ pub fn gif_track(data: &[u8]) {
     let Ok(gif) = decode_gif(data, &GIF_LIMITS) else { return };
     assert_decoded(&gif);
     let count = 1 + data.len() % 4;
-    let tracker = Tracker::new(TrackerParams { count, background: None });
+    let tracker = Tracker::new(TrackerParams { count, ..TrackerParams::default() });
     let Ok(tracks) = tracker.keypoints(&gif) else { return };
     assert!(tracks.frames.len() == gif.frames.len(), "one set of key points per frame");
     let _ = tracks.validate();

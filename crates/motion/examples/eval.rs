@@ -17,6 +17,9 @@ use wakey_motion::{
     TrackerParams,
 };
 
+/// The rim share of the extra column (the opt-in placement, docs/motion.md).
+const RIM: f64 = 0.85;
+
 fn main() {
     let data = std::env::args()
         .nth(1)
@@ -77,9 +80,9 @@ fn real(data: &Path, only: &[String]) {
         .collect();
     names.sort();
     println!("### Real GIFs: silhouette reconstruction IoU (mean over frames, frame 1 included)\n");
-    println!("| gif | frames | no motion | centroid | best affine | FOMM | ours | ours, tracking only (no silhouette fit) | ms/frame |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let mut sums = [0.0; 5];
+    println!("| gif | frames | no motion | centroid | best affine | FOMM | ours | ours, tracking only (no silhouette fit) | ours, key points at rim {RIM} | ms/frame |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut sums = [0.0; 6];
     let (mut total_ms, mut total_frames) = (0.0, 0usize);
     for p in &names {
         let gif = decode_gif(&std::fs::read(p).expect("read"), &DecodeLimits::default()).expect("decode");
@@ -92,6 +95,9 @@ fn real(data: &Path, only: &[String]) {
         let init = initial_keypoints(&gif, &TrackerParams::default()).expect("key points");
         let (plain, _) = Tracker::default().track_points(&gif, &init).expect("track");
         let glob = silhouette_iou(&masks, &plain, 2.0).mean;
+        // The opt-in placement towards the rim (`TrackerParams::rim`).
+        let rim = Tracker::new(TrackerParams { rim: RIM, ..TrackerParams::default() });
+        let rim = silhouette_iou(&masks, &rim.track_with_report(&gif).expect("track").0, 2.0).mean;
         let nf = masks.len() as f64;
         let cen =
             masks.iter().map(|m| warp_mask_affine(&masks[0], &centroid_shift(&masks[0], m)).iou(m)).sum::<f64>() / nf;
@@ -104,12 +110,12 @@ fn real(data: &Path, only: &[String]) {
             .unwrap_or_else(|| "–".into());
         let n = gif.frames.len();
         println!(
-            "| {stem} | {n} | {:.3} | {cen:.3} | {aff:.3} | {fomm} | {:.3} | {glob:.3} | {:.1} |",
+            "| {stem} | {n} | {:.3} | {cen:.3} | {aff:.3} | {fomm} | {:.3} | {glob:.3} | {rim:.3} | {:.1} |",
             ours.no_motion_mean,
             ours.mean,
             ms / n as f64
         );
-        for (s, v) in sums.iter_mut().zip([ours.no_motion_mean, cen, aff, ours.mean, glob]) {
+        for (s, v) in sums.iter_mut().zip([ours.no_motion_mean, cen, aff, ours.mean, glob, rim]) {
             *s += v;
         }
         total_ms += ms;
@@ -117,12 +123,13 @@ fn real(data: &Path, only: &[String]) {
     }
     let k = names.len() as f64;
     println!(
-        "| **mean** | {total_frames} | {:.3} | {:.3} | {:.3} | | {:.3} | {:.3} | {:.1} |",
+        "| **mean** | {total_frames} | {:.3} | {:.3} | {:.3} | | {:.3} | {:.3} | {:.3} | {:.1} |",
         sums[0] / k,
         sums[1] / k,
         sums[2] / k,
         sums[3] / k,
         sums[4] / k,
+        sums[5] / k,
         total_ms / total_frames as f64
     );
 }

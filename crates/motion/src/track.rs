@@ -33,11 +33,16 @@ pub struct TrackerParams {
     pub count: usize,
     /// Background colour; estimated from the frame border when `None`.
     pub background: Option<[u8; 3]>,
+    /// How far each built-in key point moves from its k-means centre towards its part's
+    /// outermost pixel, 0..=1 (default 0). Key points near the rim let the motion reach the
+    /// silhouette's extremities (FOMM's sit there too): the motion follows the character
+    /// more closely, but legs and ears then pull glyphs apart (docs/motion.md has both).
+    pub rim: f64,
 }
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        Self { count: 10, background: None }
+        Self { count: 10, background: None, rim: 0.0 }
     }
 }
 
@@ -346,14 +351,10 @@ fn round_i32(v: f32) -> i32 {
     (v + 1_048_576.5) as i32 - 1_048_576
 }
 
-/// How far each k-means centre moves towards its cluster's outermost pixel (see
-/// [`place_keypoints`]; docs/motion.md has the sweep this was chosen from).
-const TO_RIM: f64 = 0.85;
-
 /// Spatial k-means over foreground pixels with farthest-point seeding, each centre then
 /// moved out towards the rim; returns them snapped to the nearest foreground pixel.
 /// Deterministic.
-fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
+fn place_keypoints(mask: &Mask, n: usize, rim: f64) -> Result<Vec<Point>, MotionError> {
     let w = mask.width as usize;
     let all: Vec<(f64, f64)> =
         mask.data.iter().enumerate().filter(|(_, &b)| b).map(|(i, _)| ((i % w) as f64, (i / w) as f64)).collect();
@@ -402,10 +403,9 @@ fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
             break;
         }
     }
-    // Out towards the rim: each centre moves most of the way to its cluster's pixel
-    // farthest from the character's centre. The text follows the inverse-distance blend,
-    // which can only stretch the silhouette as far as key points reach (FOMM's sit on
-    // and around the outline); the key points then also track edges, not flat insides.
+    // Out towards the rim (`TrackerParams::rim`): each centre moves that share of the way
+    // to its cluster's pixel farthest from the character's centre. The inverse-distance
+    // blend can only stretch the silhouette as far as key points reach.
     for (a, &p) in assign.iter_mut().zip(&pts) {
         *a = nearest(&centres, p);
     }
@@ -418,7 +418,7 @@ fn place_keypoints(mask: &Mask, n: usize) -> Result<Vec<Point>, MotionError> {
     }
     for (c, f) in centres.iter_mut().zip(&far) {
         if f.0 > f64::MIN {
-            *c = (c.0 + TO_RIM * (f.1 .0 - c.0), c.1 + TO_RIM * (f.1 .1 - c.1));
+            *c = (c.0 + rim * (f.1 .0 - c.0), c.1 + rim * (f.1 .1 - c.1));
         }
     }
     // Snap to the nearest foreground pixel (a centre of a bent part may fall outside);
@@ -733,6 +733,7 @@ impl Tracker {
         if !(1..=64).contains(&n) {
             return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {n}")));
         }
+        check_rim(self.params.rim)?;
         let first = gif.frames.first().ok_or(MotionError::NoFrames)?;
         let npx = gif.width as usize * gif.height as usize;
         if gif.frames.iter().any(|f| f.rgba.len() != npx * 4) {
@@ -746,7 +747,7 @@ impl Tracker {
         let c1 = (mom1.0, mom1.1);
         let kps1 = match given {
             Some(p) => p.to_vec(),
-            None => place_keypoints(&mask1, n)?,
+            None => place_keypoints(&mask1, n, self.params.rim)?,
         };
         // Given points may sit on the outline; only points on the character are kept on it.
         let on_char: Vec<bool> = kps1.iter().map(|p| mask1.get(p.x.round() as i64, p.y.round() as i64)).collect();
@@ -939,17 +940,26 @@ impl KeypointSource for Tracker {
     }
 }
 
+fn check_rim(rim: f64) -> Result<(), MotionError> {
+    if (0.0..=1.0).contains(&rim) {
+        Ok(())
+    } else {
+        Err(MotionError::InvalidParams(format!("the key points' rim share must be 0 to 1, not {rim}")))
+    }
+}
+
 /// The key points the tracker places on frame 1 (exposed for tests and the UI).
 pub fn initial_keypoints(gif: &DecodedGif, params: &TrackerParams) -> Result<Vec<Point>, MotionError> {
     if !(1..=64).contains(&params.count) {
         return Err(MotionError::InvalidParams(format!("key point count must be 1 to 64, not {}", params.count)));
     }
+    check_rim(params.rim)?;
     let first = gif.frames.first().ok_or(MotionError::NoFrames)?;
     let mask = foreground_mask_rgba(&first.rgba, gif.width, gif.height, params.background);
     if mask.count() == 0 {
         return Err(MotionError::NoForeground);
     }
-    place_keypoints(&mask, params.count)
+    place_keypoints(&mask, params.count, params.rim)
 }
 
 /// Cell size (px) of the coarse grid the silhouette fit works on.

@@ -192,10 +192,10 @@ fn tracker_is_deterministic() {
 fn tracker_rejects_bad_counts_and_empty_frames() {
     let gif = gif_of(vec![character(0.0, 0.0, None)]);
     for count in [0, 65] {
-        let t = Tracker::new(TrackerParams { count, background: None });
+        let t = Tracker::new(TrackerParams { count, ..TrackerParams::default() });
         assert!(matches!(t.keypoints(&gif), Err(MotionError::InvalidParams(_))));
     }
-    let t = Tracker::new(TrackerParams { count: 64, background: None });
+    let t = Tracker::new(TrackerParams { count: 64, ..TrackerParams::default() });
     assert_eq!(t.keypoints(&gif).unwrap().count(), 64);
     let blank = gif_of(vec![vec![255u8; (W * H * 4) as usize]]);
     assert_eq!(Tracker::default().keypoints(&blank).unwrap_err(), MotionError::NoForeground);
@@ -232,4 +232,23 @@ fn idw_warp_of_a_pure_translation_is_exact_and_iou_scores_it() {
     let tracks = KeypointTracks { width: W, height: H, frames: vec![from, to], confidence: None, subject: None };
     let r = silhouette_iou(&[m0, truth_mask(5.0, -3.0)], &tracks, 2.0);
     assert!(r.mean > 0.98 && r.no_motion_mean < 0.9, "{r:?}");
+}
+
+#[test]
+fn rim_placement_moves_key_points_out_and_keeps_them_on_the_character() {
+    let gif = gif_of(vec![character(0.0, 0.0, None)]);
+    let mask = foreground_mask(&gif, 0, None).unwrap();
+    let (cx, cy, _, _) = mask.moments().unwrap();
+    let spread = |rim: f64| {
+        let kps = initial_keypoints(&gif, &TrackerParams { rim, ..TrackerParams::default() }).unwrap();
+        assert!(kps.iter().all(|p| mask.get(p.x as i64, p.y as i64)), "rim {rim}: a point off the character");
+        kps.iter().map(|p| (p.x - cx).hypot(p.y - cy)).sum::<f64>() / kps.len() as f64
+    };
+    let (inner, outer) = (spread(0.0), spread(1.0));
+    assert!(outer > inner + 3.0, "mean distance from the centre: {inner:.1} px at rim 0, {outer:.1} px at rim 1");
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let p = TrackerParams { rim: bad, ..TrackerParams::default() };
+        assert!(initial_keypoints(&gif, &p).is_err());
+        assert!(Tracker::new(p).keypoints(&gif).is_err());
+    }
 }

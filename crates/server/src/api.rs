@@ -311,7 +311,7 @@ fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>
         return Ok(t);
     }
     let gif = load_gif(s, gif_id)?;
-    let tracker = Tracker { params: TrackerParams { count, background } };
+    let tracker = Tracker { params: TrackerParams { count, background, ..TrackerParams::default() } };
     // The per-job time limit, checked between frames (a stopped track is not cached).
     let start = Instant::now();
     let clock = move || start.elapsed();

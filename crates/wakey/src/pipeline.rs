@@ -82,11 +82,14 @@ pub struct Params {
     pub deform: DeformParams,
     /// Background colour of the GIF for segmentation, when the automatic guess fails.
     pub gif_background: Option<[u8; 3]>,
+    /// How far the tracker's key points sit towards the character's rim, 0..=1
+    /// (`TrackerParams::rim`).
+    pub keypoint_rim: f64,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { keypoints: 10, deform: DeformParams::default(), gif_background: None }
+        Params { keypoints: 10, deform: DeformParams::default(), gif_background: None, keypoint_rim: 0.0 }
     }
 }
 
@@ -135,6 +138,12 @@ impl Job {
                 self.params.keypoints
             )));
         }
+        if !(0.0..=1.0).contains(&self.params.keypoint_rim) {
+            return Err(Error::Invalid(format!(
+                "the key points' rim share must be from 0 to 1, got {}",
+                self.params.keypoint_rim
+            )));
+        }
         self.params.deform.validate()?;
         Ok(())
     }
@@ -166,7 +175,11 @@ impl Job {
         budget.limits.check_gif(gif)?;
         budget.check_time_during("tracking")?;
         let tracker = Tracker {
-            params: TrackerParams { count: self.params.keypoints, background: self.params.gif_background },
+            params: TrackerParams {
+                count: self.params.keypoints,
+                background: self.params.gif_background,
+                rim: self.params.keypoint_rim,
+            },
         };
         let stop = || budget.out_of_time();
         tracker.track_until(gif, &stop).map(|r| r.0).map_err(|e| budget.stage_error(e))

@@ -62,6 +62,11 @@ fn alpha_zero_gives_the_alignment_exactly() {
     let gif = decode_gif(&std::fs::read(path).unwrap(), &DecodeLimits::default()).unwrap();
     let mut job = Job::new("idea");
     job.params.deform.alpha = 0.0;
+    // The guards raise α where a frame folds or a glyph distorts too much; without them
+    // α = 0 leaves nothing but the alignment.
+    job.params.deform.guard = false;
+    job.params.deform.max_distortion = 0.0;
+    job.params.deform.max_glyph_scale = 0.0;
     let r = job.run(&gif, &[wakey::text::bundled::sans()], None, &mut |_, _, _| {}).unwrap();
     assert_eq!(r.animation.frames, r.deformed.aligned);
 }
