@@ -148,3 +148,27 @@ fn fomm_keypoints_drive_animate() {
     wakey().args(["animate", "--gif"]).arg(&gif).args(["--text", "UIST", "--keypoints-file"]).arg(&kp).arg("-o").arg(&out).assert().success();
     assert_eq!(gif_frames(&out), 20);
 }
+
+#[test]
+fn keypoint_rim_moves_the_key_points_out_and_is_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    wakey().args(["sample", "-o"]).arg(d.join("blob.gif")).assert().success();
+    let frame1 = |rim: &str| -> Vec<(f64, f64)> {
+        let out = d.join(format!("kp-{rim}.json"));
+        wakey().args(["-q", "keypoints", "--gif"]).arg(d.join("blob.gif")).args(["--keypoint-rim", rim, "-o"]).arg(&out).assert().success();
+        let kp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        kp["keypoints"][0].as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect()
+    };
+    // Spread about the points' own centre: larger when they sit towards the rim.
+    let spread = |pts: &[(f64, f64)]| {
+        let (cx, cy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+        let (cx, cy) = (cx / pts.len() as f64, cy / pts.len() as f64);
+        pts.iter().map(|p| (p.0 - cx).hypot(p.1 - cy)).sum::<f64>() / pts.len() as f64
+    };
+    let (inner, outer) = (spread(&frame1("0")), spread(&frame1("1")));
+    assert!(outer > inner + 3.0, "spread {inner:.1} px at rim 0, {outer:.1} px at rim 1");
+    let err = stderr_of(wakey().args(["animate", "--gif"]).arg(d.join("blob.gif")).args(["--text", "x", "--keypoint-rim", "1.5", "-o"]).arg(d.join("o.gif")));
+    assert!(err.contains("rim"), "{err}");
+    assert!(!d.join("o.gif").exists());
+}
