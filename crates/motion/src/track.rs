@@ -268,28 +268,15 @@ impl Template {
                     return bound.max(sum / len);
                 }
             }
-        } else if img.unseen_outside {
-            // A sample past the image's edge is unseen: the character may go on there, so
-            // it costs a fixed fraction of a mismatch rather than a comparison with the
-            // background (which would push parts away from the edge).
+        } else {
+            // A sample past the image's edge is unseen when the level says so: the
+            // character may go on there, so it costs a fixed fraction of a mismatch rather
+            // than a comparison with the background (which would push parts off the edge).
             for (chunk, feats) in warped.pts.chunks(32).zip(self.q.chunks(32)) {
                 for (&(x, y), f) in chunk.iter().zip(feats) {
                     let (x, y) = (x + dx, y + dy);
-                    isum += if x >= 0 && y >= 0 && (x as usize) < img.w && (y as usize) < img.h {
-                        sample_cost(&img.q[y as usize * img.w + x as usize], f)
-                    } else {
-                        unseen_q()
-                    };
-                }
-                let sum = isum as f32 / 16.0;
-                if sum > limit {
-                    return bound.max(sum / len);
-                }
-            }
-        } else {
-            for (chunk, feats) in warped.pts.chunks(32).zip(self.q.chunks(32)) {
-                for (&(x, y), f) in chunk.iter().zip(feats) {
-                    isum += sample_cost(img.at_q(x + dx, y + dy), f);
+                    let inside = x >= 0 && y >= 0 && (x as usize) < img.w && (y as usize) < img.h;
+                    isum += if inside || !img.unseen_outside { sample_cost(img.at_q(x, y), f) } else { UNSEEN_Q };
                 }
                 let sum = isum as f32 / 16.0;
                 if sum > limit {
@@ -314,13 +301,9 @@ struct Warped {
 }
 
 /// Cost × 16 of a template sample that falls outside the frame (see `Level::unseen_outside`):
-/// less than a fifth of a full mismatch, so a part may follow the character past the edge,
-/// but enough that sliding a template off the frame does not pay.
-#[inline]
-fn unseen_q() -> u32 {
-    UNSEEN_COST * 16
-}
-const UNSEEN_COST: u32 = 150;
+/// 150, less than a fifth of a full mismatch, so a part may follow the character past the
+/// edge, but enough that sliding a template off the frame does not pay.
+const UNSEEN_Q: u32 = 150 * 16;
 
 /// Truncated difference of one sample, × 16. Features are multiples of 1/16 in
 /// 0..=255 and a template has at most 700 samples, so the f32 sums this replaces were
