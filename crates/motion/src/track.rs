@@ -389,19 +389,21 @@ fn place_keypoints(mask: &Mask, n: usize, rim: f64) -> Result<Vec<Point>, Motion
     // Out towards the rim (`TrackerParams::rim`): each centre moves that share of the way
     // to its cluster's pixel farthest from the character's centre. The inverse-distance
     // blend can only stretch the silhouette as far as key points reach.
-    for (a, &p) in assign.iter_mut().zip(&pts) {
-        *a = nearest(&centres, p);
-    }
-    let mut far = vec![(f64::MIN, (0.0, 0.0)); n];
-    for (&a, &p) in assign.iter().zip(&pts) {
-        let d = d2(p, mean);
-        if d > far[a].0 {
-            far[a] = (d, p);
+    if rim > 0.0 {
+        for (a, &p) in assign.iter_mut().zip(&pts) {
+            *a = nearest(&centres, p);
         }
-    }
-    for (c, f) in centres.iter_mut().zip(&far) {
-        if f.0 > f64::MIN {
-            *c = (c.0 + rim * (f.1 .0 - c.0), c.1 + rim * (f.1 .1 - c.1));
+        let mut far = vec![(f64::MIN, (0.0, 0.0)); n];
+        for (&a, &p) in assign.iter().zip(&pts) {
+            let d = d2(p, mean);
+            if d > far[a].0 {
+                far[a] = (d, p);
+            }
+        }
+        for (c, f) in centres.iter_mut().zip(&far) {
+            if f.0 > f64::MIN {
+                *c = (c.0 + rim * (f.1 .0 - c.0), c.1 + rim * (f.1 .1 - c.1));
+            }
         }
     }
     // Snap to the nearest foreground pixel (a centre of a bent part may fall outside);
