@@ -19,7 +19,7 @@ function h(tag, attrs = {}, ...children) {
 
 const DEFAULT_PARAMS = {
   alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitude: 1, densify: 0, couple_glyphs: false, smoothness: 0.06,
-  max_distortion: 0.12, max_glyph_scale: 1.3,
+  max_distortion: 0.12, max_glyph_scale: 1.3, min_glyph_gap: 0.01,
 };
 
 const state = {
@@ -32,7 +32,7 @@ const state = {
   preview: null,
   off: null, // off-curve flags of preview.outline
   offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
-  params: { keypoints: 10, ...DEFAULT_PARAMS },
+  params: { keypoints: 10, keypoint_rim: 0, ...DEFAULT_PARAMS },
   frame: 0,
   playing: false,
   isolated: null,
@@ -251,10 +251,13 @@ async function generate() {
   try {
     await busy('Tracking the GIF…', async () => {
       const n = Math.round(Number($('#nkeypoints').value) || 10);
+      const rim = Number($('#kprim').value) || 0;
       const detector = $('#detector').value;
-      if (!state.kp || state.kp.detector !== detector || (detector === 'tracker' && state.params.keypoints !== n)) {
+      const retrack = state.params.keypoints !== n || (state.params.keypoint_rim || 0) !== rim;
+      if (!state.kp || state.kp.detector !== detector || (detector === 'tracker' && retrack)) {
         state.params.keypoints = n;
-        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, detector });
+        state.params.keypoint_rim = rim;
+        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
         state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors, detector };
         state.undo = []; state.redo = [];
       }
@@ -555,9 +558,9 @@ function pointerUp() {
 
 // ---------- refinement controls ----------
 
-const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude', 'max_distortion', 'max_glyph_scale'];
+const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude', 'max_distortion', 'max_glyph_scale', 'min_glyph_gap'];
 // Sliders whose 0 turns the feature off.
-const OFF_AT_ZERO = new Set(['densify', 'max_distortion']);
+const OFF_AT_ZERO = new Set(['densify', 'max_distortion', 'min_glyph_gap']);
 function syncControls() {
   for (const id of SLIDERS) {
     const el = $(`#${id}`);
@@ -566,6 +569,14 @@ function syncControls() {
   }
   $('#mode').value = state.params.mode;
   $('#couple').checked = !!state.params.couple_glyphs;
+}
+
+// A project made elsewhere (`wakey animate --keypoint-rim 0.3`) may use a placement the
+// menu does not list: it is added, so that re-tracking keeps it.
+function setPlacement(rim) {
+  const sel = $('#kprim');
+  if (![...sel.options].some((o) => Number(o.value) === rim)) sel.append(h('option', { value: String(rim) }, `rim share ${rim}`));
+  sel.value = [...sel.options].find((o) => Number(o.value) === rim).value;
 }
 
 // ---------- projects ----------
@@ -619,6 +630,7 @@ async function openProject(id) {
   const { keypoints, ...rest } = pr.params;
   state.params = { ...state.params, ...rest, keypoints };
   $('#nkeypoints').value = keypoints;
+  setPlacement(state.params.keypoint_rim || 0);
   syncControls();
   selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
   state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };
@@ -688,7 +700,11 @@ function wire() {
     } catch (err) { fail(err); }
   });
   // FOMM's model fixes the number of key points.
-  $('#detector').addEventListener('change', () => { $('#nkeypoints').closest('label').hidden = $('#detector').value === 'fomm'; });
+  $('#detector').addEventListener('change', () => {
+    const fomm = $('#detector').value === 'fomm';
+    $('#nkeypoints').closest('label').hidden = fomm;
+    $('#kprim').closest('label').hidden = fomm;
+  });
   $('#font').addEventListener('change', () => { $('#system-font-row').hidden = $('#font').value !== 'system'; });
   $('#generate').addEventListener('click', generate);
   for (const b of $$('#input-mode .seg')) b.addEventListener('click', () => {

@@ -218,6 +218,20 @@ test('the legibility sliders reach the deformation', async () => {
   await set(0.12);
 });
 
+test('the letter clearance slider reaches the deformation', async () => {
+  assert.equal(await page.evaluate(() => window.wakey.state.params.min_glyph_gap), 0.01);
+  await page.locator('#min_glyph_gap').fill('0');
+  await page.locator('#min_glyph_gap').dispatchEvent('change');
+  await page.waitForTimeout(100);
+  await page.waitForFunction(() => !window.wakey.previewing());
+  assert.equal(await page.locator('#min_glyph_gap + output').textContent(), 'off');
+  assert.equal(await page.evaluate(() => window.wakey.state.params.min_glyph_gap), 0);
+  await page.locator('#min_glyph_gap').fill('0.01');
+  await page.locator('#min_glyph_gap').dispatchEvent('change');
+  await page.waitForTimeout(100);
+  await page.waitForFunction(() => !window.wakey.previewing());
+});
+
 test('download a GIF and decode it', async () => {
   await page.selectOption('#format', 'gif');
   const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
@@ -291,5 +305,38 @@ test('a hostile file name is shown as text, never run as HTML', async () => {
   assert.equal(found.injected, 0, 'no element was injected');
   assert.ok(found.info.startsWith(name), found.info);
   assert.deepEqual(dialogs, []);
+  assert.deepEqual(pageErrors, []);
+});
+
+test('key points placed towards the rim are tracked again and kept in the project', async () => {
+  await page.click('#tab-input');
+  // The last upload was the hostile-named copy of the sample: the same frames.
+  const spread = () => page.evaluate(() => {
+    const pts = window.wakey.state.kp.file.keypoints[0];
+    const c = pts.reduce((a, p) => [a[0] + p[0] / pts.length, a[1] + p[1] / pts.length], [0, 0]);
+    return pts.reduce((a, p) => a + Math.hypot(p[0] - c[0], p[1] - c[1]), 0) / pts.length;
+  });
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  const centres = await spread();
+  await page.click('#tab-input');
+  // The placement sits in the folded "Tracking" section.
+  if (!(await page.locator('#kprim').isVisible())) await page.click('details:has(#kprim) > summary');
+  await page.selectOption('#kprim', '0.85');
+  await shot('input-tracking');
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  assert.equal(await page.evaluate(() => window.wakey.state.params.keypoint_rim), 0.85);
+  const rim = await spread();
+  assert.ok(rim > centres + 3, `spread ${centres.toFixed(1)} px at the centres, ${rim.toFixed(1)} px towards the rim`);
+  await shot('correction-rim');
+  // Generating saved it with the project; opening the project restores it.
+  await page.reload();
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  assert.equal(await page.locator('#kprim').inputValue(), '0.85');
+  assert.equal(await page.evaluate(() => window.wakey.state.params.keypoint_rim), 0.85);
   assert.deepEqual(pageErrors, []);
 });

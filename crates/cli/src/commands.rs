@@ -210,6 +210,11 @@ struct DeformArgs {
     /// 0 = off.
     #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_TURN)]
     max_glyph_turn: f64,
+    /// Spacing guard: the clearance neighbouring glyphs keep on every frame, in line
+    /// heights (or their rest clearance if smaller); a motion that presses two together
+    /// opens the line between them. 0 = off. Needs the geometry guard.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MIN_GLYPH_GAP)]
+    min_glyph_gap: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -573,6 +578,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.max_glyph_scale = a.deform.max_glyph_scale;
     job.params.deform.max_glyph_offset = a.deform.max_glyph_offset;
     job.params.deform.max_glyph_turn = a.deform.max_glyph_turn;
+    job.params.deform.min_glyph_gap = a.deform.min_glyph_gap;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),

@@ -172,3 +172,29 @@ fn keypoint_rim_moves_the_key_points_out_and_is_checked() {
     assert!(err.contains("rim"), "{err}");
     assert!(!d.join("o.gif").exists());
 }
+
+#[test]
+fn min_glyph_gap_is_recorded_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    wakey().args(["sample", "-o"]).arg(d.join("blob.gif")).assert().success();
+    let out = d.join("gap.json");
+    wakey()
+        .args(["-q", "animate", "--gif"])
+        .arg(d.join("blob.gif"))
+        .args(["--text", "Hi", "--min-glyph-gap", "0.05", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    assert_eq!(p["params"]["min_glyph_gap"].as_f64(), Some(0.05));
+    let err = stderr_of(
+        wakey()
+            .args(["animate", "--gif"])
+            .arg(d.join("blob.gif"))
+            .args(["--text", "x", "--min-glyph-gap", "2", "-o"])
+            .arg(d.join("o.gif")),
+    );
+    assert!(err.contains("min_glyph_gap"), "{err}");
+    assert!(!d.join("o.gif").exists());
+}

@@ -72,6 +72,13 @@ pub struct DeformParams {
     /// Legibility guard (with `guard` on): the most a glyph may turn against its line
     /// (above), in degrees. 0 = off.
     pub max_glyph_turn: f64,
+    /// Spacing guard (with `guard` on): the clearance neighbouring glyphs of a line keep
+    /// on every frame, in line heights (or their rest clearance, if that is smaller). Where
+    /// a motion presses two glyphs closer, the line is opened between them: the glyphs
+    /// before the pair move back and those after it forward, half the shortfall each, so
+    /// every other gap, every glyph's shape and the word's centre stay. Glyphs that touch
+    /// or overlap at rest (joined scripts) are left alone. 0 = off.
+    pub min_glyph_gap: f64,
 }
 
 /// Most re-solves of the geometry guard; each multiplies the stiffness of the
@@ -96,6 +103,8 @@ pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
 pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.0;
 /// Default [`DeformParams::max_glyph_turn`], in degrees: off, as the offset.
 pub const DEFAULT_MAX_GLYPH_TURN: f64 = 0.0;
+/// Default [`DeformParams::min_glyph_gap`], in line heights.
+pub const DEFAULT_MIN_GLYPH_GAP: f64 = 0.01;
 /// Guard rounds that glyphs over [`DeformParams::max_distortion`] (but geometrically
 /// valid) may trigger; past them the blend towards the rigid fit does the rest, which
 /// costs nothing, where each round re-solves the whole animation.
@@ -136,6 +145,7 @@ impl Default for DeformParams {
             max_glyph_scale: DEFAULT_MAX_GLYPH_SCALE,
             max_glyph_offset: DEFAULT_MAX_GLYPH_OFFSET,
             max_glyph_turn: DEFAULT_MAX_GLYPH_TURN,
+            min_glyph_gap: DEFAULT_MIN_GLYPH_GAP,
         }
     }
 }
@@ -188,6 +198,9 @@ impl DeformParams {
         }
         if !(self.max_glyph_turn.is_finite() && (0.0..=180.0).contains(&self.max_glyph_turn)) {
             return bad(format!("max_glyph_turn must be 0 (off) or up to 180 degrees, got {}", self.max_glyph_turn));
+        }
+        if !(self.min_glyph_gap.is_finite() && (0.0..=1.0).contains(&self.min_glyph_gap)) {
+            return bad(format!("min_glyph_gap must be 0 (off) or up to 1 line height, got {}", self.min_glyph_gap));
         }
         if !(self.max_glyph_scale == 0.0 || (self.max_glyph_scale.is_finite() && self.max_glyph_scale >= 1.0)) {
             return bad(format!("max_glyph_scale must be 0 (off) or a ratio ≥ 1, got {}", self.max_glyph_scale));
@@ -452,6 +465,14 @@ pub fn deform_until(
             clamp_glyph_scales(&point_parts, frame, fits, params.max_glyph_scale);
         }
     }
+    if params.guard && part_count > 1 && params.min_glyph_gap > 0.0 {
+        let h = outline.line_height();
+        let spacing = Spacing::new(&layout.lines, &check, &outline.points, params.min_glyph_gap * h, h);
+        for (f, (frame, fits)) in frames.iter_mut().zip(fits.iter_mut()).enumerate() {
+            stopped(&format!("the spacing guard on frame {}", f + 1))?;
+            spacing.open(&check, &point_parts, frame, fits);
+        }
+    }
     let distortion: Vec<f64> =
         fits.iter().map(|f| f.iter().flatten().map(|s| s.residual).fold(0.0, f64::max)).collect();
     if joint {
@@ -490,6 +511,91 @@ fn clamp_glyph_scales(point_parts: &[u32], frame: &mut [Point], fits: &mut [Opti
         let k = target / s;
         let about = Affine::translate(c.to_vec2()) * Affine::scale(k) * Affine::translate(-c.to_vec2());
         apply_to_part(point_parts, frame, &mut fits[part], part, about);
+    }
+}
+
+/// The spacing guard ([`DeformParams::min_glyph_gap`]): per text line, the glyphs in
+/// reading order and the clearance each neighbouring pair must keep.
+struct Spacing {
+    /// Per line: the parts in order, and per neighbouring pair the clearance to keep.
+    lines: Vec<(Vec<usize>, Vec<f64>)>,
+    /// The longest the guard opens one gap by: a line height.
+    reach: f64,
+}
+
+/// Bisection steps of the spacing guard: the opening is found to 2⁻¹⁰ of a line height.
+const SPACING_STEPS: usize = 10;
+
+impl Spacing {
+    fn new(lines: &[Vec<(usize, Point)>], check: &GeometryCheck, rest: &[Point], gap: f64, line_height: f64) -> Self {
+        let shapes = check.glyph_shapes(rest);
+        let lines = lines
+            .iter()
+            .map(|line| {
+                let parts: Vec<usize> = line.iter().map(|&(p, _)| p).collect();
+                let keep = parts
+                    .windows(2)
+                    .map(|w| match (&shapes[w[0]], &shapes[w[1]]) {
+                        (Some(a), Some(b)) => crate::geometry::clearance(a, b, gap).min(gap),
+                        _ => 0.0,
+                    })
+                    .collect();
+                (parts, keep)
+            })
+            .collect();
+        Spacing { lines, reach: line_height }
+    }
+
+    /// Opens each line of `frame` where two neighbouring glyphs come closer than they
+    /// must, left to right; `fits` follow. Opening a gap moves both of its glyphs' sides
+    /// as blocks, so the gaps already opened keep their width.
+    fn open(
+        &self,
+        check: &GeometryCheck,
+        point_parts: &[u32],
+        frame: &mut [Point],
+        fits: &mut [Option<SimilarityFit>],
+    ) {
+        use crate::geometry::clearance;
+        let mut shapes = check.glyph_shapes(frame);
+        for (parts, keep) in &self.lines {
+            for (i, &need) in keep.iter().enumerate() {
+                if need <= 0.0 {
+                    continue;
+                }
+                let (Some(a), Some(b)) = (&shapes[parts[i]], &shapes[parts[i + 1]]) else { continue };
+                if clearance(a, b, need) >= need {
+                    continue;
+                }
+                let d = b.bounds().center() - a.bounds().center();
+                let u = if d.hypot() > 1e-9 { d / d.hypot() } else { kurbo::Vec2::new(1.0, 0.0) };
+                let apart =
+                    |s: f64| clearance(&a.translated(-u * (0.5 * s)), &b.translated(u * (0.5 * s)), need) >= need;
+                // Not apart within reach: a glyph inside another, which no spacing mends.
+                let (mut lo, mut hi) = (0.0, self.reach);
+                if !apart(hi) {
+                    continue;
+                }
+                {
+                    for _ in 0..SPACING_STEPS {
+                        let mid = 0.5 * (lo + hi);
+                        if apart(mid) {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                }
+                let half = u * (0.5 * hi);
+                for (k, &part) in parts.iter().enumerate() {
+                    let t = if k <= i { -half } else { half };
+                    apply_to_part(point_parts, frame, &mut fits[part], part, Affine::translate(t));
+                    if let Some(s) = &mut shapes[part] {
+                        *s = s.translated(t);
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -992,6 +1098,63 @@ mod tests {
         assert!(crate::metrics::similarity_fit(&outline, 2, &frame).unwrap().residual < 1e-9);
         let centre = frame[8..12].iter().fold(kurbo::Vec2::ZERO, |a, q| a + q.to_vec2()) / 4.0;
         assert!((centre - kurbo::Vec2::new(70.0, 10.0)).hypot() < 1e-9);
+    }
+
+    #[test]
+    fn the_spacing_guard_opens_the_line_where_two_glyphs_are_pressed_together() {
+        // Four 20-unit squares 10 apart (line height 20); glyph 2 pushed left by 15 and
+        // up by 4, into glyph 1.
+        let outline = row_of_squares(4);
+        let params = DeformParams::default();
+        let layout = LineLayout::new(&outline, &params);
+        let check = GeometryCheck::new(&outline);
+        let gap = params.min_glyph_gap * 20.0;
+        let spacing = Spacing::new(&layout.lines, &check, &outline.points, gap, 20.0);
+        let mut frame = outline.points.clone();
+        for q in &mut frame[8..12] {
+            *q += kurbo::Vec2::new(-15.0, -4.0);
+        }
+        let before = frame.clone();
+        let fitter = SimilarityFitter::new(&outline);
+        let mut fits = fitter.fit_all(&outline, &frame);
+        spacing.open(&check, &outline.point_parts(), &mut frame, &mut fits);
+        let shapes = check.glyph_shapes(&frame);
+        let gap_of = |a: usize, b: usize| {
+            crate::geometry::clearance(shapes[a].as_ref().unwrap(), shapes[b].as_ref().unwrap(), 100.0)
+        };
+        // Opened to the gap, to within the bisection's step, and no more.
+        assert!(gap_of(1, 2) >= gap - 1e-9 && gap_of(1, 2) < gap + 0.1, "{}", gap_of(1, 2));
+        // The other gaps are as they were (10, and 25 after the push), every glyph moved
+        // rigidly, and the word kept its centre.
+        assert!((gap_of(0, 1) - 10.0).abs() < 1e-6 && (gap_of(2, 3) - 25.0).abs() < 1e-6);
+        for g in 0..4 {
+            let d = frame[4 * g] - before[4 * g];
+            assert!((4 * g..4 * g + 4).all(|i| (frame[i] - before[i] - d).hypot() < 1e-9));
+            assert!(
+                (fits[g].unwrap().transform.as_coeffs()[4]
+                    - fitter.fit(&outline, g, &frame).unwrap().transform.as_coeffs()[4])
+                    .abs()
+                    < 1e-9
+            );
+        }
+        let centre = |f: &[Point]| f.iter().fold(kurbo::Vec2::ZERO, |a, q| a + q.to_vec2()) / f.len() as f64;
+        assert!((centre(&frame) - centre(&before)).hypot() < 1e-9);
+        // Glyphs that touch at rest are left touching.
+        let mut joined = row_of_squares(2);
+        for q in &mut joined.points[4..8] {
+            q.x -= 10.0;
+        }
+        let check = GeometryCheck::new(&joined);
+        let layout = LineLayout::new(&joined, &params);
+        let spacing = Spacing::new(&layout.lines, &check, &joined.points, gap, 20.0);
+        let mut frame = joined.points.clone();
+        for q in &mut frame[4..8] {
+            q.x -= 3.0;
+        }
+        let pressed = frame.clone();
+        let mut fits = SimilarityFitter::new(&joined).fit_all(&joined, &frame);
+        spacing.open(&check, &joined.point_parts(), &mut frame, &mut fits);
+        assert_eq!(frame, pressed);
     }
 
     #[test]

@@ -153,6 +153,21 @@ impl GeometryCheck {
         out
     }
 
+    /// Each part's flattened contours on `frame`, `None` for parts without contours.
+    pub fn glyph_shapes(&self, frame: &[Point]) -> Vec<Option<GlyphShape>> {
+        let lines = self.polylines(frame);
+        self.by_part
+            .iter()
+            .map(|members| {
+                let lines: Vec<Vec<Point>> = members.iter().map(|&c| lines[c as usize].clone()).collect();
+                let mut pts = lines.iter().flatten();
+                let first = *pts.next()?;
+                let bounds = pts.fold(kurbo::Rect::from_points(first, first), |r, &p| r.union_pt(p));
+                Some(GlyphShape { lines, bounds })
+            })
+            .collect()
+    }
+
     fn polylines(&self, points: &[Point]) -> Vec<Vec<Point>> {
         self.contours
             .iter()
@@ -239,6 +254,88 @@ impl GeometryCheck {
         }
         found
     }
+}
+
+/// One glyph's flattened contours on a frame, for spacing tests between glyphs.
+#[derive(Debug, Clone)]
+pub struct GlyphShape {
+    lines: Vec<Vec<Point>>,
+    bounds: kurbo::Rect,
+}
+
+impl GlyphShape {
+    /// The glyph moved by `d`.
+    pub fn translated(&self, d: kurbo::Vec2) -> GlyphShape {
+        GlyphShape {
+            lines: self.lines.iter().map(|l| l.iter().map(|&p| p + d).collect()).collect(),
+            bounds: self.bounds + d,
+        }
+    }
+
+    pub fn bounds(&self) -> kurbo::Rect {
+        self.bounds
+    }
+
+    fn segments(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
+        self.lines.iter().filter(|l| l.len() >= 2).flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
+    }
+
+    /// Whether `p` is in the glyph's ink (non-zero winding over all its contours, so
+    /// counters are not ink).
+    fn covers(&self, p: Point) -> bool {
+        self.bounds.contains(p) && self.lines.iter().map(|l| winding(l, p)).sum::<i32>() != 0
+    }
+}
+
+/// Distance between two glyphs' ink, 0 when they touch or overlap. Only distances below
+/// `limit` are measured exactly; farther apart, some value ≥ `limit` is returned (the
+/// gap between their bounding boxes), which keeps the common case cheap.
+pub fn clearance(a: &GlyphShape, b: &GlyphShape, limit: f64) -> f64 {
+    let (ra, rb) = (a.bounds, b.bounds);
+    let gap_x = (rb.x0 - ra.x1).max(ra.x0 - rb.x1).max(0.0);
+    let gap_y = (rb.y0 - ra.y1).max(ra.y0 - rb.y1).max(0.0);
+    let box_gap = gap_x.hypot(gap_y);
+    if box_gap >= limit {
+        return box_gap;
+    }
+    let near = |r: kurbo::Rect| r.inflate(limit, limit);
+    let (na, nb) = (near(ra), near(rb));
+    let seg_box = |p: Point, q: Point| kurbo::Rect::from_points(p, q);
+    let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| overlaps(seg_box(p, q), nb)).collect();
+    let sb: Vec<(Point, Point)> = b.segments().filter(|&(p, q)| overlaps(seg_box(p, q), na)).collect();
+    for &(p, q) in &sa {
+        for &(r, s) in &sb {
+            if segments_cross(p, q, r, s) {
+                return 0.0;
+            }
+        }
+    }
+    // No crossing: each contour lies wholly inside or outside the other glyph's ink.
+    let first = |g: &GlyphShape| g.lines.iter().filter_map(|l| l.first().copied()).collect::<Vec<_>>();
+    if first(a).into_iter().any(|p| b.covers(p)) || first(b).into_iter().any(|p| a.covers(p)) {
+        return 0.0;
+    }
+    // Without crossings, the closest points of two polylines include a vertex.
+    let mut best = limit;
+    for (from, to) in [(&sa, &sb), (&sb, &sa)] {
+        for &(p, _) in from.iter() {
+            for &(r, s) in to.iter() {
+                best = best.min(point_segment_distance(p, r, s));
+            }
+        }
+    }
+    best
+}
+
+fn overlaps(a: kurbo::Rect, b: kurbo::Rect) -> bool {
+    a.x0 <= b.x1 && b.x0 <= a.x1 && a.y0 <= b.y1 && b.y0 <= a.y1
+}
+
+fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+    let ab = b - a;
+    let len2 = ab.hypot2();
+    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + ab * t)).hypot()
 }
 
 fn flatten(outline: &Outline, contour: usize) -> FlatContour {
@@ -365,6 +462,40 @@ mod tests {
             parts: vec![Part { text: "o".into(), ..Default::default() }],
             layout_box: Rect::new(0.0, 0.0, 10.0, 10.0),
         }
+    }
+
+    /// A ring (part 0) and a square (part 1) of side `side` at (`x`, `y`).
+    fn ring_and_square(x: f64, y: f64, side: f64) -> Outline {
+        let mut o = ring();
+        let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+        let (c, n) = square(&mut o.points, x, y, side, true);
+        o.contours.push(Contour { part: 1, verbs, first_point: c, point_count: n });
+        o.parts.push(Part { text: "x".into(), ..Default::default() });
+        o
+    }
+
+    fn clearance_of(o: &Outline, limit: f64) -> f64 {
+        let shapes = GeometryCheck::new(o).glyph_shapes(&o.points);
+        clearance(shapes[0].as_ref().unwrap(), shapes[1].as_ref().unwrap(), limit)
+    }
+
+    #[test]
+    fn clearance_between_glyphs() {
+        // Beside the ring, 2.5 away; farther than the limit only a lower bound is promised.
+        assert!((clearance_of(&ring_and_square(12.5, 2.0, 4.0), 5.0) - 2.5).abs() < 1e-9);
+        assert!(clearance_of(&ring_and_square(12.5, 2.0, 4.0), 1.0) >= 1.0);
+        // Diagonal from the corner (10, 10): 3-4-5.
+        assert!((clearance_of(&ring_and_square(13.0, 14.0, 2.0), 10.0) - 5.0).abs() < 1e-9);
+        // Crossing the ring's edge, and wholly inside its ink (no crossing): touching.
+        assert_eq!(clearance_of(&ring_and_square(8.0, 4.0, 4.0), 5.0), 0.0);
+        assert_eq!(clearance_of(&ring_and_square(0.5, 0.5, 1.5), 5.0), 0.0);
+        // Inside the counter (3..7) is not ink: 1 from the counter's walls.
+        assert!((clearance_of(&ring_and_square(4.0, 4.0, 2.0), 5.0) - 1.0).abs() < 1e-9);
+        // Moved shapes measure as moved.
+        let o = ring_and_square(12.5, 2.0, 4.0);
+        let shapes = GeometryCheck::new(&o).glyph_shapes(&o.points);
+        let b = shapes[1].as_ref().unwrap().translated(kurbo::Vec2::new(-1.5, 0.0));
+        assert!((clearance(shapes[0].as_ref().unwrap(), &b, 5.0) - 1.0).abs() < 1e-9);
     }
 
     #[test]

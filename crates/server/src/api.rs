@@ -273,6 +273,9 @@ struct TrackRequest {
     keypoints: usize,
     #[serde(default)]
     gif_background: Option<[u8; 3]>,
+    /// How far the key points sit towards the character's rim (`TrackerParams::rim`).
+    #[serde(default)]
+    keypoint_rim: f64,
     #[serde(default)]
     detector: Detector,
 }
@@ -295,23 +298,33 @@ fn fomm_tracked(s: &AppState, gif_id: &str) -> ApiResult<Arc<Tracked>> {
     Ok(t)
 }
 
-fn tracked_by(s: &AppState, d: Detector, gif_id: &str, count: usize, bg: Option<[u8; 3]>) -> ApiResult<Arc<Tracked>> {
+fn tracked_by(
+    s: &AppState,
+    d: Detector,
+    gif_id: &str,
+    count: usize,
+    bg: Option<[u8; 3]>,
+    rim: f64,
+) -> ApiResult<Arc<Tracked>> {
     match d {
-        Detector::Tracker => tracked(s, gif_id, count, bg),
+        Detector::Tracker => tracked(s, gif_id, count, bg, rim),
         Detector::Fomm => fomm_tracked(s, gif_id),
     }
 }
 
-fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>) -> ApiResult<Arc<Tracked>> {
+fn tracked(s: &AppState, gif_id: &str, count: usize, background: Option<[u8; 3]>, rim: f64) -> ApiResult<Arc<Tracked>> {
     if !(1..=64).contains(&count) {
         return Err(ApiError::invalid(format!("the number of key points must be from 1 to 64, got {count}")));
     }
-    let key = (gif_id.to_string(), count, background);
+    if !(0.0..=1.0).contains(&rim) {
+        return Err(ApiError::invalid(format!("the key points' rim share must be from 0 to 1, got {rim}")));
+    }
+    let key = (gif_id.to_string(), count, background, rim.to_bits());
     if let Some(t) = s.tracks.get(&key) {
         return Ok(t);
     }
     let gif = load_gif(s, gif_id)?;
-    let tracker = Tracker { params: TrackerParams { count, background, ..TrackerParams::default() } };
+    let tracker = Tracker { params: TrackerParams { count, background, rim } };
     // The per-job time limit, checked between frames (a stopped track is not cached).
     let start = Instant::now();
     let clock = move || start.elapsed();
@@ -330,7 +343,7 @@ async fn track(State(s): St, body: Result<Json<TrackRequest>, JsonRejection>) ->
     let (t, delays) = s
         .pool
         .run(move || {
-            let t = tracked_by(&st, req.detector, &req.gif, req.keypoints, req.gif_background)?;
+            let t = tracked_by(&st, req.detector, &req.gif, req.keypoints, req.gif_background, req.keypoint_rim)?;
             let delays = gif_delays(load_gif(&st, &req.gif)?.as_ref());
             Ok((t, delays))
         })
@@ -622,7 +635,10 @@ fn generate(s: &AppState, req: &GenerateRequest) -> ApiResult<Generated> {
             }
             t
         }
-        None => tracked_by(s, req.detector, &req.gif, req.params.keypoints, req.params.gif_background)?.tracks.clone(),
+        None => {
+            let p = &req.params;
+            tracked_by(s, req.detector, &req.gif, p.keypoints, p.gif_background, p.keypoint_rim)?.tracks.clone()
+        }
     };
     let t1 = Instant::now();
     let delays = gif_delays(&gif);

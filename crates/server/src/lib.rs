@@ -191,8 +191,8 @@ impl<K: Eq + Hash, V: Clone> Cache<K, V> {
     }
 }
 
-/// GIF id, number of key points, background colour.
-pub(crate) type TrackKey = (String, usize, Option<[u8; 3]>);
+/// GIF, key point count, background override, rim share (as bits: f64 is not `Hash`).
+pub(crate) type TrackKey = (String, usize, Option<[u8; 3]>, u64);
 
 /// Everything the handlers share.
 pub struct AppState {

@@ -156,6 +156,42 @@ async fn tracking_reports_confidence_and_jumps() {
 }
 
 #[tokio::test]
+async fn key_points_towards_the_rim_are_tracked_apart_and_checked() {
+    let app = app();
+    let id = gif_id(&app).await;
+    // Frame 1's key points, and how far they spread about their own centre.
+    let spread = |v: &serde_json::Value| {
+        let pts: Vec<(f64, f64)> = v["keypoints"]["keypoints"][0]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect();
+        let (cx, cy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+        let (cx, cy) = (cx / pts.len() as f64, cy / pts.len() as f64);
+        pts.iter().map(|p| (p.0 - cx).hypot(p.1 - cy)).sum::<f64>() / pts.len() as f64
+    };
+    let at = |rim: f64| json!({"gif": id, "keypoints": 8, "keypoint_rim": rim});
+    let centre = post_json(&app, Method::POST, "/api/track", &at(0.0)).await.json();
+    let rim = post_json(&app, Method::POST, "/api/track", &at(1.0)).await.json();
+    // Not the cached centre placement: a rim share is part of the cache key.
+    assert!(spread(&rim) > spread(&centre) + 3.0, "{} vs {}", spread(&rim), spread(&centre));
+    let r = post_json(&app, Method::POST, "/api/track", &at(1.5)).await;
+    assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(r.error(), "invalid");
+    assert!(r.json()["message"].as_str().unwrap().contains("rim"), "{}", r.json());
+    // The generate path reads it from the parameters.
+    let r = post_json(
+        &app,
+        Method::POST,
+        "/api/preview",
+        &json!({"gif": id, "text": {"text": "Hi"}, "params": {"keypoint_rim": 2.0}}),
+    )
+    .await;
+    assert!(r.status.is_client_error(), "{}", r.status);
+}
+
+#[tokio::test]
 async fn preview_follows_edited_keypoints() {
     let app = app();
     let id = gif_id(&app).await;
