@@ -19,7 +19,7 @@ function h(tag, attrs = {}, ...children) {
 
 const DEFAULT_PARAMS = {
   alpha: 2, e: 2, neighbors: 3, mode: 'relative', amplitude: 1, densify: 0, couple_glyphs: false, smoothness: 0.06,
-  max_distortion: 0.12, max_glyph_scale: 1.3, min_glyph_gap: 0.01,
+  max_distortion: 0.12, max_glyph_scale: 1.3, min_glyph_gap: 0.01, max_glyph_lean: 8,
 };
 
 const state = {
@@ -558,9 +558,9 @@ function pointerUp() {
 
 // ---------- refinement controls ----------
 
-const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude', 'max_distortion', 'max_glyph_scale', 'min_glyph_gap'];
+const SLIDERS = ['alpha', 'e', 'neighbors', 'densify', 'smoothness', 'amplitude', 'max_distortion', 'max_glyph_scale', 'min_glyph_gap', 'max_glyph_lean'];
 // Sliders whose 0 turns the feature off.
-const OFF_AT_ZERO = new Set(['densify', 'max_distortion', 'min_glyph_gap']);
+const OFF_AT_ZERO = new Set(['densify', 'max_distortion', 'min_glyph_gap', 'max_glyph_lean']);
 function syncControls() {
   for (const id of SLIDERS) {
     const el = $(`#${id}`);

@@ -218,18 +218,20 @@ test('the legibility sliders reach the deformation', async () => {
   await set(0.12);
 });
 
-test('the letter clearance slider reaches the deformation', async () => {
-  assert.equal(await page.evaluate(() => window.wakey.state.params.min_glyph_gap), 0.01);
-  await page.locator('#min_glyph_gap').fill('0');
-  await page.locator('#min_glyph_gap').dispatchEvent('change');
-  await page.waitForTimeout(100);
-  await page.waitForFunction(() => !window.wakey.previewing());
-  assert.equal(await page.locator('#min_glyph_gap + output').textContent(), 'off');
-  assert.equal(await page.evaluate(() => window.wakey.state.params.min_glyph_gap), 0);
-  await page.locator('#min_glyph_gap').fill('0.01');
-  await page.locator('#min_glyph_gap').dispatchEvent('change');
-  await page.waitForTimeout(100);
-  await page.waitForFunction(() => !window.wakey.previewing());
+test('the letter clearance and lean sliders reach the deformation', async () => {
+  const set = async (id, v) => {
+    await page.locator(`#${id}`).fill(String(v));
+    await page.locator(`#${id}`).dispatchEvent('change');
+    await page.waitForTimeout(100);
+    await page.waitForFunction(() => !window.wakey.previewing());
+  };
+  for (const [id, def] of [['min_glyph_gap', 0.01], ['max_glyph_lean', 8]]) {
+    assert.equal(await page.evaluate((k) => window.wakey.state.params[k], id), def);
+    await set(id, 0);
+    assert.equal(await page.locator(`#${id} + output`).textContent(), 'off');
+    assert.equal(await page.evaluate((k) => window.wakey.state.params[k], id), 0);
+    await set(id, def);
+  }
 });
 
 test('download a GIF and decode it', async () => {

@@ -215,6 +215,10 @@ struct DeformArgs {
     /// opens the line between them. 0 = off. Needs the geometry guard.
     #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MIN_GLYPH_GAP)]
     min_glyph_gap: f64,
+    /// Lean guard: the most a glyph's upright may lean from the normal of its word's line
+    /// (turned or sheared), in degrees; 0 = off. Needs the geometry guard.
+    #[arg(long, default_value_t = wakey::core::deform::DEFAULT_MAX_GLYPH_LEAN)]
+    max_glyph_lean: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -579,6 +583,7 @@ fn animate(ui: &Ui, a: AnimateArgs) -> Result<()> {
     job.params.deform.max_glyph_offset = a.deform.max_glyph_offset;
     job.params.deform.max_glyph_turn = a.deform.max_glyph_turn;
     job.params.deform.min_glyph_gap = a.deform.min_glyph_gap;
+    job.params.deform.max_glyph_lean = a.deform.max_glyph_lean;
     job.params.deform.looping = match a.deform.looping {
         LoopingArg::Auto => None,
         LoopingArg::Yes => Some(true),

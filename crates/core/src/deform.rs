@@ -79,6 +79,13 @@ pub struct DeformParams {
     /// every other gap, every glyph's shape and the word's centre stay. Glyphs that touch
     /// or overlap at rest (joined scripts) are left alone. 0 = off.
     pub min_glyph_gap: f64,
+    /// Lean guard (with `guard` on): the most a glyph's upright may lean from the normal
+    /// of its line, in degrees. The upright is the image of the rest glyph's vertical under
+    /// its best affine fit, so a sheared "l" leans as much as a turned one; the line is the
+    /// one its neighbours draw (see `max_glyph_offset`), so a word that tilts as a whole
+    /// does not count. A glyph past the bound is sheared back along its line, which keeps
+    /// its baseline, area and validity. 0 = off.
+    pub max_glyph_lean: f64,
 }
 
 /// Most re-solves of the geometry guard; each multiplies the stiffness of the
@@ -103,6 +110,10 @@ pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
 pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.0;
 /// Default [`DeformParams::max_glyph_turn`], in degrees: off, as the offset.
 pub const DEFAULT_MAX_GLYPH_TURN: f64 = 0.0;
+/// Default [`DeformParams::max_glyph_lean`], in degrees. On the 69 legibility runs it
+/// read better in 3 runs and worse in 2, and raised the mean worst frame from 0.909 to
+/// 0.914 of the rest text's accuracy (docs/deformation.md).
+pub const DEFAULT_MAX_GLYPH_LEAN: f64 = 8.0;
 /// Default [`DeformParams::min_glyph_gap`], in line heights.
 pub const DEFAULT_MIN_GLYPH_GAP: f64 = 0.01;
 /// Guard rounds that glyphs over [`DeformParams::max_distortion`] (but geometrically
@@ -146,6 +157,7 @@ impl Default for DeformParams {
             max_glyph_offset: DEFAULT_MAX_GLYPH_OFFSET,
             max_glyph_turn: DEFAULT_MAX_GLYPH_TURN,
             min_glyph_gap: DEFAULT_MIN_GLYPH_GAP,
+            max_glyph_lean: DEFAULT_MAX_GLYPH_LEAN,
         }
     }
 }
@@ -198,6 +210,9 @@ impl DeformParams {
         }
         if !(self.max_glyph_turn.is_finite() && (0.0..=180.0).contains(&self.max_glyph_turn)) {
             return bad(format!("max_glyph_turn must be 0 (off) or up to 180 degrees, got {}", self.max_glyph_turn));
+        }
+        if !(self.max_glyph_lean.is_finite() && (0.0..=89.0).contains(&self.max_glyph_lean)) {
+            return bad(format!("max_glyph_lean must be 0 (off) or up to 89 degrees, got {}", self.max_glyph_lean));
         }
         if !(self.min_glyph_gap.is_finite() && (0.0..=1.0).contains(&self.min_glyph_gap)) {
             return bad(format!("min_glyph_gap must be 0 (off) or up to 1 line height, got {}", self.min_glyph_gap));
@@ -465,6 +480,12 @@ pub fn deform_until(
             clamp_glyph_scales(&point_parts, frame, fits, params.max_glyph_scale);
         }
     }
+    if params.guard && params.max_glyph_lean > 0.0 {
+        let max = params.max_glyph_lean.to_radians().tan();
+        for (frame, fits) in frames.iter_mut().zip(fits.iter_mut()) {
+            layout.upright(outline, &fitter, &point_parts, frame, fits, max);
+        }
+    }
     if params.guard && part_count > 1 && params.min_glyph_gap > 0.0 {
         let h = outline.line_height();
         let spacing = Spacing::new(&layout.lines, &check, &outline.points, params.min_glyph_gap * h, h);
@@ -676,6 +697,57 @@ impl LineLayout {
         }
     }
 
+    /// Shears each glyph whose upright leans from its line's normal by more than
+    /// `max_tan` (the tangent of the bound) back to the bound, about its centre and
+    /// along its line; `fits` follow. Lines of one glyph have no direction to lean from.
+    fn upright(
+        &self,
+        outline: &Outline,
+        fitter: &SimilarityFitter,
+        point_parts: &[u32],
+        frame: &mut [Point],
+        fits: &mut [Option<SimilarityFit>],
+        max_tan: f64,
+    ) {
+        for line in &self.lines {
+            let glyphs: Vec<(usize, Point, Affine)> =
+                line.iter().filter_map(|&(p, c)| fits[p].map(|f| (p, c, f.transform))).collect();
+            if glyphs.len() < 2 {
+                continue;
+            }
+            // The line's direction at each glyph: through the centres (each glyph's rest
+            // centre where its fit puts it) of the glyphs [`LINE_WINDOW`] before and after
+            // it, so a turned word is upright, a long line may bend, and two neighbours
+            // that lean alike do not tilt the reference.
+            let at: Vec<Point> = glyphs.iter().map(|&(_, c, t)| t * c).collect();
+            for (g, &(part, _, _)) in glyphs.iter().enumerate() {
+                let (i, j) = (g.saturating_sub(LINE_WINDOW), (g + LINE_WINDOW).min(glyphs.len() - 1));
+                let d = at[j] - at[i];
+                if d.hypot() < 1e-12 {
+                    continue;
+                }
+                let along = d / d.hypot();
+                let normal = kurbo::Vec2::new(-along.y, along.x);
+                let Some((up, centre)) = affine_upright(&outline.points, frame, point_parts, part) else { continue };
+                let (a, b) = (up.dot(along), up.dot(normal));
+                if b <= 1e-12 {
+                    continue; // upside down or collapsed: not a lean
+                }
+                let lean = a / b;
+                if lean.abs() <= max_tan {
+                    continue;
+                }
+                let k = lean - max_tan.copysign(lean);
+                for (p, &pp) in frame.iter_mut().zip(point_parts) {
+                    if pp as usize == part {
+                        *p -= along * (k * (*p - centre).dot(normal));
+                    }
+                }
+                fits[part] = fitter.fit(outline, part, frame);
+            }
+        }
+    }
+
     /// For a glyph of rest centre `c` and fit `t` against its line `line_t`: the
     /// similarity that brings it back within the bounds; `None` when it is within them.
     fn fix(&self, line_t: Affine, c: Point, t: Affine) -> Option<Affine> {
@@ -754,6 +826,38 @@ fn robust_lines(glyphs: &[(usize, Point, Affine)]) -> Vec<Affine> {
             Affine::new([at(0), at(1), -at(1), at(0), at(2), at(3)])
         })
         .collect()
+}
+
+/// The image of a part's rest vertical (0, 1) under its least-squares affine fit from
+/// `rest` to `frame`, and the part's centre on `frame`; `None` for a degenerate part.
+fn affine_upright(rest: &[Point], frame: &[Point], point_parts: &[u32], part: usize) -> Option<(kurbo::Vec2, Point)> {
+    let idx: Vec<usize> = (0..rest.len()).filter(|&j| point_parts[j] as usize == part).collect();
+    if idx.len() < 3 {
+        return None;
+    }
+    let mean = |v: &[Point]| idx.iter().fold(kurbo::Vec2::ZERO, |a, &j| a + v[j].to_vec2()) / idx.len() as f64;
+    let (rc, fc) = (mean(rest), mean(frame));
+    // A = (Σ q pᵀ)(Σ p pᵀ)⁻¹ over centred points; only its second column is needed.
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    let (mut qx_px, mut qx_py, mut qy_px, mut qy_py) = (0.0, 0.0, 0.0, 0.0);
+    for &j in &idx {
+        let p = rest[j].to_vec2() - rc;
+        let q = frame[j].to_vec2() - fc;
+        sxx += p.x * p.x;
+        sxy += p.x * p.y;
+        syy += p.y * p.y;
+        qx_px += q.x * p.x;
+        qx_py += q.x * p.y;
+        qy_px += q.y * p.x;
+        qy_py += q.y * p.y;
+    }
+    let det = sxx * syy - sxy * sxy;
+    if det.abs() <= 1e-12 * (sxx * syy).max(1e-300) {
+        return None;
+    }
+    // Second column of the inverse of [[sxx, sxy], [sxy, syy]]: (−sxy, sxx) / det.
+    let (i0, i1) = (-sxy / det, sxx / det);
+    Some((kurbo::Vec2::new(qx_px * i0 + qx_py * i1, qy_px * i0 + qy_py * i1), fc.to_point()))
 }
 
 fn scale_of(t: &Affine) -> f64 {
@@ -1155,6 +1259,58 @@ mod tests {
         let mut fits = SimilarityFitter::new(&joined).fit_all(&joined, &frame);
         spacing.open(&check, &joined.point_parts(), &mut frame, &mut fits);
         assert_eq!(frame, pressed);
+    }
+
+    #[test]
+    fn a_leaning_glyph_is_sheared_upright_and_a_turned_word_is_left_alone() {
+        let outline = row_of_squares(5);
+        let params = DeformParams { max_glyph_lean: 8.0, ..DeformParams::default() };
+        let layout = LineLayout::new(&outline, &params);
+        let fitter = SimilarityFitter::new(&outline);
+        let parts = outline.point_parts();
+        let max_tan = 8f64.to_radians().tan();
+        let lean_of = |f: &[Point], g: usize, along: kurbo::Vec2| {
+            let (up, _) = affine_upright(&outline.points, f, &parts, g).unwrap();
+            let normal = kurbo::Vec2::new(-along.y, along.x);
+            (up.dot(along) / up.dot(normal)).atan().to_degrees()
+        };
+        // The whole word turned by 25° and scaled: every glyph is upright on its line.
+        let word = Affine::translate((5.0, 9.0)) * Affine::rotate(25f64.to_radians()) * Affine::scale(1.2);
+        let mut turned: Vec<Point> = outline.points.iter().map(|&q| word * q).collect();
+        let before = turned.clone();
+        let mut fits = fitter.fit_all(&outline, &turned);
+        layout.upright(&outline, &fitter, &parts, &mut turned, &mut fits, max_tan);
+        assert!(turned.iter().zip(&before).all(|(a, b)| (*a - *b).hypot() < 1e-9));
+        // Glyph 2 sheared by 30° about its centre (70, 10), and glyph 3 turned by 5°.
+        let mut frame = outline.points.clone();
+        let c = Point::new(70.0, 10.0);
+        for q in &mut frame[8..12] {
+            q.x += (q.y - c.y) * 30f64.to_radians().tan();
+        }
+        let c3 = Point::new(100.0, 10.0);
+        let turn3 =
+            Affine::translate(c3.to_vec2()) * Affine::rotate(5f64.to_radians()) * Affine::translate(-c3.to_vec2());
+        for q in &mut frame[12..16] {
+            *q = turn3 * *q;
+        }
+        let sheared = frame.clone();
+        let x = kurbo::Vec2::new(1.0, 0.0);
+        assert!((lean_of(&frame, 2, x) - 30.0).abs() < 1e-6);
+        let mut fits = fitter.fit_all(&outline, &frame);
+        layout.upright(&outline, &fitter, &parts, &mut frame, &mut fits, max_tan);
+        // Back to the bound, about its centre, with its baseline and area kept.
+        assert!((lean_of(&frame, 2, x) - 8.0).abs() < 0.01, "{}", lean_of(&frame, 2, x));
+        let area = |f: &[Point]| {
+            let g = &f[8..12];
+            0.5 * (0..4).map(|i| g[i].x * g[(i + 1) % 4].y - g[(i + 1) % 4].x * g[i].y).sum::<f64>()
+        };
+        assert!((area(&frame) - area(&sheared)).abs() < 1e-9);
+        assert!(frame[8..12].iter().zip(&sheared[8..12]).all(|(a, b)| (a.y - b.y).abs() < 1e-9));
+        // The fit was refreshed, the small turn and the other glyphs were left alone.
+        let fresh = fitter.fit(&outline, 2, &frame).unwrap();
+        assert!((fits[2].unwrap().residual - fresh.residual).abs() < 1e-12);
+        assert_eq!(&frame[..8], &sheared[..8]);
+        assert_eq!(&frame[12..], &sheared[12..]);
     }
 
     #[test]

@@ -17,8 +17,13 @@ use wakey_motion::{
     TrackerParams,
 };
 
-/// The rim share of the extra column (the opt-in placement, docs/motion.md).
+/// The rim share of the extra column (the opt-in placement, docs/motion.md); `RIM=0.3`
+/// in the environment picks another.
 const RIM: f64 = 0.85;
+
+fn rim_share() -> f64 {
+    std::env::var("RIM").ok().and_then(|v| v.parse().ok()).unwrap_or(RIM)
+}
 
 fn main() {
     let data = std::env::args()
@@ -80,7 +85,8 @@ fn real(data: &Path, only: &[String]) {
         .collect();
     names.sort();
     println!("### Real GIFs: silhouette reconstruction IoU (mean over frames, frame 1 included)\n");
-    println!("| gif | frames | no motion | centroid | best affine | FOMM | ours | ours, tracking only (no silhouette fit) | ours, key points at rim {RIM} | ms/frame |");
+    let rim_at = rim_share();
+    println!("| gif | frames | no motion | centroid | best affine | FOMM | ours | ours, tracking only (no silhouette fit) | ours, key points at rim {rim_at} | ms/frame |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut sums = [0.0; 6];
     let (mut total_ms, mut total_frames) = (0.0, 0usize);
@@ -96,7 +102,7 @@ fn real(data: &Path, only: &[String]) {
         let (plain, _) = Tracker::default().track_points(&gif, &init).expect("track");
         let glob = silhouette_iou(&masks, &plain, 2.0).mean;
         // The opt-in placement towards the rim (`TrackerParams::rim`).
-        let rim = Tracker::new(TrackerParams { rim: RIM, ..TrackerParams::default() });
+        let rim = Tracker::new(TrackerParams { rim: rim_at, ..TrackerParams::default() });
         let rim = silhouette_iou(&masks, &rim.track_with_report(&gif).expect("track").0, 2.0).mean;
         let nf = masks.len() as f64;
         let cen =
