@@ -32,7 +32,7 @@ const state = {
   preview: null,
   off: null, // off-curve flags of preview.outline
   offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
-  params: { keypoints: 10, keypoint_rim: 0, ...DEFAULT_PARAMS },
+  params: { keypoints: 10, keypoint_rim: 0.2, ...DEFAULT_PARAMS },
   frame: 0,
   playing: false,
   isolated: null,
@@ -251,9 +251,9 @@ async function generate() {
   try {
     await busy('Tracking the GIF…', async () => {
       const n = Math.round(Number($('#nkeypoints').value) || 10);
-      const rim = Number($('#kprim').value) || 0;
+      const rim = Number($('#kprim').value);
       const detector = $('#detector').value;
-      const retrack = state.params.keypoints !== n || (state.params.keypoint_rim || 0) !== rim;
+      const retrack = state.params.keypoints !== n || state.params.keypoint_rim !== rim;
       if (!state.kp || state.kp.detector !== detector || (detector === 'tracker' && retrack)) {
         state.params.keypoints = n;
         state.params.keypoint_rim = rim;
@@ -630,7 +630,7 @@ async function openProject(id) {
   const { keypoints, ...rest } = pr.params;
   state.params = { ...state.params, ...rest, keypoints };
   $('#nkeypoints').value = keypoints;
-  setPlacement(state.params.keypoint_rim || 0);
+  setPlacement(state.params.keypoint_rim ?? 0.2);
   syncControls();
   selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
   state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };

@@ -151,9 +151,10 @@ struct MotionArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
-    /// Move the tracker's key points this share of the way out to the character's rim
-    /// (0 to 1): the text follows limbs and ears more closely, at some cost in legibility.
-    #[arg(long, default_value_t = 0.0)]
+    /// Move the tracker's key points this share of the way out from their part's centre to
+    /// the character's rim (0 to 1): further out, the text follows limbs and ears more
+    /// closely, at some cost in legibility.
+    #[arg(long, default_value_t = wakey::motion::DEFAULT_RIM)]
     keypoint_rim: f64,
     #[command(flatten)]
     detector: crate::detector::DetectorArgs,
@@ -277,8 +278,9 @@ struct KeypointsArgs {
     /// The GIF's background colour, when the automatic guess is wrong.
     #[arg(long)]
     gif_background: Option<String>,
-    /// Move the key points this share of the way out to the character's rim (0 to 1).
-    #[arg(long, default_value_t = 0.0)]
+    /// Move the key points this share of the way out from their part's centre to the
+    /// character's rim (0 to 1).
+    #[arg(long, default_value_t = wakey::motion::DEFAULT_RIM)]
     keypoint_rim: f64,
     #[command(flatten)]
     detector: crate::detector::DetectorArgs,

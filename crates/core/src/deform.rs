@@ -483,7 +483,7 @@ pub fn deform_until(
     if params.guard && params.max_glyph_lean > 0.0 {
         let max = params.max_glyph_lean.to_radians().tan();
         for (frame, fits) in frames.iter_mut().zip(fits.iter_mut()) {
-            layout.upright(outline, &fitter, &point_parts, frame, fits, max);
+            layout.upright(&outline.points, &point_parts, frame, fits, max);
         }
     }
     if params.guard && part_count > 1 && params.min_glyph_gap > 0.0 {
@@ -697,13 +697,12 @@ impl LineLayout {
         }
     }
 
-    /// Shears each glyph whose upright leans from its line's normal by more than
-    /// `max_tan` (the tangent of the bound) back to the bound, about its centre and
-    /// along its line; `fits` follow. Lines of one glyph have no direction to lean from.
+    /// Turns each glyph whose upright leans from its line's normal by more than
+    /// `max_tan` (the tangent of the bound) back to the bound, about its centre; `fits`
+    /// follow. Lines of one glyph have no direction to lean from.
     fn upright(
         &self,
-        outline: &Outline,
-        fitter: &SimilarityFitter,
+        rest: &[Point],
         point_parts: &[u32],
         frame: &mut [Point],
         fits: &mut [Option<SimilarityFit>],
@@ -728,7 +727,7 @@ impl LineLayout {
                 }
                 let along = d / d.hypot();
                 let normal = kurbo::Vec2::new(-along.y, along.x);
-                let Some((up, centre)) = affine_upright(&outline.points, frame, point_parts, part) else { continue };
+                let Some((up, centre)) = affine_upright(rest, frame, point_parts, part) else { continue };
                 let (a, b) = (up.dot(along), up.dot(normal));
                 if b <= 1e-12 {
                     continue; // upside down or collapsed: not a lean
@@ -737,13 +736,15 @@ impl LineLayout {
                 if lean.abs() <= max_tan {
                     continue;
                 }
-                let k = lean - max_tan.copysign(lean);
-                for (p, &pp) in frame.iter_mut().zip(point_parts) {
-                    if pp as usize == part {
-                        *p -= along * (k * (*p - centre).dot(normal));
-                    }
-                }
-                fits[part] = fitter.fit(outline, part, frame);
+                // Turned back, not sheared: a turn keeps the glyph's shape, so the
+                // distortion cap still holds. The upright leans by θ from the normal
+                // towards `along`, which is clockwise; turning by θ − bound undoes it.
+                let theta = lean.atan();
+                let excess = theta - max_tan.atan().copysign(theta);
+                let about = Affine::translate(centre.to_vec2())
+                    * Affine::rotate(excess)
+                    * Affine::translate(-centre.to_vec2());
+                apply_to_part(point_parts, frame, &mut fits[part], part, about);
             }
         }
     }
@@ -1262,7 +1263,7 @@ mod tests {
     }
 
     #[test]
-    fn a_leaning_glyph_is_sheared_upright_and_a_turned_word_is_left_alone() {
+    fn a_leaning_glyph_is_turned_upright_and_a_turned_word_is_left_alone() {
         let outline = row_of_squares(5);
         let params = DeformParams { max_glyph_lean: 8.0, ..DeformParams::default() };
         let layout = LineLayout::new(&outline, &params);
@@ -1279,7 +1280,7 @@ mod tests {
         let mut turned: Vec<Point> = outline.points.iter().map(|&q| word * q).collect();
         let before = turned.clone();
         let mut fits = fitter.fit_all(&outline, &turned);
-        layout.upright(&outline, &fitter, &parts, &mut turned, &mut fits, max_tan);
+        layout.upright(&outline.points, &parts, &mut turned, &mut fits, max_tan);
         assert!(turned.iter().zip(&before).all(|(a, b)| (*a - *b).hypot() < 1e-9));
         // Glyph 2 sheared by 30° about its centre (70, 10), and glyph 3 turned by 5°.
         let mut frame = outline.points.clone();
@@ -1297,18 +1298,19 @@ mod tests {
         let x = kurbo::Vec2::new(1.0, 0.0);
         assert!((lean_of(&frame, 2, x) - 30.0).abs() < 1e-6);
         let mut fits = fitter.fit_all(&outline, &frame);
-        layout.upright(&outline, &fitter, &parts, &mut frame, &mut fits, max_tan);
-        // Back to the bound, about its centre, with its baseline and area kept.
+        layout.upright(&outline.points, &parts, &mut frame, &mut fits, max_tan);
+        // Back to the bound, turned about its centre: its shape (so its distortion) and
+        // its centre are kept.
         assert!((lean_of(&frame, 2, x) - 8.0).abs() < 0.01, "{}", lean_of(&frame, 2, x));
-        let area = |f: &[Point]| {
-            let g = &f[8..12];
-            0.5 * (0..4).map(|i| g[i].x * g[(i + 1) % 4].y - g[(i + 1) % 4].x * g[i].y).sum::<f64>()
-        };
-        assert!((area(&frame) - area(&sheared)).abs() < 1e-9);
-        assert!(frame[8..12].iter().zip(&sheared[8..12]).all(|(a, b)| (a.y - b.y).abs() < 1e-9));
-        // The fit was refreshed, the small turn and the other glyphs were left alone.
-        let fresh = fitter.fit(&outline, 2, &frame).unwrap();
-        assert!((fits[2].unwrap().residual - fresh.residual).abs() < 1e-12);
+        let before = fitter.fit(&outline, 2, &sheared).unwrap();
+        let after = fitter.fit(&outline, 2, &frame).unwrap();
+        assert!((after.residual - before.residual).abs() < 1e-9);
+        let centre = |f: &[Point]| f[8..12].iter().fold(kurbo::Vec2::ZERO, |a, q| a + q.to_vec2()) / 4.0;
+        assert!((centre(&frame) - centre(&sheared)).hypot() < 1e-9);
+        // The fit was kept exact, the small turn and the other glyphs were left alone.
+        assert!((fits[2].unwrap().residual - after.residual).abs() < 1e-9);
+        let (t, u) = (fits[2].unwrap().transform.as_coeffs(), after.transform.as_coeffs());
+        assert!(t.iter().zip(&u).all(|(a, b)| (a - b).abs() < 1e-9));
         assert_eq!(&frame[..8], &sheared[..8]);
         assert_eq!(&frame[12..], &sheared[12..]);
     }

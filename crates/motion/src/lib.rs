@@ -14,5 +14,5 @@ mod track;
 pub use decode::{decode_gif, DecodeLimits, DecodedGif, Frame};
 pub use error::MotionError;
 pub use mask::{estimate_background, foreground_mask, foreground_mask_rgba, Mask};
-pub use track::{initial_keypoints, FileKeypoints, KeypointSource, TrackReport, Tracker, TrackerParams};
+pub use track::{initial_keypoints, FileKeypoints, KeypointSource, TrackReport, Tracker, TrackerParams, DEFAULT_RIM};
 pub use wakey_core::KeypointTracks;

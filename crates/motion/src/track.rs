@@ -34,15 +34,21 @@ pub struct TrackerParams {
     /// Background colour; estimated from the frame border when `None`.
     pub background: Option<[u8; 3]>,
     /// How far each built-in key point moves from its k-means centre towards its part's
-    /// outermost pixel, 0..=1 (default 0). Key points near the rim let the motion reach the
-    /// silhouette's extremities (FOMM's sit there too): the motion follows the character
-    /// more closely, but legs and ears then pull glyphs apart (docs/motion.md has both).
+    /// outermost pixel, 0..=1 (default [`DEFAULT_RIM`]). Key points near the rim let the
+    /// motion reach the silhouette's extremities (FOMM's sit there too): the motion follows
+    /// the character more closely, but legs and ears then pull glyphs apart (docs/motion.md
+    /// has both).
     pub rim: f64,
 }
 
+/// Default [`TrackerParams::rim`]: a fifth of the way out. On the driving GIFs it follows
+/// the silhouette better than the centres (IoU 0.791 against 0.780) and the text read no
+/// worse by OCR; further out, legibility fell (docs/motion.md).
+pub const DEFAULT_RIM: f64 = 0.2;
+
 impl Default for TrackerParams {
     fn default() -> Self {
-        Self { count: 10, background: None, rim: 0.0 }
+        Self { count: 10, background: None, rim: DEFAULT_RIM }
     }
 }
 

@@ -274,7 +274,7 @@ struct TrackRequest {
     #[serde(default)]
     gif_background: Option<[u8; 3]>,
     /// How far the key points sit towards the character's rim (`TrackerParams::rim`).
-    #[serde(default)]
+    #[serde(default = "default_rim")]
     keypoint_rim: f64,
     #[serde(default)]
     detector: Detector,
@@ -282,6 +282,10 @@ struct TrackRequest {
 
 fn default_keypoints() -> usize {
     10
+}
+
+fn default_rim() -> f64 {
+    wakey::motion::DEFAULT_RIM
 }
 
 /// FOMM's key points of a GIF (its model fixes how many).

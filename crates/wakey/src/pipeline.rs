@@ -89,7 +89,12 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { keypoints: 10, deform: DeformParams::default(), gif_background: None, keypoint_rim: 0.0 }
+        Params {
+            keypoints: 10,
+            deform: DeformParams::default(),
+            gif_background: None,
+            keypoint_rim: wakey_motion::DEFAULT_RIM,
+        }
     }
 }
 
