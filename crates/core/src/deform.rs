@@ -643,14 +643,17 @@ impl LineLayout {
             }
         }
         let line_count = outline.parts.iter().map(|p| p.line as usize + 1).max().unwrap_or(0);
-        let mut lines = vec![Vec::new(); line_count];
+        let mut by_line: Vec<Vec<(usize, kurbo::Rect)>> = vec![Vec::new(); line_count];
         for (p, part) in outline.parts.iter().enumerate() {
-            if let Some(b) = boxes[p] {
-                lines[part.line as usize].push((p, b.center()));
+            // Parts without text (an SVG's paths) are shapes, not letters on a line.
+            if let (Some(b), false) = (boxes[p], part.text.trim().is_empty()) {
+                by_line[part.line as usize].push((p, b));
             }
         }
-        for line in &mut lines {
-            line.sort_by(|a: &(usize, Point), b| a.1.x.total_cmp(&b.1.x));
+        let mut lines = Vec::new();
+        for mut line in by_line {
+            line.sort_by(|a, b| a.1.center().x.total_cmp(&b.1.center().x));
+            lines.extend(rows_of(&line));
         }
         let h = outline.line_height();
         LineLayout {
@@ -741,9 +744,8 @@ impl LineLayout {
                 // towards `along`, which is clockwise; turning by θ − bound undoes it.
                 let theta = lean.atan();
                 let excess = theta - max_tan.atan().copysign(theta);
-                let about = Affine::translate(centre.to_vec2())
-                    * Affine::rotate(excess)
-                    * Affine::translate(-centre.to_vec2());
+                let about =
+                    Affine::translate(centre.to_vec2()) * Affine::rotate(excess) * Affine::translate(-centre.to_vec2());
                 apply_to_part(point_parts, frame, &mut fits[part], part, about);
             }
         }
@@ -778,6 +780,37 @@ impl LineLayout {
         let d2 = Affine::translate(c.to_vec2() + offset2) * a * Affine::translate(-c.to_vec2());
         Some(line_t * d2 * t.inverse())
     }
+}
+
+/// Splits one text line's glyphs (sorted by rest x) into the rows a reader sees: a glyph
+/// joins the row whose last glyph it overlaps vertically and follows within a glyph's
+/// height, else starts a row. A text line is one row; a word cloud, whose words all come
+/// from one-line layouts, is one row per run of words side by side, so no guard reads a
+/// line through words stacked above each other.
+fn rows_of(line: &[(usize, kurbo::Rect)]) -> Vec<Vec<(usize, Point)>> {
+    /// A row's glyphs, the union of their boxes (so an apostrophe does not end a row: the
+    /// next letter overlaps the row, not the apostrophe), and its last glyph's box.
+    struct Row {
+        glyphs: Vec<(usize, Point)>,
+        all: kurbo::Rect,
+        last: kurbo::Rect,
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    for &(p, b) in line {
+        let joins = rows.iter_mut().find(|r| {
+            let overlap = b.y1.min(r.all.y1) - b.y0.max(r.all.y0);
+            overlap > 0.0 && b.x0 - r.last.x1 <= b.height().max(r.last.height())
+        });
+        match joins {
+            Some(r) => {
+                r.glyphs.push((p, b.center()));
+                r.all = r.all.union(b);
+                r.last = b;
+            }
+            None => rows.push(Row { glyphs: vec![(p, b.center())], all: b, last: b }),
+        }
+    }
+    rows.into_iter().map(|r| r.glyphs).collect()
 }
 
 /// Glyphs on each side of a glyph that draw its line (so a line bends over a long text).
@@ -1313,6 +1346,31 @@ mod tests {
         assert!(t.iter().zip(&u).all(|(a, b)| (a - b).abs() < 1e-9));
         assert_eq!(&frame[..8], &sheared[..8]);
         assert_eq!(&frame[12..], &sheared[12..]);
+    }
+
+    #[test]
+    fn words_stacked_in_one_layout_line_are_separate_rows_and_shapes_are_not_letters() {
+        // Two rows of three squares, all on layout line 0 (as a word cloud's words are),
+        // the lower row shifted so that the rows interleave in x.
+        let mut outline = row_of_squares(3);
+        let lower = row_of_squares(3);
+        let n = outline.points.len() as u32;
+        outline.points.extend(lower.points.iter().map(|q| *q + kurbo::Vec2::new(12.0, 40.0)));
+        for mut c in lower.contours {
+            c.part += 3;
+            c.first_point += n;
+            outline.contours.push(c);
+        }
+        outline.parts.extend(lower.parts);
+        outline.layout_box = kurbo::Rect::new(0.0, 0.0, 100.0, 60.0);
+        let layout = LineLayout::new(&outline, &DeformParams::default());
+        let rows: Vec<Vec<usize>> = layout.lines.iter().map(|l| l.iter().map(|&(p, _)| p).collect()).collect();
+        assert_eq!(rows, vec![vec![0, 1, 2], vec![3, 4, 5]]);
+        // Parts without text (an SVG's paths) are on no line.
+        for part in &mut outline.parts {
+            part.text.clear();
+        }
+        assert!(LineLayout::new(&outline, &DeformParams::default()).lines.is_empty());
     }
 
     #[test]
