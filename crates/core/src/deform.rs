@@ -597,14 +597,12 @@ impl Spacing {
                 if !apart(hi) {
                     continue;
                 }
-                {
-                    for _ in 0..SPACING_STEPS {
-                        let mid = 0.5 * (lo + hi);
-                        if apart(mid) {
-                            hi = mid;
-                        } else {
-                            lo = mid;
-                        }
+                for _ in 0..SPACING_STEPS {
+                    let mid = 0.5 * (lo + hi);
+                    if apart(mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
                     }
                 }
                 let half = u * (0.5 * hi);
