@@ -590,8 +590,8 @@ impl Spacing {
                 }
                 let d = b.bounds().center() - a.bounds().center();
                 let u = if d.hypot() > 1e-9 { d / d.hypot() } else { kurbo::Vec2::new(1.0, 0.0) };
-                let apart =
-                    |s: f64| clearance(&a.translated(-u * (0.5 * s)), &b.translated(u * (0.5 * s)), need) >= need;
+                // Clearance depends only on where the glyphs sit relative to each other.
+                let apart = |s: f64| clearance(a, &b.translated(u * s), need) >= need;
                 // Not apart within reach: a glyph inside another, which no spacing mends.
                 let (mut lo, mut hi) = (0.0, self.reach);
                 if !apart(hi) {
@@ -683,8 +683,7 @@ impl LineLayout {
         // (no choice of which glyph goes first, which would pop between frames).
         for _ in 0..2 {
             for line in &self.lines {
-                let glyphs: Vec<(usize, Point, Affine)> =
-                    line.iter().filter_map(|&(p, c)| fits[p].map(|f| (p, c, f.transform))).collect();
+                let glyphs = fitted(line, fits);
                 // A line through two glyphs is theirs: it needs three to tell.
                 if glyphs.len() < 3 {
                     continue;
@@ -710,8 +709,7 @@ impl LineLayout {
         max_tan: f64,
     ) {
         for line in &self.lines {
-            let glyphs: Vec<(usize, Point, Affine)> =
-                line.iter().filter_map(|&(p, c)| fits[p].map(|f| (p, c, f.transform))).collect();
+            let glyphs = fitted(line, fits);
             if glyphs.len() < 2 {
                 continue;
             }
@@ -778,6 +776,11 @@ impl LineLayout {
         let d2 = Affine::translate(c.to_vec2() + offset2) * a * Affine::translate(-c.to_vec2());
         Some(line_t * d2 * t.inverse())
     }
+}
+
+/// A row's glyphs that have a fit: (part, rest centre, fit), in reading order.
+fn fitted(line: &[(usize, Point)], fits: &[Option<SimilarityFit>]) -> Vec<(usize, Point, Affine)> {
+    line.iter().filter_map(|&(p, c)| fits[p].map(|f| (p, c, f.transform))).collect()
 }
 
 /// Splits one text line's glyphs (sorted by rest x) into the rows a reader sees: a glyph

@@ -9,7 +9,7 @@
 
 use std::collections::HashMap;
 
-use kurbo::Point;
+use kurbo::{ParamCurveNearest, Point};
 use serde::{Deserialize, Serialize};
 
 use crate::{Outline, Verb};
@@ -155,11 +155,12 @@ impl GeometryCheck {
 
     /// Each part's flattened contours on `frame`, `None` for parts without contours.
     pub fn glyph_shapes(&self, frame: &[Point]) -> Vec<Option<GlyphShape>> {
-        let lines = self.polylines(frame);
+        let mut lines = self.polylines(frame);
         self.by_part
             .iter()
             .map(|members| {
-                let lines: Vec<Vec<Point>> = members.iter().map(|&c| lines[c as usize].clone()).collect();
+                // Each contour belongs to one part: its polyline moves, not copies.
+                let lines: Vec<Vec<Point>> = members.iter().map(|&c| std::mem::take(&mut lines[c as usize])).collect();
                 let mut pts = lines.iter().flatten();
                 let first = *pts.next()?;
                 let bounds = pts.fold(kurbo::Rect::from_points(first, first), |r, &p| r.union_pt(p));
@@ -301,8 +302,8 @@ pub fn clearance(a: &GlyphShape, b: &GlyphShape, limit: f64) -> f64 {
     let near = |r: kurbo::Rect| r.inflate(limit, limit);
     let (na, nb) = (near(ra), near(rb));
     let seg_box = |p: Point, q: Point| kurbo::Rect::from_points(p, q);
-    let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| overlaps(seg_box(p, q), nb)).collect();
-    let sb: Vec<(Point, Point)> = b.segments().filter(|&(p, q)| overlaps(seg_box(p, q), na)).collect();
+    let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect();
+    let sb: Vec<(Point, Point)> = b.segments().filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect();
     for &(p, q) in &sa {
         for &(r, s) in &sb {
             if segments_cross(p, q, r, s) {
@@ -320,22 +321,11 @@ pub fn clearance(a: &GlyphShape, b: &GlyphShape, limit: f64) -> f64 {
     for (from, to) in [(&sa, &sb), (&sb, &sa)] {
         for &(p, _) in from.iter() {
             for &(r, s) in to.iter() {
-                best = best.min(point_segment_distance(p, r, s));
+                best = best.min(kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt());
             }
         }
     }
     best
-}
-
-fn overlaps(a: kurbo::Rect, b: kurbo::Rect) -> bool {
-    a.x0 <= b.x1 && b.x0 <= a.x1 && a.y0 <= b.y1 && b.y0 <= a.y1
-}
-
-fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
-    let ab = b - a;
-    let len2 = ab.hypot2();
-    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).hypot()
 }
 
 fn flatten(outline: &Outline, contour: usize) -> FlatContour {
