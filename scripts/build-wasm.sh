@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the WebAssembly package (crates/wasm) and copies it into the extension.
-# Idempotent: installs the wasm32 target and the matching wasm-bindgen-cli only when missing.
+# Idempotent: installs the wasm32 target only when missing; the glue generator is
+# tools/bindgen, built with the workspace.
 #   out:  $WAKEY_WASM_PKG (default <target dir>/wasm-pkg): web/ (ES module, --target web),
 #         node/ (CommonJS, --target nodejs), each with wakey_wasm.js, .d.ts and _bg.wasm
 #         and the npm package around them: package.json (from crates/wasm/npm, with the
@@ -17,17 +18,11 @@ if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   rustup target add wasm32-unknown-unknown
 fi
 
-# wasm-bindgen-cli must be exactly the version of the wasm-bindgen crate in Cargo.lock.
-want=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)
-if [ -z "$want" ]; then
-  echo "build-wasm: no wasm-bindgen in Cargo.lock" >&2
-  exit 1
-fi
-have=$(wasm-bindgen --version 2>/dev/null | awk '{ print $2 }' || true)
-if [ "$have" != "$want" ]; then
-  echo "build-wasm: installing wasm-bindgen-cli $want (found '${have:-none}')" >&2
-  cargo install wasm-bindgen-cli --version "$want"
-fi
+# The JS glue comes from tools/bindgen (wakey-bindgen), the wasm-bindgen-cli-support library
+# at exactly the wasm-bindgen version in Cargo.lock, built with the workspace: no
+# `cargo install wasm-bindgen-cli` (which compiled for 12 minutes on a fresh machine).
+cargo build --locked --workspace --bin wakey-bindgen
+bindgen="$target_dir/debug/wakey-bindgen"
 
 # No debug info in the shipped module, whatever the release profile says.
 CARGO_PROFILE_RELEASE_DEBUG=0 cargo build --locked --release -p wakey-wasm --target wasm32-unknown-unknown
@@ -35,8 +30,8 @@ wasm="$target_dir/wasm32-unknown-unknown/release/wakey_wasm.wasm"
 
 rm -rf "$pkg.tmp"
 mkdir -p "$pkg.tmp"
-wasm-bindgen --target web --out-dir "$pkg.tmp/web" "$wasm"
-wasm-bindgen --target nodejs --out-dir "$pkg.tmp/node" "$wasm"
+"$bindgen" --target web --out-dir "$pkg.tmp/web" "$wasm"
+"$bindgen" --target nodejs --out-dir "$pkg.tmp/node" "$wasm"
 
 opt="$root/tests/browser/node_modules/.bin/wasm-opt"
 if [ "${WAKEY_WASM_NO_OPT:-0}" != 1 ]; then

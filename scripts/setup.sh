@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the tests need, idempotently: each step checks before it installs.
-# Debian packages, the npm packages of the browser tests, the wasm target and
-# wasm-bindgen-cli. Safe to run again and again.
+# Debian packages, the npm packages of the browser tests, the Python Lottie players and
+# rustfmt (scripts/build-wasm.sh adds the wasm target itself). Safe to run again and again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -35,5 +35,8 @@ rm -rf "$test_venv"
 "$python" -m venv "$test_venv"
 "$test_venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest
 echo "test-python: installed $(basename "$wheel") into $test_venv" >&2
+# The schema test compares Python with the CLI: the debug build (scripts/test.sh's cargo test
+# runs leave it), unless WAKEY_BIN names another.
+export WAKEY_BIN=${WAKEY_BIN:-$target_dir/debug/wakey}
 # From the repository root, where no `wakey` package shadows the installed one.
 "$test_venv/bin/python" -m pytest -p no:cacheprovider crates/python/tests "$@"

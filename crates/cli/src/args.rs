@@ -64,11 +64,17 @@ pub enum Command {
     /// Re-render a saved project (.json) in another format.
     #[command(after_help = crate::output::RENDER_EXAMPLES)]
     Render(RenderArgs),
-    /// List the bundled fonts.
+    /// List the bundled fonts, with their licences.
+    #[command(
+        after_help = "Examples:\n  wakey fonts\n  wakey fonts --licenses > FONT-LICENSES.txt\n  wakey fonts --json"
+    )]
     Fonts {
         /// Print them as JSON.
         #[arg(long)]
         json: bool,
+        /// Print the full licence text (SIL Open Font License 1.1) of every bundled font.
+        #[arg(long)]
+        licenses: bool,
     },
     /// List every output format: its name, extension and what it keeps.
     Formats {
@@ -166,8 +172,6 @@ pub struct AnimateArgs {
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
-    pub out: crate::output::OutputArgs,
-    #[command(flatten)]
     pub limits: crate::limits::LimitArgs,
 }
 
@@ -205,17 +209,13 @@ pub struct RenderArgs {
     /// png, apng, webp, mp4, webm, lottie, dotlottie, tgs, frames, sprites.
     #[arg(long)]
     pub format: Option<String>,
-    /// New text colour.
-    #[arg(long)]
-    pub color: Option<String>,
-    /// New background colour, or `transparent`.
-    #[arg(long)]
-    pub background: Option<String>,
     /// The driving GIF, for --compose.
     #[arg(long, short)]
     pub gif: Option<PathBuf>,
+    /// The style to draw it in instead of the project's (only the flags given), and how to
+    /// write it.
     #[command(flatten)]
-    pub out: crate::output::OutputArgs,
+    pub params: ParamArgs<RenderParams>,
     #[command(flatten)]
     pub limits: crate::limits::LimitArgs,
 }
@@ -468,6 +468,15 @@ impl ParamSet for AllParams {
     }
 }
 
+/// The style and the output settings (`wakey render`: the project has the rest).
+#[derive(Debug, Clone, Default)]
+pub struct RenderParams;
+impl ParamSet for RenderParams {
+    fn wants(p: &Param) -> bool {
+        matches!(p.group, Group::Style | Group::Output)
+    }
+}
+
 /// The tracker's parameters (`wakey keypoints`).
 #[derive(Debug, Clone, Default)]
 pub struct TrackerParams;
@@ -536,6 +545,7 @@ fn heading(g: Group) -> &'static str {
         Group::Deformation => "Deformation",
         Group::Guards => "Legibility guards",
         Group::Style => "Style",
+        Group::Output => "Output",
         _ => "Parameters",
     }
 }

@@ -18,17 +18,15 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-/// `wakey --version`: the version and the build's optional features.
+/// `wakey --version`: the version and the build's optional features: the facade's
+/// ([`wakey::FEATURES`]) and the CLI's own `serve`.
 fn long_version() -> &'static str {
-    let on = |b: bool| if b { "on" } else { "off" };
-    let s = format!(
-        "{}\nfeatures: fomm {}, lossy-webp on, system-fonts {}, video {}",
-        env!("CARGO_PKG_VERSION"),
-        on(cfg!(feature = "fomm")),
-        on(cfg!(feature = "system-fonts")),
-        on(cfg!(feature = "video")),
-    );
-    Box::leak(s.into_boxed_str())
+    let mut features: Vec<(&str, bool)> = wakey::FEATURES.to_vec();
+    features.push(("serve", cfg!(feature = "serve")));
+    features.sort_unstable();
+    let list: Vec<String> =
+        features.iter().map(|(name, on)| format!("{name} {}", if *on { "on" } else { "off" })).collect();
+    Box::leak(format!("{}\nfeatures: {}", env!("CARGO_PKG_VERSION"), list.join(", ")).into_boxed_str())
 }
 
 fn main() -> ExitCode {

@@ -163,16 +163,22 @@ fn output_options_on_the_command_line() {
     // Clear errors for options that do not fit.
     let err = |args: &[&str]| {
         let out = wakey().args(["render", "-q"]).arg(d.join("p.json")).args(args).output().unwrap();
-        // Options that do not fit the format: usage (2) or invalid input (3), never a crash.
-        assert!(matches!(out.status.code(), Some(1..=3)), "{:?}", out.status.code());
-        String::from_utf8_lossy(&out.stderr).into_owned()
+        // Options that do not fit the format: a usage error (2) naming the flag, never a crash.
+        let text = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        let flag = args.iter().find(|a| a.starts_with("--")).unwrap();
+        assert!(text.contains(flag), "{args:?}: {text}");
+        text
     };
     assert!(err(&["-o", "/tmp/never.svg", "--compose", "left"]).contains("raster"));
     assert!(err(&["-o", "/tmp/never.gif", "--compose", "left"]).contains("--gif"));
     assert!(err(&["-o", "/tmp/never.gif", "--quality", "50"]).contains("WebP"));
-    assert!(err(&["-o", "/tmp/never.gif", "--trim", "9..3"]).contains("empty"));
+    assert!(err(&["-o", "/tmp/never.gif", "--trim", "9..3"]).contains("start before its end"));
     assert!(err(&["-o", "/tmp/never.gif", "--speed", "0"]).contains("speed"));
     assert!(err(&["-o", "/tmp/never.gif", "--matte", "nope"]).contains("nope"));
+    assert!(err(&["-o", "/tmp/never.gif", "--crf", "20"]).contains("MP4"));
+    assert!(err(&["-o", "/tmp/never.gif", "--interpolate"]).contains("vector"));
+    assert!(err(&["-o", "/tmp/never.tgs", "--quality", "50", "--preset", "telegram"]).contains("preset"));
     // Without ffmpeg on the PATH, video output says how to install it.
     let out = wakey()
         .env("WAKEY_FFMPEG", "/nonexistent/ffmpeg")

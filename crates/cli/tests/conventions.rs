@@ -135,7 +135,15 @@ fn completions_man_version_formats_and_json() {
     );
     let v = wakey().arg("--version").output().unwrap();
     let v = String::from_utf8_lossy(&v.stdout);
-    assert!(v.contains("fomm") && v.contains("lossy-webp") && v.contains("system-fonts"), "{v}");
+    // Every optional feature once, in order, each on or off; this test build has the defaults.
+    let line = v.lines().find_map(|l| l.strip_prefix("features: ")).unwrap_or_else(|| panic!("no features: {v}"));
+    let features: Vec<(&str, &str)> = line.split(", ").map(|f| f.split_once(' ').unwrap()).collect();
+    let names: Vec<&str> = features.iter().map(|f| f.0).collect();
+    assert_eq!(names, ["fomm", "lossy-webp", "serve", "system-fonts", "video"], "{v}");
+    assert!(features.iter().all(|f| f.1 == "on" || f.1 == "off"), "{v}");
+    for on in ["lossy-webp", "serve", "system-fonts", "video"] {
+        assert!(features.contains(&(on, "on")), "{on} is a default feature: {v}");
+    }
     let f = wakey().arg("formats").output().unwrap();
     let f = String::from_utf8_lossy(&f.stdout);
     for name in ["gif", "svg-css", "mp4", "webm", "lottie", "sprites"] {
@@ -147,6 +155,15 @@ fn completions_man_version_formats_and_json() {
     let j: serde_json::Value =
         serde_json::from_slice(&wakey().args(["fonts", "--json"]).output().unwrap().stdout).unwrap();
     assert_eq!(j["bundled"][0]["source"], "bundled:inter");
+    assert!(j["bundled"].as_array().unwrap().iter().all(|f| f["license"] == "OFL-1.1"), "{j}");
+    // The full licence texts, one per bundled font, as the OFL asks to ship them.
+    let l = wakey().args(["fonts", "--licenses"]).output().unwrap();
+    assert!(l.status.success());
+    let l = String::from_utf8_lossy(&l.stdout);
+    assert_eq!(l.matches("SIL OPEN FONT LICENSE Version 1.1").count(), wakey::text::bundled::NAMES.len(), "{l}");
+    for family in ["Inter", "Akronim", "Noto Sans"] {
+        assert!(l.contains(&format!("==== {family}")), "{family} missing");
+    }
     let dir = tempfile::tempdir().unwrap();
     let gif = sample(dir.path());
     let out = dir.path().join("o.svg");

@@ -1,6 +1,9 @@
 //! One parameter schema, every surface: the CLI's flags, the HTTP API's `settings`, and
 //! the wasm options each accept every parameter of `wakey::PARAMS`, and ten random
-//! settings give byte-identical project JSON through all three.
+//! settings give byte-identical project JSON through all three. The output parameters
+//! (the schema's `Output` group: timing, palettes, presets, ...) are not part of a project;
+//! ten random sets of them give byte-identical files through `wakey render` and the HTTP
+//! API's export.
 //!
 //! The server runs as `wakey serve --port 0` and is spoken to over plain HTTP/1.1 on
 //! loopback; the wasm options go through `wakey_wasm::engine`, the code behind the JS API.
@@ -11,7 +14,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 
 use serde_json::{json, Map, Value};
-use wakey::settings::Kind;
+use wakey::settings::{Group, Kind};
 use wakey::{Format, PARAMS};
 
 fn sample_gif() -> Vec<u8> {
@@ -84,7 +87,60 @@ fn random_value(rng: &mut Rng, p: &wakey::Param, gif_bg: [u8; 3]) -> Value {
         }
         Kind::Color => json!(rng.pick(&["tomato", "#123456", "navy", "rgb(10,120,30)"])),
         Kind::OptionalRgb => rng.pick(&[Value::Null, json!(gif_bg)]),
+        Kind::Range => rng.pick(&[json!("1.."), json!("..3"), json!("0..=2"), json!("1..4")]),
     }
+}
+
+/// Random output settings that `format` takes. `compose` (the server keeps no GIF to
+/// compose with) and `crf` (MP4 and WebM, ffmpeg's own tests) are left at their defaults.
+fn random_output(rng: &mut Rng, format: &str, run: usize) -> Map<String, Value> {
+    let vector = ["svg", "svg-css", "lottie", "tgs"].contains(&format);
+    let mut m = Map::new();
+    for p in PARAMS.iter().filter(|p| p.group == Group::Output) {
+        let v = match p.name {
+            "compose" | "crf" => continue,
+            "quality" if format != "webp" => continue,
+            "quality" => rng.pick(&[json!(60), json!(85.5)]),
+            "interpolate" if !vector => continue,
+            "preset" if format != "tgs" => continue,
+            "preset" => json!("telegram"),
+            "interpolate" => json!(run % 2 == 0),
+            "speed" => rng.pick(&[json!(0.5), json!(1.25), json!(2)]),
+            "fps" => rng.pick(&[Value::Null, json!(10), json!(24.5)]),
+            "loop" => json!(rng.next() % 4),
+            "compose_gap" => json!(rng.next() % 20),
+            "matte" => rng.pick(&[Value::Null, json!("#202124"), json!("white")]),
+            _ => random_value(rng, p, [0, 0, 0]),
+        };
+        m.insert(p.name.to_string(), v);
+    }
+    m
+}
+
+/// `name=value&...` as the export query takes it (the command line's spelling).
+fn query(flat: &Map<String, Value>) -> String {
+    let enc = |s: &str| -> String {
+        s.bytes()
+            .map(|b| {
+                if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                    (b as char).to_string()
+                } else {
+                    format!("%{b:02X}")
+                }
+            })
+            .collect()
+    };
+    flat.iter()
+        .map(|(k, v)| {
+            let v = match v {
+                Value::Null => "none".to_string(),
+                Value::String(s) => s.clone(),
+                v => v.to_string(),
+            };
+            format!("{k}={}", enc(&v))
+        })
+        .collect::<Vec<_>>()
+        .join("&")
 }
 
 /// The CLI flags for a flat settings object.
@@ -213,7 +269,7 @@ fn every_surface_takes_every_parameter_and_agrees_byte_for_byte() {
     let mut changed = std::collections::BTreeSet::new();
     for run in 0..10 {
         let mut flat = Map::new();
-        for p in PARAMS {
+        for p in PARAMS.iter().filter(|p| p.group != Group::Output) {
             let v = random_value(&mut rng, p, gif_bg);
             if v != p.default_value() {
                 changed.insert(p.name);
@@ -262,9 +318,41 @@ fn every_surface_takes_every_parameter_and_agrees_byte_for_byte() {
         let mut want = wakey::Settings::from_json(&Value::Object(flat.clone())).unwrap();
         want.text.text = text.into();
         assert_eq!(back, want, "run {run}");
+
+        // Output settings: `wakey render` and the HTTP API's export write the same bytes.
+        // Every format in turn, so that each output parameter meets one that takes it.
+        let format = ["gif", "webp", "svg", "apng", "tgs", "lottie", "frames", "svg-css"][run % 8];
+        let out_flat = random_output(&mut rng, format, run);
+        for (k, v) in &out_flat {
+            if *v != wakey::settings::param(k).unwrap().default_value() {
+                changed.insert(wakey::settings::param(k).unwrap().name);
+            }
+        }
+        let file = dir.path().join(format!("run{run}.out"));
+        let o = Command::new(env!("CARGO_BIN_EXE_wakey"))
+            .args(["render", "--quiet"])
+            .arg(&out)
+            .args(["--format", format, "-o"])
+            .arg(&file)
+            .args(cli_args(&out_flat))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "run {run} ({format}): {}\n{out_flat:?}", String::from_utf8_lossy(&o.stderr));
+        let rendered = std::fs::read(&file).unwrap();
+        let path = format!("/api/projects/{id}/export?format={format}&{}", query(&out_flat));
+        let (st, exported) = http(server.port, "GET", &path, b"");
+        assert_eq!(st, 200, "run {run} {path}: {}", String::from_utf8_lossy(&exported));
+        assert!(rendered == exported, "run {run}: wakey render and the HTTP export differ ({format}, {out_flat:?})");
+        // The settings were applied: the same file as the facade's export with them.
+        let want_out = wakey::Settings::from_json(&Value::Object(out_flat.clone())).unwrap().output;
+        let project = wakey::Project::from_json(std::str::from_utf8(&cli).unwrap()).unwrap();
+        let fmt = want_out.format(Format::from_name(format).unwrap()).unwrap();
+        let direct = wakey::export_output(&project, fmt, &want_out, None).unwrap().bytes;
+        assert!(rendered == direct, "run {run}: the output settings were not all applied ({format})");
     }
     // Every parameter took a non-default value in some run.
-    let missed: Vec<_> = PARAMS.iter().map(|p| p.name).filter(|n| !changed.contains(n)).collect();
+    let missed: Vec<_> =
+        PARAMS.iter().map(|p| p.name).filter(|n| !changed.contains(n) && !["compose", "crf"].contains(n)).collect();
     assert!(missed.is_empty(), "never varied: {missed:?}");
     let _ = Path::new("");
 }

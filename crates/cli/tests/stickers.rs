@@ -174,9 +174,9 @@ fn preset_and_interpolate_misuse_exits_2_and_writes_nothing() {
         ("x.gif", &["--preset", "telegram"], "--preset telegram writes tgs (.tgs)"),
         ("x.png", &["--preset", "discord"], "name the output x.apng"),
         ("x.tgs", &["--preset", "whatsapp", "--format", "tgs"], "--preset whatsapp writes webp"),
-        ("x.tgs", &["--preset", "snapchat"], "possible values: telegram, telegram-video, whatsapp, discord"),
-        ("x.webp", &["--preset", "whatsapp", "--quality", "60"], "cannot be used with"),
-        ("x.gif", &["--interpolate"], "--interpolate is for the vector outputs"),
+        ("x.tgs", &["--preset", "snapchat"], "one of telegram, telegram-video, whatsapp, discord"),
+        ("x.webp", &["--preset", "whatsapp", "--quality", "60"], "--quality: expected none with the whatsapp preset"),
+        ("x.gif", &["--interpolate"], "--interpolate: expected false for gif: it is for the vector outputs"),
     ];
     for (name, args, want) in cases {
         let out = dir.path().join(name);
@@ -267,7 +267,7 @@ fn help_names_the_presets_and_shows_examples() {
     let o = wakey().args(["animate", "--help"]).output().unwrap();
     let h = String::from_utf8_lossy(&o.stdout);
     for want in [
-        "--preset <NAME>",
+        "--preset <PRESET>",
         "--interpolate",
         "telegram-video",
         "whatsapp",

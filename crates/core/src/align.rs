@@ -13,8 +13,10 @@ use kurbo::{Point, Rect, Vec2};
 
 use crate::{CoreError, KeypointTracks};
 
-/// How GIF key points become text key points (the paper's §3.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How GIF key points become text key points (the paper's §3.1); `"relative"` or
+/// `"absolute"` in project files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum MotionMode {
     /// `X_text^f = X_text^1 + s (X_gif^f − X_gif^1)`: frame 1 is the rest shape and
     /// motion is scaled uniformly, so directions are kept.

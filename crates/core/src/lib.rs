@@ -27,8 +27,9 @@ mod test_rng;
 
 pub use kurbo::{Point, Rect, Vec2};
 
+pub use align::MotionMode;
 pub use animation::Animation;
-pub use deform::{deform, deform_until, DeformParams, Deformed, Mode};
+pub use deform::{deform, deform_until, DeformParams, Deformed};
 pub use error::CoreError;
 pub use keypoints::KeypointTracks;
 pub use outline::{Contour, FillRule, LineCap, LineJoin, Outline, Part, Stroke, Verb};

@@ -56,7 +56,7 @@ fn settings() -> Vec<(&'static str, DeformParams)> {
         ("lineclamp", DeformParams { max_glyph_offset: 0.06, max_glyph_turn: 12.0, ..d }),
         ("densify", DeformParams { densify: 0.05, ..d }),
         ("e15", DeformParams { e: 1.5, ..d }),
-        ("absolute", DeformParams { mode: wakey_core::deform::Mode::Absolute, amplitude: 1.5, ..d }),
+        ("absolute", DeformParams { mode: wakey_core::MotionMode::Absolute, amplitude: 1.5, ..d }),
     ]
 }
 

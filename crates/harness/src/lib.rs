@@ -108,9 +108,9 @@ pub fn font_shape(data: &[u8]) {
         job.text.letter_spacing = 3.0;
     }
     job.text.align = match (flags >> 6) & 3 {
-        0 => wakey::TextAlign::Left,
-        1 => wakey::TextAlign::Right,
-        _ => wakey::TextAlign::Center,
+        0 => wakey::Align::Left,
+        1 => wakey::Align::Right,
+        _ => wakey::Align::Center,
     };
     let fonts = if flags & 32 != 0 { wakey::text::bundled::with_fallback(font) } else { vec![font] };
     if let Ok(outline) = job.shape(&fonts, &Budget::new(Limits::default(), None)) {

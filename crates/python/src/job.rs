@@ -12,8 +12,12 @@ use std::sync::Arc;
 use serde_json::{Map, Value};
 use wakey::core::{KeypointTracks, Point};
 use wakey::motion::DecodedGif;
+use wakey::settings::Group;
 use wakey::text::{bundled, Font};
-use wakey::{generate, Budget, FontRef, Limits, Motion, ParamError, Project, RunOptions, Settings, Source};
+use wakey::{
+    generate, Budget, FontRef, Format, Limits, Motion, OutputSettings, ParamError, Project, RunOptions, Settings,
+    Source,
+};
 
 /// What went wrong, for Python: a refused parameter keeps its name, value and what was
 /// expected (`wakey.ParameterError`); anything else is a message (`wakey.WakeyError`).
@@ -33,7 +37,10 @@ impl From<ParamError> for Error {
 
 impl From<wakey::Error> for Error {
     fn from(e: wakey::Error) -> Self {
-        Error::Other(e.to_string())
+        match e {
+            wakey::Error::Param(p) => Error::Param(p),
+            e => Error::Other(e.to_string()),
+        }
     }
 }
 
@@ -208,4 +215,43 @@ pub fn defaults() -> Map<String, Value> {
 /// The schema (`{"params": [...]}`, what the server's `GET /api/params` lists).
 pub fn schema() -> Value {
     wakey::settings::schema_json()
+}
+
+/// The output settings in `params` (the schema's `Output` group: `speed`, `loop`,
+/// `preset`, ...) on top of `base`; any other name is refused, naming it.
+pub fn output(base: &OutputSettings, params: &Map<String, Value>) -> Result<OutputSettings> {
+    let mut s = Settings { output: base.clone(), ..Settings::default() };
+    for (name, v) in params {
+        match wakey::settings::param(name) {
+            Some(p) if p.group == Group::Output => s.set(name, v.clone())?,
+            _ => {
+                return Err(typed(
+                    name,
+                    v,
+                    "an output parameter (speed, loop, fps, trim, preset, ...: wakey.schema(), group \"output\")",
+                ))
+            }
+        }
+    }
+    Ok(s.output)
+}
+
+/// The format to write: `format` by name, else the file's extension, else the preset's,
+/// else GIF; a preset's own format must agree.
+pub fn format(out: &OutputSettings, format: Option<&str>, path: Option<&std::path::Path>) -> Result<Format> {
+    let requested = match (format, path) {
+        (Some(f), _) => Format::from_name(f)?,
+        (None, Some(p)) => Format::from_path(p)?,
+        (None, None) => match out.preset {
+            Some(p) => wakey::export::preset_format(p),
+            None => Format::Gif,
+        },
+    };
+    Ok(out.format(requested)?)
+}
+
+/// The project encoded by the facade's one export call, with the output settings (and the
+/// GIF, for `compose`); MP4 and WebM through the `ffmpeg` program.
+pub fn export(project: &Project, format: Format, out: &OutputSettings, gif: Option<&DecodedGif>) -> Result<Vec<u8>> {
+    Ok(wakey::export_output(project, format, out, gif)?.bytes)
 }

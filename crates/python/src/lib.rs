@@ -29,7 +29,7 @@ use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyInt, PyList, PyString,
 use serde_json::{Map, Value};
 use wakey::core::{KeypointTracks, Point};
 use wakey::motion::DecodedGif;
-use wakey::{Format, PointOffset, Project};
+use wakey::{OutputSettings, PointOffset, Project};
 
 create_exception!(
     _wakey,
@@ -200,26 +200,14 @@ fn frames_array(frames: &[Vec<Point>]) -> Array3<f64> {
     Array3::from_shape_fn((frames.len(), n, 2), |(f, i, c)| if c == 0 { frames[f][i].x } else { frames[f][i].y })
 }
 
-fn format_of(format: Option<&str>, output: Option<&std::path::Path>) -> PyResult<Format> {
-    match (format, output) {
-        (Some(f), _) => Format::from_name(f).map_err(|e| err(e.to_string())),
-        (None, Some(p)) => Format::from_path(p).map_err(|e| err(e.to_string())),
-        (None, None) => Ok(Format::Gif),
-    }
-}
-
-/// Encodes a project; MP4 and WebM through the `ffmpeg` program.
-fn encode(project: &Project, format: Format) -> Result<Vec<u8>, String> {
-    let ffmpeg = wakey::ffmpeg::Ffmpeg::default();
-    let o = wakey::ExportOptions { video: Some(&ffmpeg), ..Default::default() };
-    wakey::export_with(project, format, &o).map_err(|e| e.to_string())
-}
-
 /// The result of [`run`]: the text's control points on every frame, the key points that
 /// moved them, and the settings, ready to encode, edit and encode again.
 #[pyclass(module = "wakey", name = "Animation", frozen)]
 pub struct Animation {
     project: Project,
+    /// The output settings given to `run`/`animate` (`speed=2`, ...), which `encode` and
+    /// `save` start from.
+    output: OutputSettings,
     /// The GIF that drove it, for [`Animation::with_keypoints`] (`None` when reopened
     /// from a project file without one).
     gif: Option<Arc<DecodedGif>>,
@@ -301,7 +289,7 @@ impl Animation {
         let mut project = self.project.clone();
         wakey::apply_point_offsets(&mut project.animation, &offsets).map_err(|e| err(e.to_string()))?;
         project.point_offsets.extend(offsets);
-        Ok(Animation { project, gif: self.gif.clone() })
+        Ok(Animation { project, output: self.output.clone(), gif: self.gif.clone() })
     }
 
     /// The animation deformed again with its key points moved to `keypoints` (shape of
@@ -326,25 +314,40 @@ impl Animation {
             }
         };
         let project = py.detach(|| job::with_keypoints(&self.project, &gif, frames)).map_err(jerr)?;
-        Ok(Animation { project, gif: Some(gif) })
+        Ok(Animation { project, output: self.output.clone(), gif: Some(gif) })
     }
 
     /// The animation encoded: "gif" (default), "svg", "svg-css", "lottie", "dotlottie",
-    /// "apng", "webp", "png" (contact sheet), "json" (project), "frames", "sprites", and
-    /// "mp4" and "webm" when ffmpeg is installed.
-    #[pyo3(signature = (format = "gif"))]
-    fn encode<'py>(&self, py: Python<'py>, format: &str) -> PyResult<Bound<'py, PyBytes>> {
-        let f = format_of(Some(format), None)?;
-        let bytes = py.detach(|| encode(&self.project, f)).map_err(err)?;
+    /// "tgs", "apng", "webp", "png" (contact sheet), "json" (project), "frames", "sprites",
+    /// and "mp4" and "webm" when ffmpeg is installed. Keyword arguments are the output
+    /// parameters of the schema (`speed=2`, `loop=1`, `preset="telegram"`, ...), on top of
+    /// those given to `run`.
+    #[pyo3(signature = (format = None, **output))]
+    fn encode<'py>(
+        &self,
+        py: Python<'py>,
+        format: Option<&str>,
+        output: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let out = job::output(&self.output, &param_map(None, output)?).map_err(jerr)?;
+        let f = job::format(&out, format, None).map_err(jerr)?;
+        let bytes = py.detach(|| job::export(&self.project, f, &out, self.gif.as_deref())).map_err(jerr)?;
         Ok(PyBytes::new(py, &bytes))
     }
 
     /// Writes the animation to `path`, in the format its extension names unless `format`
-    /// is given.
-    #[pyo3(signature = (path, format = None))]
-    fn save(&self, py: Python<'_>, path: PathBuf, format: Option<&str>) -> PyResult<()> {
-        let f = format_of(format, Some(&path))?;
-        let bytes = py.detach(|| encode(&self.project, f)).map_err(err)?;
+    /// is given; keyword arguments as for `encode`.
+    #[pyo3(signature = (path, format = None, **output))]
+    fn save(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        format: Option<&str>,
+        output: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let out = job::output(&self.output, &param_map(None, output)?).map_err(jerr)?;
+        let f = job::format(&out, format, Some(&path)).map_err(jerr)?;
+        let bytes = py.detach(|| job::export(&self.project, f, &out, self.gif.as_deref())).map_err(jerr)?;
         std::fs::write(&path, bytes)?;
         Ok(())
     }
@@ -374,7 +377,7 @@ impl Animation {
     fn from_json(py: Python<'_>, json: &str, gif: Option<&Bound<'_, PyAny>>) -> PyResult<Animation> {
         let project = Project::from_json(json).map_err(|e| err(e.to_string()))?;
         let gif = gif.map(|g| decode_arg(py, g)).transpose()?.map(|g| Arc::new(g.0));
-        Ok(Animation { project, gif })
+        Ok(Animation { project, output: OutputSettings::default(), gif })
     }
 
     fn __repr__(&self) -> String {
@@ -405,7 +408,8 @@ fn run(
     let (decoded, name) = decode_arg(py, gif)?;
     let tracks = tracks.map(|t| tracks_arg(t, decoded.width, decoded.height)).transpose()?;
     let project = py.detach(|| job::run(&decoded, &map, font_data.as_deref(), tracks, name)).map_err(jerr)?;
-    Ok(Animation { project, gif: Some(Arc::new(decoded)) })
+    let output = job::Request::from_params(&map).map_err(jerr)?.settings.output;
+    Ok(Animation { project, output, gif: Some(Arc::new(decoded)) })
 }
 
 /// [`run`], then the encoded animation: written to `output` (format from its extension
@@ -423,10 +427,12 @@ fn animate<'py>(
     tracks: Option<&Bound<'py, PyAny>>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Option<Bound<'py, PyBytes>>> {
-    // A bad format or file name fails before the long work.
-    let f = format_of(format, output.as_deref())?;
+    // A bad format, file name or output setting fails before the long work.
+    let out = job::Request::from_params(&param_map(Some(text), params)?).map_err(jerr)?.settings.output;
+    let f = job::format(&out, format, output.as_deref()).map_err(jerr)?;
+    out.check_for(f).map_err(|e| jerr(e.into()))?;
     let anim = run(py, gif, text, font, tracks, params)?;
-    let bytes = py.detach(|| encode(&anim.project, f)).map_err(err)?;
+    let bytes = py.detach(|| job::export(&anim.project, f, &anim.output, anim.gif.as_deref())).map_err(jerr)?;
     match output {
         Some(path) => {
             std::fs::write(path, bytes)?;
@@ -490,7 +496,7 @@ fn font_license(name: &str) -> PyResult<&'static str> {
 /// The output format names.
 #[pyfunction]
 fn formats() -> Vec<&'static str> {
-    Format::every().map(Format::name).collect()
+    wakey::Format::every().map(wakey::Format::name).collect()
 }
 
 #[pymodule]

@@ -222,3 +222,115 @@ def test_the_ten_line_script(tmp_path):
     r = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "hello.gif").read_bytes()[:6] == b"GIF89a"
+
+
+# ---- one schema, every surface: Python against the CLI, byte for byte ----
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[3]
+
+
+def _cli():
+    import os
+
+    exe = os.environ.get("WAKEY_BIN") or str(REPO / "target" / "debug" / "wakey")
+    if not os.path.exists(exe):
+        pytest.fail(f"this test compares with the wakey CLI, which is not at {exe}: build it (scripts/test.sh does) or set WAKEY_BIN")
+    return exe
+
+
+def _random_value(rng, p):
+    """A valid value for a schema entry, rounded to two decimals like the Rust schema test."""
+    special = {"size": (24, 120), "letter_spacing": (-4, 10), "line_height": (0.8, 2), "margin": (0, 40),
+               "max_glyph_offset": (0.02, 0.3), "max_glyph_turn": (2, 30), "densify": (0.01, 0.3),
+               "keypoints": (4, 14), "neighbors": (1, 12)}
+    if p["off"] is not None and rng.random() < 0.15 and p["type"] != "color":
+        return p["off"]
+    t = p["type"]
+    if t == "float":
+        lo, hi = special.get(p["name"]) or ((p["slider"]["min"], p["slider"]["max"]) if p["slider"] else (p["min"], min(p["max"], p["min"] + 10)))
+        return min(max(round(lo + (hi - lo) * rng.random(), 2), p["min"]), p["max"])
+    if t == "int":
+        lo, hi = special.get(p["name"], (p["min"], p["max"]))
+        return rng.randint(lo, hi)
+    if t == "bool":
+        return rng.random() < 0.5
+    if t == "auto":
+        return rng.choice([None, True, False])
+    if t == "choice":
+        return rng.choice(p["choices"])
+    if t == "color":
+        return rng.choice(["white", "transparent", "#fafafa"] if p["name"] == "background" else ["tomato", "#123456", "navy"])
+    return p["default"]  # rgb (gif_background): the tracker's own guess
+
+
+def _random_output(rng, fmt):
+    out = {"speed": rng.choice([0.5, 1.25, 2]), "loop": rng.randint(0, 3), "ping_pong": rng.random() < 0.5,
+           "fps": rng.choice([None, 10, 24.5]), "trim": rng.choice([None, "1..", "..3", "0..=2"]),
+           "gif_palette": rng.choice(["frame", "global"]), "dither": rng.choice(["none", "ordered", "floyd-steinberg"]),
+           "matte": rng.choice([None, "#202124"])}
+    if fmt == "webp":
+        out["quality"] = rng.choice([None, 60])
+    if fmt in ("svg", "lottie"):
+        out["interpolate"] = rng.random() < 0.5
+    return out
+
+
+def _flags(schema, values):
+    by_name = {p["name"]: p for p in schema}
+    args = []
+    for name, v in values.items():
+        p = by_name[name]
+        if p["type"] == "bool":
+            if v != p["default"]:
+                args.append(p["flag"] if not p["default"] else "--no-" + name.replace("_", "-"))
+        elif p["type"] == "auto":
+            args += [p["flag"], {True: "yes", False: "no"}.get(v, "auto")]
+        elif v is not None:
+            args += [p["flag"], str(v)]
+    return args
+
+
+def test_python_and_the_cli_agree_byte_for_byte(tmp_path):
+    """Ten random settings give the same project file through Python and the CLI, and ten
+    random output settings the same encoded file through Animation.encode and wakey render."""
+    import random
+
+    cli = _cli()
+    schema = wakey.schema()
+    gif_path = tmp_path / "sample.gif"
+    gif_path.write_bytes(wakey.sample_gif())
+    rng = random.Random(17)
+    for run in range(10):
+        params = {p["name"]: _random_value(rng, p) for p in schema if p["group"] != "output"}
+        text = rng.choice(["Hi", "Wakey", "ok\nGo"])
+        project = tmp_path / f"run{run}.json"
+        cmd = [cli, "animate", "--quiet", "--gif", str(gif_path), "--text", text.replace("\n", "\\n"), "-o", str(project)]
+        done = subprocess.run(cmd + _flags(schema, params), capture_output=True, text=True)
+        assert done.returncode == 0, (run, params, done.stderr)
+        anim = wakey.run(str(gif_path), text, **params)
+        assert anim.to_json() == project.read_text(), (run, params)
+
+        fmt = rng.choice(["gif", "apng", "webp", "svg", "lottie", "frames"])
+        out = _random_output(rng, fmt)
+        file = tmp_path / f"run{run}.out"
+        cmd = [cli, "render", "--quiet", str(project), "--format", fmt, "-o", str(file)]
+        done = subprocess.run(cmd + _flags(schema, out), capture_output=True, text=True)
+        assert done.returncode == 0, (run, fmt, out, done.stderr)
+        assert anim.encode(fmt, **out) == file.read_bytes(), (run, fmt, out)
+
+
+def test_output_parameters_apply_and_are_checked(gif, anim):
+    once = anim.encode("gif", loop=1)
+    fast = anim.encode("gif", speed=2)
+    assert once != anim.encode("gif") and fast != anim.encode("gif")
+    # Given to run, they are where encode starts from.
+    again = wakey.run(gif, "Hi", keypoints=6, speed=2)
+    assert again.encode("gif") == fast
+    with pytest.raises(wakey.ParameterError) as e:
+        anim.encode("gif", quality=80)
+    assert e.value.name == "quality"
+    with pytest.raises(wakey.ParameterError) as e:
+        anim.encode("gif", alpha=3)
+    assert e.value.name == "alpha"
+    tgs = anim.encode(preset="telegram")
+    assert tgs[:2] == b"\x1f\x8b", "a preset picks its format: .tgs is gzip"

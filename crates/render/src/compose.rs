@@ -4,8 +4,9 @@
 use crate::canvas::MAX_SIDE;
 use crate::{RenderError, Rgba};
 
-/// Where the GIF goes relative to the text.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Where the GIF goes relative to the text (`"left"`, ..., `"behind"` in JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Side {
     /// Left of the text, scaled to the text canvas's height.
     Left,

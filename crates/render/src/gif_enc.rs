@@ -22,19 +22,23 @@ pub enum Quantizer {
     Kmeans,
 }
 
-/// Where the colours come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Where the colours come from (`"frame"` or `"global"` in JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum PaletteMode {
     /// A palette per frame: best colours, a little larger files.
     #[default]
+    #[serde(rename = "frame")]
     PerFrame,
     /// One global palette for the whole animation: no colour shifts between frames and no
     /// per-frame palettes to store.
     Global,
 }
 
-/// How colours that are not in the palette are approximated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How colours that are not in the palette are approximated (`"none"`, `"ordered"` or
+/// `"floyd-steinberg"` in JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Dither {
     /// The nearest palette colour (Oklab): flat areas stay flat, gradients band.
     #[default]

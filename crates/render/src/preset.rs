@@ -397,6 +397,20 @@ pub fn over_budget(preset: Preset, smallest: u64, tried: String) -> RenderError 
     RenderError::OverBudget { preset: preset.name(), smallest, budget, over: smallest.saturating_sub(budget), tried }
 }
 
+/// A preset is its name in JSON (`"telegram-video"`), as `--preset` takes it.
+impl serde::Serialize for Preset {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Preset {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = <std::borrow::Cow<'de, str> as serde::Deserialize>::deserialize(d)?;
+        Preset::from_name(&name).map_err(serde::de::Error::custom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

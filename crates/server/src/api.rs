@@ -20,8 +20,8 @@ use wakey::shapes::wordcloud::{self, CloudParams};
 use wakey::shapes::{svg_outline, SvgOptions};
 use wakey::text::{bundled, Font, FontFormat};
 use wakey::{
-    apply_point_offsets, export, gif_delays, FontRef, Format, Job, Motion, Params, PointOffset, Project, RunOptions,
-    Settings, StyleSettings, TextSettings,
+    apply_point_offsets, gif_delays, FontRef, Format, Job, Motion, Params, PointOffset, Project, RunOptions, Settings,
+    StyleSettings, TextSettings,
 };
 
 use crate::detect::{self, Detector};
@@ -575,7 +575,12 @@ fn check_text(s: &AppState, text: &str) -> ApiResult<()> {
 
 /// The request's settings: `text`, `params` and `style`, then the flat `settings` on top.
 fn settings_of(req: &GenerateRequest) -> ApiResult<Settings> {
-    let mut settings = Settings { text: req.text.clone(), params: req.params.clone(), style: req.style.clone() };
+    let mut settings = Settings {
+        text: req.text.clone(),
+        params: req.params.clone(),
+        style: req.style.clone(),
+        output: Default::default(),
+    };
     if let Some(flat) = &req.settings {
         settings.update(flat)?;
     }
@@ -802,20 +807,44 @@ async fn delete_project(State(s): St, Path(id): Path<i64>) -> ApiResult<StatusCo
     Ok(StatusCode::NO_CONTENT)
 }
 
-#[derive(Deserialize)]
-struct ExportQuery {
-    format: Option<String>,
-}
-
-async fn export_project(State(s): St, Path(id): Path<i64>, Query(q): Query<ExportQuery>) -> ApiResult<Response> {
-    let format = Format::from_name(q.format.as_deref().unwrap_or("gif"))?;
+/// `GET /api/projects/{id}/export?format=gif&speed=2&loop=1&preset=telegram`: `format` and
+/// any parameter of the schema's `Output` group (`wakey::PARAMS`), by the names the CLI's
+/// flags have (`ping_pong` or `ping-pong`); values as on the command line (`none` for off).
+/// MP4 and WebM go through ffmpeg where the server has it. Composition with the GIF is not
+/// offered here: the server keeps no GIF with the project.
+async fn export_project(
+    State(s): St,
+    Path(id): Path<i64>,
+    Query(q): Query<Vec<(String, String)>>,
+) -> ApiResult<Response> {
+    let mut format_name = None;
+    let mut settings = Settings::default();
+    for (name, value) in &q {
+        if name == "format" {
+            format_name = Some(value.clone());
+            continue;
+        }
+        match wakey::settings::param(name) {
+            Some(p) if p.group == wakey::settings::Group::Output => settings.set_str(name, value)?,
+            _ => {
+                return Err(ApiError::bad_request(format!(
+                    "unknown export option '{name}': give format and the output parameters of GET /api/params (group output)"
+                )))
+            }
+        }
+    }
+    let out = settings.output;
+    let format = match (format_name, out.preset) {
+        (None, Some(preset)) => wakey::export::preset_format(preset),
+        (name, _) => out.format(Format::from_name(name.as_deref().unwrap_or("gif"))?)?,
+    };
     let st = s.clone();
     let (title, bytes) = s
         .pool
         .run(move || {
             let (row, json) = st.store.project(id)?;
             let project = Project::from_json(&json)?;
-            Ok((row.title, export(&project, format)?))
+            Ok((row.title, wakey::export_output(&project, format, &out, None)?.bytes))
         })
         .await?;
     let file = format!("{}.{}", safe_file_stem(&title), format.extension());

@@ -12,12 +12,17 @@ pub const MAX_CHARS: usize = 2_000;
 /// Largest font size [`layout`] accepts, in px per em.
 pub const MAX_SIZE: f64 = 10_000.0;
 
-/// Horizontal alignment of each line within the layout box.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Horizontal alignment of each line within the layout box; `"left"`, `"center"` or
+/// `"right"` in project files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Align {
+    /// Lines start at the left edge.
     #[default]
     Left,
+    /// Lines are centred.
     Center,
+    /// Lines end at the right edge.
     Right,
 }
 

@@ -13,6 +13,8 @@ use wakey_render::{
 use crate::color::parse_color;
 use crate::error::Error;
 use crate::project::{Project, StyleSettings};
+use crate::settings::{OutputSettings, ParamError};
+use wakey_motion::DecodedGif;
 
 /// An output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -360,6 +362,158 @@ pub fn export_with(project: &Project, format: Format, o: &ExportOptions) -> Resu
             enc.encode(&input)?
         }
     })
+}
+
+/// An export by [`export_output`]: the file's bytes and, for a preset, what the sticker is
+/// (its own `bytes` left empty).
+#[derive(Debug, Clone)]
+pub struct Exported {
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// With [`OutputSettings::preset`]: the sticker's preset, the settings the search chose
+    /// and the file as read back.
+    pub sticker: Option<Sticker>,
+}
+
+/// The one export call of every front end: a project in `format` with the schema's output
+/// settings ([`OutputSettings`], the `Output` group of [`crate::PARAMS`]), composed with the
+/// driving GIF's frames when `compose` asks for it, MP4 and WebM through ffmpeg
+/// ([`crate::ffmpeg::Ffmpeg`] with `crf`), and as a checked sticker when `preset` is set
+/// (whose format must be `format`; see [`OutputSettings::format`]).
+///
+/// ```
+/// use wakey::{export_output, Format, OutputSettings};
+/// # let s = wakey_synth::sample_blob();
+/// # let frames: Vec<_> = s.frames.iter().map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
+/// # let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
+/// # let gif = wakey::Limits::default().decode_gif(&wakey::render::encode_gif(&frames, &delays, &Default::default())?)?;
+/// # let mut settings = wakey::Settings::default();
+/// # settings.text.text = "Hi".into();
+/// # let g = wakey::generate(&wakey::Source::bundled_text("inter")?, wakey::Motion::Tracker, &settings, &gif, Default::default())?;
+/// let out = OutputSettings { loops: 2, speed: 2.0, ..OutputSettings::default() };
+/// let file = export_output(&g.project, Format::Gif, &out, None)?;
+/// let played = wakey::Limits::default().decode_gif(&file.bytes)?;
+/// assert_eq!(played.frames.len(), g.project.animation.frames.len());
+/// assert!(played.frames[0].delay_ms < g.project.animation.delays_ms[0], "twice as fast");
+/// # Ok::<(), wakey::Error>(())
+/// ```
+pub fn export_output(
+    project: &Project,
+    format: Format,
+    out: &OutputSettings,
+    gif: Option<&DecodedGif>,
+) -> Result<Exported, Error> {
+    out.check_for(format)?;
+    let gif_frames: Vec<Rgba> = match (out.compose, gif) {
+        (Some(_), Some(g)) => {
+            g.frames.iter().map(|f| Rgba { width: g.width, height: g.height, data: f.rgba.clone() }).collect()
+        }
+        (Some(_), None) => {
+            return Err(Error::Invalid("composing with the GIF needs the driving GIF: give it too".into()))
+        }
+        _ => Vec::new(),
+    };
+    let ffmpeg = crate::ffmpeg::Ffmpeg { crf: out.crf, ..Default::default() };
+    let matte = match &out.matte {
+        Some(m) => Some(parse_color(m).map_err(|_| out_error("matte", m, "a CSS colour such as #ff8800 or tomato"))?),
+        None => None,
+    };
+    let opts = ExportOptions {
+        timing: out.timing()?,
+        gif_palette: out.gif_palette,
+        dither: out.dither,
+        matte,
+        webp_quality: out.quality.map(|q| q as f32),
+        compose: out.compose.map(|side| Composition { side, frames: &gif_frames, gap: out.compose_gap }),
+        video: Some(&ffmpeg),
+        interpolate: out.interpolate,
+    };
+    if let Some(preset) = out.preset {
+        let mut sticker = export_preset(project, preset, &opts)?;
+        let bytes = std::mem::take(&mut sticker.bytes);
+        return Ok(Exported { bytes, sticker: Some(sticker) });
+    }
+    Ok(Exported { bytes: export_with(project, format, &opts)?, sticker: None })
+}
+
+fn out_error(name: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ParamError {
+    ParamError { name: name.into(), value: value.to_string(), expected: expected.into() }
+}
+
+impl OutputSettings {
+    /// The format to write: the preset's when there is one (refusing a `requested` format
+    /// that differs), else `requested`.
+    pub fn format(&self, requested: Format) -> Result<Format, ParamError> {
+        match self.preset {
+            Some(p) if preset_format(p) != requested => Err(out_error(
+                "preset",
+                p.name(),
+                format!(
+                    "no preset for a {} file: the {p} preset writes {} (.{})",
+                    requested.name(),
+                    preset_format(p).name(),
+                    preset_format(p).extension()
+                ),
+            )),
+            Some(p) => Ok(preset_format(p)),
+            None => Ok(requested),
+        }
+    }
+
+    /// Checks the settings against the format they will write: each option that only some
+    /// formats have, and what a preset decides itself. Errors name the parameter.
+    pub fn check_for(&self, format: Format) -> Result<(), Error> {
+        self.timing()?;
+        if let Some(p) = self.preset {
+            let given = [
+                ("compose", self.compose.map(|c| format!("{c:?}").to_lowercase())),
+                ("quality", self.quality.map(|q| q.to_string())),
+                ("crf", self.crf.map(|c| c.to_string())),
+            ];
+            if let Some((name, Some(value))) = given.into_iter().find(|g| g.1.is_some()) {
+                return Err(out_error(name, value, format!("none with the {p} preset, which decides it itself")).into());
+            }
+            self.format(format)?;
+        }
+        let vector = matches!(format, Format::Svg | Format::SvgCss | Format::Lottie | Format::DotLottie | Format::Tgs);
+        if self.interpolate && !vector {
+            return Err(out_error(
+                "interpolate",
+                true,
+                format!(
+                    "false for {}: it is for the vector outputs (svg, svg-css, lottie, dotlottie, tgs)",
+                    format.name()
+                ),
+            )
+            .into());
+        }
+        if let Some(side) = self.compose {
+            if !format.is_raster() {
+                return Err(out_error(
+                    "compose",
+                    serde_json::to_value(side).unwrap_or_default().as_str().unwrap_or("?"),
+                    format!("none for {}: composing needs a raster output (gif, apng, webp, mp4, webm, frames, sprites, png)", format.name()),
+                )
+                .into());
+            }
+        }
+        if let Some(q) = self.quality {
+            if format != Format::Webp {
+                return Err(out_error(
+                    "quality",
+                    q,
+                    format!("none for {}: it is for lossy WebP (.webp)", format.name()),
+                )
+                .into());
+            }
+        }
+        if let Some(c) = self.crf {
+            if !matches!(format, Format::Mp4 | Format::Webm) {
+                return Err(out_error("crf", c, format!("none for {}: it is for MP4 and WebM", format.name())).into());
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A sticker made by [`export_preset`]: its bytes, what it is, the settings the search chose,

@@ -3,7 +3,7 @@
 //! 256×256 canvas, with FOMM's `normalize_kp` carrying the motion onto them (the paper's
 //! method). The CLI (`--detector fomm`) and the server (`--fomm-weights`) both use this.
 
-use wakey_core::{KeypointTracks, Mode, Outline, Point};
+use wakey_core::{KeypointTracks, MotionMode, Outline, Point};
 use wakey_fomm::{pixels_to_normalized, FommDetector, Keypoints, NormalizeOptions, SourceRaster, INPUT_SIZE};
 use wakey_motion::DecodedGif;
 use wakey_render::{Background, Canvas};
@@ -78,10 +78,10 @@ impl TextMotion for Fomm {
         let (p0, p1) = (canvas.to_pixel(Point::new(b.x0, b.y0)), canvas.to_pixel(Point::new(b.x1, b.y1)));
         let raster = SourceRaster { width: n, height: n, text_box: wakey_core::Rect::new(p0.x, p0.y, p1.x, p1.y) };
         let opts = match settings.params.deform.mode {
-            Mode::Relative => {
+            MotionMode::Relative => {
                 NormalizeOptions { adapt_movement_scale: self.adapt_scale, ..NormalizeOptions::relative_points() }
             }
-            Mode::Absolute => NormalizeOptions::absolute(),
+            MotionMode::Absolute => NormalizeOptions::absolute(),
         };
         let tracks = wakey_fomm::text_motion(&source, raster, &kps, opts).map_err(err)?;
         let anchors = wakey_fomm::source_pixels(&source, raster)

@@ -56,8 +56,19 @@ pub use wakey_shapes as shapes;
 pub use wakey_text as text;
 
 pub use error::{Error, Limit, LimitExceeded};
-pub use export::{export, export_with, Composition, ExportOptions, Format};
+pub use export::{export, export_output, export_with, Composition, ExportOptions, Exported, Format};
 pub use limits::{Budget, Limits};
 pub use pipeline::{generate, gif_delays, track, Generated, Job, Motion, Progress, RunOptions, Source, TextMotion};
 pub use project::{apply_point_offsets, FontRef, GifRef, PointOffset, Project};
-pub use settings::{Param, ParamError, Params, Settings, StyleSettings, TextAlign, TextSettings, PARAMS};
+pub use settings::{OutputSettings, Param, ParamError, Params, Settings, StyleSettings, TextSettings, PARAMS};
+pub use wakey_text::Align;
+
+/// The optional features this build of the facade has, by their Cargo feature names, in
+/// alphabetical order (what `wakey --version` lists). Read off the facade itself, so a
+/// feature that another crate of the build turned on is reported as on.
+pub const FEATURES: [(&str, bool); 4] = [
+    ("fomm", cfg!(feature = "fomm")),
+    ("lossy-webp", cfg!(feature = "lossy-webp")),
+    ("system-fonts", cfg!(feature = "system-fonts")),
+    ("video", cfg!(feature = "video")),
+];

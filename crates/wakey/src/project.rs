@@ -118,7 +118,12 @@ impl Project {
 
     /// The settings the project was made with.
     pub fn settings(&self) -> Settings {
-        Settings { text: self.text.clone(), params: self.params.clone(), style: self.style.clone() }
+        Settings {
+            text: self.text.clone(),
+            params: self.params.clone(),
+            style: self.style.clone(),
+            output: Default::default(),
+        }
     }
 
     /// The project file (pretty JSON).

@@ -40,10 +40,13 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use wakey_core::DeformParams;
+use wakey_render::preset::Preset;
+use wakey_render::timing::Timing;
+use wakey_render::{Dither, PaletteMode, Side};
 use wakey_text::{Align, LayoutOptions};
 
-/// The settings of one job: text, motion and deformation parameters, and style. Each
-/// field is reachable by name through [`PARAMS`].
+/// The settings of one job: text, motion and deformation parameters, style, and how the
+/// result is written out. Each field is reachable by name through [`PARAMS`].
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Settings {
@@ -53,6 +56,9 @@ pub struct Settings {
     pub params: Params,
     /// Colours and margin.
     pub style: StyleSettings,
+    /// Timing, encoding and sticker options of the export; not saved in a project (each
+    /// export of it picks its own).
+    pub output: OutputSettings,
 }
 
 /// How the text is set.
@@ -64,35 +70,16 @@ pub struct TextSettings {
     /// Font size in pixels per em.
     pub size: f64,
     /// Alignment of the lines.
-    pub align: TextAlign,
+    pub align: Align,
     /// Extra pixels between characters.
     pub letter_spacing: f64,
     /// Line height as a multiple of the size.
     pub line_height: f64,
 }
 
-/// Alignment of the lines.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TextAlign {
-    /// Lines start at the left edge.
-    Left,
-    /// Lines are centred (the default).
-    #[default]
-    Center,
-    /// Lines end at the right edge.
-    Right,
-}
-
 impl Default for TextSettings {
     fn default() -> Self {
-        TextSettings {
-            text: String::new(),
-            size: 96.0,
-            align: TextAlign::Center,
-            letter_spacing: 0.0,
-            line_height: 1.2,
-        }
+        TextSettings { text: String::new(), size: 96.0, align: Align::Center, letter_spacing: 0.0, line_height: 1.2 }
     }
 }
 
@@ -102,11 +89,7 @@ impl TextSettings {
         LayoutOptions {
             size: self.size,
             line_height: self.line_height,
-            align: match self.align {
-                TextAlign::Left => Align::Left,
-                TextAlign::Center => Align::Center,
-                TextAlign::Right => Align::Right,
-            },
+            align: self.align,
             letter_spacing: self.letter_spacing,
         }
     }
@@ -157,6 +140,98 @@ impl Default for StyleSettings {
     }
 }
 
+/// How an animation is written out: timing, composition with the GIF, encoder settings,
+/// smooth vector playback and sticker presets. [`crate::export::export_output`] applies
+/// them; the CLI's `animate` and `render`, the server's export and Python's `save` all
+/// take them by their schema names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct OutputSettings {
+    /// Put the driving GIF beside the text or behind it (raster formats).
+    pub compose: Option<Side>,
+    /// Pixels between the GIF and the text when they are side by side.
+    pub compose_gap: u32,
+    /// Playback speed factor: 2 plays twice as fast.
+    pub speed: f64,
+    /// Resample to this constant frame rate.
+    pub fps: Option<f64>,
+    /// How many times to play: 0 = forever.
+    #[serde(rename = "loop")]
+    pub loops: u32,
+    /// Play forward, then backward.
+    pub ping_pong: bool,
+    /// Keep only frames `A..B` (0-based, end excluded; `4..`, `..10` and `A..=B` too).
+    pub trim: Option<String>,
+    /// GIF: a palette per frame or one global palette.
+    pub gif_palette: PaletteMode,
+    /// GIF: dithering where a frame has more colours than its palette.
+    pub dither: Dither,
+    /// GIF and MP4: the colour anti-aliased edges are blended onto where the output has no
+    /// alpha (default: the background, white when transparent).
+    pub matte: Option<String>,
+    /// WebP: lossy at this quality, 0–100 (default: lossless).
+    pub quality: Option<f64>,
+    /// MP4/WebM: the encoder's constant-quality factor (default: the encoder's).
+    pub crf: Option<u8>,
+    /// Vector formats: move each path linearly from frame to frame.
+    pub interpolate: bool,
+    /// A sticker for a platform, within all its rules; it picks the format.
+    pub preset: Option<Preset>,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            compose: None,
+            compose_gap: crate::export::COMPOSE_GAP,
+            speed: 1.0,
+            fps: None,
+            loops: 0,
+            ping_pong: false,
+            trim: None,
+            gif_palette: PaletteMode::PerFrame,
+            dither: Dither::None,
+            matte: None,
+            quality: None,
+            crf: None,
+            interpolate: false,
+            preset: None,
+        }
+    }
+}
+
+impl OutputSettings {
+    /// The timing these settings describe, checked.
+    pub fn timing(&self) -> Result<Timing, crate::Error> {
+        let trim = match &self.trim {
+            Some(t) => Some(parse_trim(t).ok_or_else(|| param_error("trim", t))?),
+            None => None,
+        };
+        let t = Timing { trim, ping_pong: self.ping_pong, speed: self.speed, fps: self.fps, loops: self.loops };
+        t.validate()?;
+        Ok(t)
+    }
+}
+
+fn param_error(name: &str, value: &str) -> ParamError {
+    let p = param(name).expect("a schema name");
+    p.error(&Value::String(value.into()))
+}
+
+/// A frame range as `--trim` takes it: `A..B` (end excluded), `A..`, `..B` or `A..=B`;
+/// `None` when it is not one or is empty.
+pub fn parse_trim(s: &str) -> Option<(usize, usize)> {
+    let (a, b) = s.trim().split_once("..")?;
+    let num = |t: &str| t.trim().parse::<usize>().ok();
+    let start = if a.trim().is_empty() { 0 } else { num(a)? };
+    let end = match b.strip_prefix('=') {
+        Some(b) => num(b)?.checked_add(1)?,
+        None if b.trim().is_empty() => usize::MAX,
+        None => num(b)?,
+    };
+    (start < end).then_some((start, end))
+}
+
 /// Which part of the pipeline a parameter belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -172,6 +247,8 @@ pub enum Group {
     Guards,
     /// Colours and margin.
     Style,
+    /// How the result is written out ([`OutputSettings`]).
+    Output,
 }
 
 /// A parameter's type, with its bounds.
@@ -201,6 +278,8 @@ pub enum Kind {
     Color,
     /// An optional RGB colour: `null`, a CSS colour or `[r, g, b]`; stored as `[r, g, b]`.
     OptionalRgb,
+    /// A frame range: `"A..B"` (end excluded), `"A.."`, `"..B"` or `"A..=B"`.
+    Range,
 }
 
 /// How the web app shows a parameter as a slider.
@@ -368,6 +447,40 @@ pub static PARAMS: &[Param] = &[
         "Background colour, or `transparent`.", field!(style.background)),
     param!("margin", Style, float(0.0, 2000.0), off: None, slider: None,
         "Margin around the animation in pixels.", field!(style.margin)),
+    // ---- output ----
+    param!("compose", Output, Kind::Choice(&["left", "right", "top", "bottom", "behind"]), off: Some("null"), slider: None,
+        "Put the driving GIF beside the text (left, right, top, bottom) or behind it, frame by frame in step. Raster formats only.",
+        field!(output.compose)),
+    param!("compose_gap", Output, Kind::Int { min: 0, max: 4096 }, off: None, slider: None,
+        "Pixels between the GIF and the text with compose left, right, top or bottom.", field!(output.compose_gap)),
+    param!("speed", Output, float(0.01, 100.0), off: None, slider: None,
+        "Playback speed factor: 2 plays twice as fast.", field!(output.speed)),
+    param!("fps", Output, float(0.1, 120.0), off: Some("null"), slider: None,
+        "Resample to this constant frame rate (frames are repeated or dropped); none keeps the GIF's timing.",
+        field!(output.fps)),
+    param!("loop", Output, Kind::Int { min: 0, max: 65_535 }, off: None, slider: None,
+        "How many times to play: 0 = forever. Videos play it this many times over.", field!(output.loops)),
+    param!("ping_pong", Output, Kind::Bool, off: Some("false"), slider: None,
+        "Play forward, then backward.", field!(output.ping_pong)),
+    param!("trim", Output, Kind::Range, off: Some("null"), slider: None,
+        "Keep only frames A..B (0-based, end excluded; 4.., ..10 and 2..=5 also work).", field!(output.trim)),
+    param!("gif_palette", Output, Kind::Choice(&["frame", "global"]), off: None, slider: None,
+        "GIF: a palette per frame, or one global palette for all frames.", field!(output.gif_palette)),
+    param!("dither", Output, Kind::Choice(&["none", "ordered", "floyd-steinberg"]), off: Some("\"none\""), slider: None,
+        "GIF: dithering where a frame has more colours than its palette.", field!(output.dither)),
+    param!("matte", Output, Kind::Color, off: Some("null"), slider: None,
+        "GIF and MP4: the colour anti-aliased edges are blended onto where the output is transparent or has no alpha (default: the background, white when transparent). Use the colour of the page the GIF will sit on.",
+        field!(output.matte)),
+    param!("quality", Output, float(0.0, 100.0), off: Some("null"), slider: None,
+        "WebP: lossy at this quality, 0 to 100; none = lossless.", field!(output.quality)),
+    param!("crf", Output, Kind::Int { min: 0, max: 63 }, off: Some("null"), slider: None,
+        "MP4/WebM: constant-quality factor (H.264 0 to 51, default 18; VP9 0 to 63, default 30).", field!(output.crf)),
+    param!("interpolate", Output, Kind::Bool, off: Some("false"), slider: None,
+        "SVG, CSS SVG, Lottie, dotLottie and .tgs: move each path linearly from one frame to the next, so players draw it at the display's rate instead of stepping at the GIF's.",
+        field!(output.interpolate)),
+    param!("preset", Output, Kind::Choice(&["telegram", "telegram-video", "whatsapp", "discord"]), off: Some("null"), slider: None,
+        "A sticker for a platform, within all its rules: telegram (.tgs, 512×512, ≤ 3 s, ≤ 64 KB), telegram-video (.webm VP9, 512 px, ≤ 3 s, ≤ 30 fps, ≤ 256 KB, needs ffmpeg), whatsapp (.webp, 512×512, ≤ 500 KB), discord (.apng, 320×320, ≤ 512 KB). The text alone on transparency, cut to the length; frame rate and quality are searched to fit the bytes, and the file is read back and checked. The preset picks the format.",
+        field!(output.preset)),
 ];
 
 /// The parameter called `name` (snake_case, kebab-case or camelCase).
@@ -435,8 +548,10 @@ impl Param {
             Kind::Choice(c) => format!("one of {}", c.join(", ")),
             Kind::Color => "a CSS colour such as #ff8800 or tomato".into(),
             Kind::OptionalRgb => "a CSS colour or [r, g, b], or none".into(),
+            Kind::Range => "a frame range with its start before its end, such as 4..16, 4.., ..16 or 2..=5".into(),
         };
         match self.off {
+            Some("null") if !matches!(self.kind, Kind::OptionalRgb) => format!("{range}, or none"),
             Some(off) if !matches!(self.kind, Kind::Bool | Kind::OptionalRgb) && !self.accepts_range(off) => {
                 format!("{range}, or {off} (off)")
             }
@@ -468,6 +583,10 @@ impl Param {
             .off
             .and_then(|o| serde_json::from_str::<Value>(o).ok())
             .is_some_and(|o| o == *v || matches!((o.as_f64(), v.as_f64()), (Some(a), Some(b)) if a == b));
+        // `null` is a value only where it is the "off" value (none, automatic).
+        if v.is_null() && self.off == Some("null") {
+            return Ok(Value::Null);
+        }
         match self.kind {
             Kind::Float { min, max } => {
                 let x = v.as_f64().ok_or_else(bad)?;
@@ -512,12 +631,20 @@ impl Param {
                 }
                 _ => Err(bad()),
             },
+            Kind::Range => {
+                let s = v.as_str().ok_or_else(bad)?;
+                parse_trim(s).ok_or_else(bad)?;
+                Ok(Value::String(s.trim().to_string()))
+            }
         }
     }
 
     /// Parses a value as the command line gives it (`4`, `absolute`, `auto`, `tomato`).
     pub fn parse_str(&self, s: &str) -> Result<Value, ParamError> {
         let t = s.trim();
+        if self.off == Some("null") && (t.is_empty() || t.eq_ignore_ascii_case("none")) {
+            return Ok(Value::Null);
+        }
         let v = match self.kind {
             Kind::Float { .. } | Kind::Int { .. } => match serde_json::from_str::<Value>(t) {
                 Ok(v @ Value::Number(_)) => v,
@@ -534,7 +661,6 @@ impl Param {
                 "no" | "false" => Value::Bool(false),
                 _ => Value::String(s.into()),
             },
-            Kind::OptionalRgb if t.is_empty() || t.eq_ignore_ascii_case("none") => Value::Null,
             _ => Value::String(s.into()),
         };
         self.check(&v)
@@ -550,6 +676,7 @@ impl Param {
             Kind::Choice(c) => ("choice", json!({"choices": c})),
             Kind::Color => ("color", json!({})),
             Kind::OptionalRgb => ("rgb", json!({})),
+            Kind::Range => ("range", json!({})),
         };
         let mut v = json!({
             "name": self.name,
@@ -675,7 +802,7 @@ mod tests {
         // Every leaf of the serialised settings (but the text itself) has a parameter.
         let v = serde_json::to_value(Settings::default()).unwrap();
         let mut leaves = 0;
-        for group in ["text", "params", "style"] {
+        for group in ["text", "params", "style", "output"] {
             for k in v[group].as_object().unwrap().keys() {
                 if k == "text" {
                     continue;
@@ -707,5 +834,61 @@ mod tests {
         s.set("--letter-spacing", json!(-3)).unwrap();
         assert_eq!((s.params.deform.max_glyph_lean, s.text.letter_spacing), (12.0, -3.0));
         assert_eq!(Settings::from_json(&s.to_json()).unwrap(), s);
+    }
+
+    #[test]
+    fn trim_ranges() {
+        assert_eq!(parse_trim("4..16"), Some((4, 16)));
+        assert_eq!(parse_trim(" 4.. "), Some((4, usize::MAX)));
+        assert_eq!(parse_trim("..3"), Some((0, 3)));
+        assert_eq!(parse_trim("2..=2"), Some((2, 3)));
+        for bad in ["4", "a..b", "5..5", "6..2", "-1..3", "1..=x", ""] {
+            assert_eq!(parse_trim(bad), None, "{bad}");
+        }
+        let mut s = Settings::default();
+        s.set_str("trim", "1..3").unwrap();
+        assert_eq!(s.output.timing().unwrap().trim, Some((1, 3)));
+        let e = s.set_str("trim", "3..1").unwrap_err();
+        assert_eq!(e.name, "trim");
+        assert!(e.expected.contains("frame range"), "{e}");
+    }
+
+    #[test]
+    fn output_settings_take_none_for_off_and_name_what_a_format_lacks() {
+        let mut s = Settings::default();
+        s.set_str("fps", "24").unwrap();
+        s.set_str("preset", "telegram-video").unwrap();
+        s.set_str("gif_palette", "global").unwrap();
+        s.set_str("dither", "floyd-steinberg").unwrap();
+        s.set("loop", json!(2)).unwrap();
+        assert_eq!(s.output.fps, Some(24.0));
+        assert_eq!(s.output.preset, Some(Preset::TelegramVideo));
+        assert_eq!((s.output.gif_palette, s.output.dither), (PaletteMode::Global, Dither::FloydSteinberg));
+        assert_eq!(s.output.loops, 2);
+        s.set_str("fps", "none").unwrap();
+        s.set("preset", Value::Null).unwrap();
+        assert_eq!((s.output.fps, s.output.preset), (None, None));
+        // "none" is a dither, not its absence.
+        s.set_str("dither", "none").unwrap();
+        assert_eq!(s.output.dither, Dither::None);
+        assert!(s.set_str("fps", "0").is_err() && s.set_str("speed", "none").is_err());
+        assert!(param("fps").unwrap().expected().ends_with("or none"), "{}", param("fps").unwrap().expected());
+        // Every output value round-trips through the flat JSON.
+        assert_eq!(Settings::from_json(&s.to_json()).unwrap(), s);
+
+        use crate::export::Format;
+        let q = OutputSettings { quality: Some(80.0), ..OutputSettings::default() };
+        let e = q.check_for(Format::Gif).unwrap_err();
+        assert!(matches!(&e, crate::Error::Param(p) if p.name == "quality"), "{e}");
+        assert!(q.check_for(Format::Webp).is_ok());
+        let i = OutputSettings { interpolate: true, ..OutputSettings::default() };
+        assert!(matches!(i.check_for(Format::Apng), Err(crate::Error::Param(p)) if p.name == "interpolate"));
+        let c = OutputSettings { compose: Some(Side::Left), ..OutputSettings::default() };
+        assert!(matches!(c.check_for(Format::Svg), Err(crate::Error::Param(p)) if p.name == "compose"));
+        let p = OutputSettings { preset: Some(Preset::Telegram), ..OutputSettings::default() };
+        assert_eq!(p.format(Format::Tgs).unwrap(), Format::Tgs);
+        assert_eq!(p.format(Format::Gif).unwrap_err().name, "preset");
+        let pq = OutputSettings { preset: Some(Preset::WhatsApp), quality: Some(50.0), ..OutputSettings::default() };
+        assert!(matches!(pq.check_for(Format::Webp), Err(crate::Error::Param(p)) if p.name == "quality"));
     }
 }

@@ -7,8 +7,8 @@ use wakey::motion::DecodedGif;
 use wakey::settings::{param, Group};
 use wakey::text::{bundled, Font};
 use wakey::{
-    export, generate as run, Budget, FontRef, Format, Limits, Motion, Project, RunOptions, Settings, Source,
-    StyleSettings,
+    export, export_output, generate as run, Budget, FontRef, Format, Limits, Motion, Project, RunOptions, Settings,
+    Source, StyleSettings,
 };
 
 /// Errors reach JS as `Error` objects with this message.
@@ -151,6 +151,15 @@ pub fn encode(project: &Project, format: Format) -> Result<Vec<u8>> {
     export(project, format).map_err(msg)
 }
 
+/// Encodes a project with the output options of `opts` (`speed`, `loop`, `preset`, ...: the
+/// schema's output group; other options are ignored), through the facade's one export call;
+/// `gif` for `compose`.
+pub fn encode_with(project: &Project, format: Format, opts: &Options, gif: Option<&DecodedGif>) -> Result<Vec<u8>> {
+    let out = opts.settings()?.output;
+    let format = out.format(format).map_err(msg)?;
+    Ok(export_output(project, format, &out, gif).map_err(msg)?.bytes)
+}
+
 /// One frame as straight RGBA on the canvas every frame shares: `(width, height, pixels)`.
 pub fn render_frame(project: &Project, frame: usize) -> Result<(u32, u32, Vec<u8>)> {
     let anim = &project.animation;
@@ -176,14 +185,15 @@ pub fn generate(gif_bytes: &[u8], opts: &Options, format_name: &str, font_data: 
     let source = opts.source(font_data)?;
     let gif = decode(gif_bytes)?;
     let project = run(&source, Motion::Tracker, &settings, &gif, RunOptions::default()).map_err(msg)?.project;
-    encode(&project, format)
+    let format = settings.output.format(format).map_err(msg)?;
+    Ok(export_output(&project, format, &settings.output, Some(&gif)).map_err(msg)?.bytes)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wakey::core::Mode;
-    use wakey::TextAlign;
+    use wakey::core::MotionMode;
+    use wakey::Align;
 
     fn sample_gif() -> Vec<u8> {
         let s = wakey_synth::sample_blob();
@@ -209,8 +219,8 @@ mod tests {
         );
         let s = o.settings().unwrap();
         assert_eq!(s.text.letter_spacing, 2.0);
-        assert_eq!(s.text.align, TextAlign::Left);
-        assert_eq!(s.params.deform.mode, Mode::Absolute);
+        assert_eq!(s.text.align, Align::Left);
+        assert_eq!(s.params.deform.mode, MotionMode::Absolute);
         assert!(s.params.deform.couple_glyphs);
         assert_eq!(s.params.deform.max_glyph_lean, 12.0);
         let e = Options::from_json(r#"{"colour":"red"}"#).unwrap_err();

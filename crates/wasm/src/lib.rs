@@ -102,6 +102,34 @@ export interface WakeyOptions {
   minGlyphGap?: number;
   /** Lean guard: most lean from the line's normal, in degrees (8); 0 = off. */
   maxGlyphLean?: number;
+  /** Output: the driving GIF beside or behind the text (raster formats; `generate` only). */
+  compose?: "left" | "right" | "top" | "bottom" | "behind" | null;
+  /** Output: pixels between the GIF and the text with `compose` beside (8). */
+  composeGap?: number;
+  /** Output: playback speed factor (1). */
+  speed?: number;
+  /** Output: resample to this constant frame rate; null keeps the GIF's timing. */
+  fps?: number | null;
+  /** Output: how many times to play; 0 = forever. */
+  loop?: number;
+  /** Output: play forward, then backward. */
+  pingPong?: boolean;
+  /** Output: keep frames "A..B" (end excluded; "4..", "..10", "2..=5"). */
+  trim?: string | null;
+  /** Output, GIF: a palette per frame or one global palette. */
+  gifPalette?: "frame" | "global";
+  /** Output, GIF: dithering. */
+  dither?: "none" | "ordered" | "floyd-steinberg";
+  /** Output, GIF: the colour edges are blended onto where there is no alpha. */
+  matte?: string | null;
+  /** Output, WebP: lossy at this quality (0–100); null = lossless. */
+  quality?: number | null;
+  /** Output, MP4/WebM (not in the browser build): constant-quality factor. */
+  crf?: number | null;
+  /** Output, vector formats: move paths linearly between frames. */
+  interpolate?: boolean;
+  /** Output: a sticker within a platform's rules ("telegram" writes .tgs in the browser). */
+  preset?: "telegram" | "telegram-video" | "whatsapp" | "discord" | null;
 }
 
 /** Output format names (`formats()` lists them); file extensions such as "lottie.json" work too. */
@@ -313,10 +341,12 @@ impl Animation {
 
     /// Encodes the animation: "gif", "svg", "svg-css", "lottie", "dotlottie", "tgs" (Telegram's
     /// gzipped Lottie), "apng", "webp", "png" (contact sheet), "json" (project), "frames" or
-    /// "sprites" (zips).
-    pub fn encode(&self, format: &FormatArg) -> Result<Vec<u8>, JsError> {
+    /// "sprites" (zips). `options` may give the output options (`speed`, `loop`, `fps`,
+    /// `trim`, `pingPong`, `gifPalette`, `dither`, `matte`, `interpolate`, `preset`).
+    pub fn encode(&self, format: &FormatArg, options: Option<OptionsArg>) -> Result<Vec<u8>, JsError> {
         let f = engine::format(&format_name(format)?).map_err(err)?;
-        engine::encode(&self.project, f).map_err(err)
+        let o = options.as_ref().map(self::options).transpose()?.unwrap_or_default();
+        engine::encode_with(&self.project, f, &o, None).map_err(err)
     }
 }
 

@@ -3,20 +3,21 @@
 use anyhow::{bail, Result};
 use clap::Parser;
 use serde_json::json;
-use wakey::{generate, Budget, Motion, RunOptions};
+use wakey::{generate, Budget, Motion, RunOptions, Settings};
 
 use crate::args::{AnimateArgs, Cli, Command};
 use crate::inputs::{self, file_name, load_gif, read_keypoints, write_output};
 use crate::limits::{start_clock, Usage};
+use crate::output;
 use crate::ui::Ui;
 
 pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
-    let format = a.out.format(&a.output, a.format.as_deref())?;
-    a.out.validate(format)?;
+    let mut settings = a.params.settings();
+    let format = output::format(&settings.output, &a.output, a.format.as_deref())?;
+    output::validate(&settings.output, format)?;
     let limits = a.limits.limits()?;
     let clock = start_clock();
     let budget = Budget::new(limits, Some(&clock));
-    let mut settings = a.params.settings();
     settings.text.text = a.text.text.replace("\\n", "\n");
     // Combinations a single flag's range cannot refuse; before the long work.
     settings.validate().map_err(|e| Usage(e.to_string()))?;
@@ -53,7 +54,7 @@ pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
     let budget = Budget::new(limits, Some(&clock));
     budget.check_time_during("encoding")?;
     let s = ui.spinner("encoding");
-    let exported = crate::output::export_file(&project, format, &a.out, Some(&gif))?;
+    let exported = output::export_file(&project, format, &settings.output, Some(&gif))?;
     s.finish_and_clear();
     let bytes = &exported.bytes;
     budget.check_time_during("writing the output")?;
@@ -66,8 +67,8 @@ pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
             "frames": frames,
             "bytes": bytes.len(),
             "keypoints": project.keypoints.keypoints.first().map_or(0, Vec::len),
-            "settings": project.settings().to_json(),
-            "preset": exported.sticker_json(),
+            "settings": Settings { output: settings.output.clone(), ..project.settings() }.to_json(),
+            "preset": output::sticker_json(&exported),
         });
         // With -o - the animation is on stdout; the summary goes to stderr.
         match path {
@@ -77,7 +78,7 @@ pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
     } else if let Some(p) = &path {
         println!("{}", p.display());
     }
-    match exported.sticker_note() {
+    match output::sticker_note(&exported) {
         Some(n) => ui.note(&n),
         None => ui.note(&format!("{frames} frames, {} KB", bytes.len().div_ceil(1024))),
     }

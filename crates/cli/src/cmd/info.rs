@@ -12,18 +12,37 @@ use crate::args::Cli;
 use crate::inputs::{sample_gif_bytes, write_output};
 use crate::ui::Ui;
 
-pub fn fonts(as_json: bool) -> Result<()> {
-    let list: Vec<(&str, String)> = wakey::text::bundled::NAMES
+/// `wakey fonts`: the bundled fonts, their family and licence; `--licenses` adds each
+/// licence's full text (in JSON, as `license_text`).
+pub fn fonts(as_json: bool, licenses: bool) -> Result<()> {
+    use wakey::text::bundled;
+    let list: Vec<(&str, String, &bundled::FontLicense)> = bundled::NAMES
         .iter()
-        .map(|name| (*name, wakey::text::bundled::by_name(name).expect("bundled font loads").family_name()))
+        .map(|name| {
+            let family = bundled::by_name(name).expect("bundled font loads").family_name();
+            (*name, family, bundled::license(name).expect("every bundled font has its licence"))
+        })
         .collect();
     if as_json {
-        let fonts: Vec<_> =
-            list.iter().map(|(n, f)| json!({"name": n, "family": f, "source": format!("bundled:{n}")})).collect();
+        let fonts: Vec<_> = list
+            .iter()
+            .map(|(n, f, l)| {
+                let mut v = json!({"name": n, "family": f, "source": format!("bundled:{n}"), "file": l.file, "license": l.spdx});
+                if licenses {
+                    v["license_text"] = json!(l.text);
+                }
+                v
+            })
+            .collect();
         println!("{}", json!({ "bundled": fonts, "system": cfg!(feature = "system-fonts") }));
+    } else if licenses {
+        for (name, family, l) in list {
+            println!("==== {family} ({name}, {}, {}) ====\n", l.file, l.spdx);
+            println!("{}\n", l.text.trim_end());
+        }
     } else {
-        for (name, family) in list {
-            println!("{name:<10} {family}");
+        for (name, family, l) in list {
+            println!("{name:<10} {family:<22} {}", l.spdx);
         }
     }
     Ok(())

@@ -23,7 +23,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Animate(a) => animate::run(&ui, a),
         Command::Keypoints(a) => keypoints::run(&ui, a),
         Command::Render(a) => render::run(&ui, a),
-        Command::Fonts { json } => info::fonts(json),
+        Command::Fonts { json, licenses } => info::fonts(json, licenses),
         Command::Formats { json } => info::formats(json),
         Command::Completions { shell } => info::completions(shell),
         Command::Man => info::man(),

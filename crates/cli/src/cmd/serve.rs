@@ -1,10 +1,14 @@
 //! `wakey serve`: the authoring web app and its API in one process.
 
+#[cfg(feature = "serve")]
 use std::path::PathBuf;
 
 use crate::args::ServeArgs;
-use anyhow::{Context, Result};
+#[cfg(feature = "serve")]
+use anyhow::Context;
+use anyhow::Result;
 
+#[cfg(feature = "serve")]
 fn timeout(secs: f64) -> Result<Option<std::time::Duration>> {
     if !(secs.is_finite() && (0.0..=1e9).contains(&secs)) {
         return Err(
@@ -14,6 +18,7 @@ fn timeout(secs: f64) -> Result<Option<std::time::Duration>> {
     Ok((secs > 0.0).then(|| std::time::Duration::from_secs_f64(secs)))
 }
 
+#[cfg(feature = "serve")]
 fn default_data_dir() -> PathBuf {
     if let Some(d) = std::env::var_os("XDG_DATA_HOME").filter(|d| !d.is_empty()) {
         return PathBuf::from(d).join("wakey");
@@ -24,6 +29,16 @@ fn default_data_dir() -> PathBuf {
     }
 }
 
+/// Without the `serve` feature the command is still listed, and says what is missing.
+#[cfg(not(feature = "serve"))]
+pub fn serve(_: ServeArgs) -> Result<()> {
+    Err(crate::limits::Usage(
+        "this build of wakey has no server: it was built without the `serve` feature (see `wakey --version`)".into(),
+    )
+    .into())
+}
+
+#[cfg(feature = "serve")]
 pub fn serve(a: ServeArgs) -> Result<()> {
     let defaults = wakey_server::Config::default();
     let data_dir = a.data_dir.unwrap_or_else(default_data_dir);

@@ -23,7 +23,7 @@ pub struct DeformParams {
     pub e: f64,
     /// Laplacian neighbours per control point (K).
     pub neighbors: usize,
-    pub mode: Mode,
+    pub mode: MotionMode,
     /// Scales every displacement; 1 moves the text as much as the character moves.
     pub amplitude: f64,
     /// Longest segment before the outline is densified, as a fraction of the line
@@ -123,31 +123,13 @@ pub const DEFAULT_MIN_GLYPH_GAP: f64 = 0.01;
 /// costs nothing, where each round re-solves the whole animation.
 pub const DISTORTION_ROUNDS: usize = 2;
 
-/// Serialisable twin of [`MotionMode`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    #[default]
-    Relative,
-    Absolute,
-}
-
-impl From<Mode> for MotionMode {
-    fn from(m: Mode) -> Self {
-        match m {
-            Mode::Relative => MotionMode::Relative,
-            Mode::Absolute => MotionMode::Absolute,
-        }
-    }
-}
-
 impl Default for DeformParams {
     fn default() -> Self {
         DeformParams {
             alpha: 2.0,
             e: 2.0,
             neighbors: 3,
-            mode: Mode::Relative,
+            mode: MotionMode::Relative,
             amplitude: 1.0,
             densify: DEFAULT_DENSIFY,
             couple_glyphs: false,
@@ -296,7 +278,7 @@ pub fn deform_until(
     let rest = &outline.points;
     let text_box = Outline::bounds_of(rest);
     let map = LayoutMap::fit(tracks.reference_box(), text_box);
-    let tk = text_keypoints(tracks, &map, params.mode.into(), params.amplitude, text_anchors)?;
+    let tk = text_keypoints(tracks, &map, params.mode, params.amplitude, text_anchors)?;
     let aligner = Aligner::new(rest, &tk.anchors, params.e)?;
     // Fonts close most contours on their start point. Coincident rest points get equal
     // alignment, so they are solved as one node: no infinite weights, no opened seams.
@@ -344,7 +326,7 @@ pub fn deform_until(
         smoothness: if joint { params.smoothness } else { 0.0 },
         looping: params.looping.unwrap_or_else(|| loops(&tk.frames)),
         // Relative mode promises that frame 1 is the rest shape.
-        pin_first: params.mode == Mode::Relative,
+        pin_first: params.mode == MotionMode::Relative,
     };
     let part_count = outline.parts.len();
     let mut blocks = blocks::Blocks::new(

@@ -64,11 +64,15 @@ class Animation:
         """Deformed again with the key points moved to ``keypoints`` (the shape of
         ``keypoints``); text, settings and font are kept. ``gif`` is needed only for an
         animation reopened with ``from_json`` without its GIF."""
-    def encode(self, format: str = "gif") -> bytes:
-        """The encoded animation: gif, svg, svg-css, lottie, dotlottie, apng, webp, png
-        (contact sheet), json (project), frames, sprites; mp4 and webm need ffmpeg."""
-    def save(self, path: Union[str, "os.PathLike[str]"], format: Optional[str] = None) -> None:
-        """Writes the animation, in the format the file's extension names unless given."""
+    def encode(self, format: Optional[str] = None, **output: Param) -> bytes:
+        """The encoded animation: gif (default), svg, svg-css, lottie, dotlottie, tgs, apng,
+        webp, png (contact sheet), json (project), frames, sprites; mp4 and webm need ffmpeg.
+        Keyword arguments are the schema's output parameters (speed, loop, fps, trim,
+        ping_pong, gif_palette, dither, matte, quality, crf, interpolate, compose,
+        compose_gap, preset), on top of those given to ``run``."""
+    def save(self, path: Union[str, "os.PathLike[str]"], format: Optional[str] = None, **output: Param) -> None:
+        """Writes the animation, in the format the file's extension names unless given;
+        keyword arguments as for ``encode``."""
     def render_frame(self, i: int) -> npt.NDArray[np.uint8]:
         """Frame ``i`` as straight RGBA, shape (height, width, 4)."""
     def to_json(self) -> str:
