@@ -28,11 +28,13 @@ pub struct Pose {
     pub tilt: f64,
     /// Sideways shift of the top of the head, in body radii (the bottom stays put).
     pub bend: f64,
-    /// Arm angles from hanging straight down, positive = raised outward.
+    /// Left arm's angle from hanging straight down, positive = raised outward.
     pub left_arm: f64,
+    /// Right arm's angle from hanging straight down, positive = raised outward.
     pub right_arm: f64,
-    /// Feet lift, in body radii (positive = up).
+    /// Left foot's lift, in body radii (positive = up).
     pub left_foot_lift: f64,
+    /// Right foot's lift, in body radii (positive = up).
     pub right_foot_lift: f64,
     /// Pupil offset as a fraction of its range, each in -1..=1.
     pub look: Vec2,

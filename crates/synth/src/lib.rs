@@ -7,6 +7,24 @@
 //! A character is a [`Pose`] (centre, squash, tilt, bend, limb angles, ...) drawn by [`draw`];
 //! a motion is a function from loop time to `Pose`. Everything is deterministic.
 //! "Left" and "right" are as seen in the image (viewer's left).
+//!
+//! ```
+//! use wakey_synth::{draw, truth, visible, Pose, TRUTH_NAMES};
+//!
+//! let pose = Pose::neutral();
+//! let rgba = draw(&pose, 256, 256);
+//! assert_eq!(rgba.len(), 256 * 256 * 4);
+//! // Ground truth: the body centre is drawn in the body colour, not the white background.
+//! let (x, y) = truth(&pose)[0];
+//! assert_eq!(TRUTH_NAMES[0], "body_centre");
+//! let i = (y as usize * 256 + x as usize) * 4;
+//! assert_ne!(&rgba[i..i + 3], &[255, 255, 255]);
+//! // A corner far from the character stays background.
+//! assert_eq!(&rgba[..4], &[255, 255, 255, 255]);
+//! assert!(visible(&pose).iter().all(|&v| v)); // standing still, nothing is hidden
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod bad;
 mod draw;
@@ -18,7 +36,9 @@ pub use motion::{family, sample_blob, FAMILIES};
 /// One frame as straight (non-premultiplied) RGBA8, row by row.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SynthFrame {
+    /// `width × height × 4` bytes of the owning [`SynthGif`].
     pub rgba: Vec<u8>,
+    /// How long the frame shows, in milliseconds.
     pub delay_ms: u32,
 }
 
@@ -27,11 +47,18 @@ pub struct SynthFrame {
 /// (trackers are scored on the points they can see, as in TAP-Vid).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SynthGif {
+    /// Canvas width, in pixels.
     pub width: u32,
+    /// Canvas height, in pixels.
     pub height: u32,
+    /// The frames in play order.
     pub frames: Vec<SynthFrame>,
+    /// Per frame, the `(x, y)` pixel position of each body point, in `truth_names` order.
     pub truth: Vec<Vec<(f64, f64)>>,
+    /// Per frame, whether each body point can be seen (not hidden behind the body or off
+    /// the canvas).
     pub visible: Vec<Vec<bool>>,
+    /// The body points' names ([`TRUTH_NAMES`]).
     pub truth_names: Vec<&'static str>,
 }
 
