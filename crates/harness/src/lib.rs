@@ -8,6 +8,25 @@
 //! Limits are small on purpose so that one input runs in well under a second: the fuzzer
 //! looks for panics and hangs, not for the cost of big inputs (that is what the limits are
 //! for, and they are tested elsewhere).
+//!
+//! A target returns nothing; it panics only when a library path breaks one of its
+//! promises (a decoded frame that is not a full canvas, an outline that fails
+//! `validate`, a non-finite point), so "it returned" is the test:
+//!
+//! ```
+//! use wakey_harness::{gif_track, svg, TARGETS};
+//!
+//! assert_eq!(TARGETS.map(|(name, _)| name), ["gif_track", "font_shape", "json", "svg"]);
+//! // Bytes that are no GIF, font, JSON or SVG end in an `Err` inside, not a panic.
+//! for (_, target) in TARGETS {
+//!     target(b"\x01\xff not any input format");
+//! }
+//! // Real inputs run the whole path: decode, track and deform; parse an SVG path.
+//! gif_track(&wakey_synth::bad::small_gif(4));
+//! svg(br#"<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10"><path d="M0 0H10V10Z"/></svg>"#);
+//! ```
+
+#![warn(missing_docs)]
 
 use std::sync::{Once, OnceLock};
 
