@@ -34,6 +34,7 @@ impl Default for SvgOptions {
 /// A converted SVG: the outline and what was simplified on the way.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SvgShape {
+    /// One part per visible path, in output units, its ink box's top-left at the origin.
     pub outline: Outline,
     /// One line per kind of simplification (gradient flattened, clip path dropped, ...).
     pub warnings: Vec<String>,

@@ -30,7 +30,9 @@ pub const MAX_WORD_CHARS: usize = 64;
 /// A word and its weight (a count or any positive number).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WordWeight {
+    /// The word as it is set.
     pub word: String,
+    /// Its weight; [`build_cloud`] needs it finite and above 0.
     pub weight: f64,
 }
 
@@ -151,6 +153,7 @@ pub enum Scaling {
     /// Size grows with the square root of the weight, so areas grow about linearly.
     #[default]
     Sqrt,
+    /// Size grows linearly with the weight.
     Linear,
 }
 
@@ -158,9 +161,11 @@ pub enum Scaling {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct CloudParams {
-    /// Font sizes (px per em) of the lightest and the heaviest word.
+    /// Font size of the lightest word, in px per em (4 to 1000).
     pub min_size: f64,
+    /// Font size of the heaviest word, in px per em (`min_size` to 1000).
     pub max_size: f64,
+    /// How weights between the lightest and the heaviest map to sizes.
     pub scaling: Scaling,
     /// Width / height of the frame the words fill.
     pub aspect: f64,
@@ -169,6 +174,7 @@ pub struct CloudParams {
     pub padding: f64,
     /// Share of the frame the words' boxes are expected to cover; the frame is sized from it.
     pub density: f64,
+    /// Seed of the spiral's phase and the colour choice: one seed, one layout.
     pub seed: u64,
     /// When words do not fit, the frame grows by 10 % (keeping its shape) and the layout
     /// starts again, at most this many times; what still does not fit is reported.
@@ -194,6 +200,7 @@ impl Default for CloudParams {
 }
 
 impl CloudParams {
+    /// Checks every setting's range, naming the first one out of range.
     pub fn validate(&self) -> Result<(), ShapeError> {
         let bad = |m: String| Err(ShapeError::Words(m));
         if !(self.min_size.is_finite() && self.min_size >= 4.0 && self.max_size.is_finite() && self.max_size <= 1000.0)
@@ -239,9 +246,13 @@ pub fn parse_aspect(s: &str) -> Result<f64, ShapeError> {
 /// A word in the cloud.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlacedWord {
+    /// The word as set.
     pub word: String,
+    /// Its input weight.
     pub weight: f64,
+    /// Its font size, in px per em (see [`size_for`]).
     pub size: f64,
+    /// Its RGBA colour, or `None` for the renderer's colour (empty [`CloudParams::colors`]).
     pub color: Option<[u8; 4]>,
     /// Its ink box (control polygon box, so it holds the curves) in the cloud.
     pub ink: Rect,
