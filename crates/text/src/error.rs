@@ -10,13 +10,19 @@ pub enum TextError {
     /// No font in the list has a glyph for `ch`.
     #[error("{}", missing_glyph_message(*.ch, .fonts))]
     MissingGlyph {
+        /// The character no font could draw.
         ch: char,
         /// Family names of the fonts that were tried, primary first.
         fonts: Vec<String>,
     },
     /// The text has more characters than [`crate::MAX_CHARS`].
     #[error("the text has {len} characters, more than the limit of {max}")]
-    TooLong { len: usize, max: usize },
+    TooLong {
+        /// Characters in the text (Unicode scalar values).
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
     /// The bytes are not a font this crate can read.
     #[error("invalid font: {0}")]
     InvalidFont(String),
@@ -29,6 +35,7 @@ pub enum TextError {
     /// [`crate::system_font`] found no family of that name.
     #[error("{}", font_not_found_message(.family, .available))]
     FontNotFound {
+        /// The family name asked for.
         family: String,
         /// A few of the families that are installed, sorted.
         available: Vec<String>,

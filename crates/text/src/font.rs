@@ -14,7 +14,9 @@ pub enum FontFormat {
     OpenTypeCff,
     /// A TrueType/OpenType collection (`ttcf`).
     Collection,
+    /// WOFF 1.0 (`wOFF`): zlib-compressed sfnt tables.
     Woff,
+    /// WOFF 2.0 (`wOF2`): Brotli-compressed, transformed sfnt tables.
     Woff2,
 }
 
@@ -124,6 +126,7 @@ impl Font {
         (*self.data).as_ref()
     }
 
+    /// Which face of a collection this is (0 for a single-face font).
     pub fn face_index(&self) -> u32 {
         self.index
     }
@@ -133,6 +136,7 @@ impl Font {
         self.format
     }
 
+    /// Font units per em (the grid glyph outlines are drawn on, commonly 1000 or 2048).
     pub fn units_per_em(&self) -> u16 {
         self.face().units_per_em()
     }

@@ -28,6 +28,7 @@ pub struct LayoutOptions {
     pub size: f64,
     /// Distance between baselines, as a multiple of `size`.
     pub line_height: f64,
+    /// Alignment of each line within the widest line.
     pub align: Align,
     /// Extra px between clusters (not after a line's last one). Negative tightens.
     /// Non-zero spacing turns optional ligatures off, as CSS does.
