@@ -14,6 +14,30 @@
 //!   into key point tracks the Wakey pipeline's own modes reproduce exactly.
 //!
 //! No I/O: weights come in as bytes.
+//!
+//! Detection needs the converted weights; the coordinate maps and FOMM's modes do not:
+//!
+//! ```
+//! use wakey_fomm::{normalize_kp, normalized_to_pixels, pixels_to_normalized, Keypoints, NormalizeOptions, INPUT_SIZE};
+//!
+//! // The detector's [-1, 1] square, mapped onto a 512×256 image's pixels and back.
+//! let p = normalized_to_pixels([-1.0, 1.0], 512, 256, INPUT_SIZE);
+//! let back = pixels_to_normalized(p, 512, 256, INPUT_SIZE);
+//! assert!((back[0] + 1.0).abs() < 1e-12 && (back[1] - 1.0).abs() < 1e-12);
+//!
+//! // Relative mode: the source follows the driving motion since the first frame, scaled
+//! // by √(hull area ratio). The source is half the driving size, so a move of 0.1 is 0.05.
+//! let kp = |pts: &[[f64; 2]]| Keypoints { value: pts.to_vec(), jacobian: None };
+//! let driving_first = kp(&[[-0.5, -0.5], [0.5, -0.5], [0.0, 0.5]]);
+//! let driving_now = kp(&[[-0.4, -0.5], [0.6, -0.5], [0.1, 0.5]]);
+//! let source = kp(&[[-0.25, -0.25], [0.25, -0.25], [0.0, 0.25]]);
+//! let moved = normalize_kp(&source, &driving_now, &driving_first, NormalizeOptions::relative_points())?;
+//! assert!((moved.value[0][0] - (-0.25 + 0.05)).abs() < 1e-12);
+//! assert_eq!(moved.value[0][1], -0.25);
+//! # Ok::<(), wakey_fomm::FommError>(())
+//! ```
+
+#![warn(missing_docs)]
 
 mod image;
 mod model;
@@ -34,12 +58,17 @@ pub const INPUT_SIZE: usize = 256;
 /// What can go wrong, with a message a user can act on.
 #[derive(Debug, Error)]
 pub enum FommError {
+    /// The safetensors bytes cannot be read, lack a tensor, have a wrong shape, or hold
+    /// NaN or infinity.
     #[error("cannot use the FOMM weights: {0}")]
     Weights(String),
+    /// A [`Config`] value is out of the supported range.
     #[error("bad FOMM detector configuration: {0}")]
     Config(String),
+    /// Bad images or key points: wrong buffer size, mismatched counts, degenerate hulls.
     #[error("bad input for the FOMM detector: {0}")]
     Input(String),
+    /// A tensor operation failed inside candle.
     #[error("FOMM detector: {0}")]
     Tensor(#[from] candle_core::Error),
 }
@@ -62,6 +91,7 @@ pub struct FommDetector {
 }
 
 impl FommDetector {
+    /// Wraps a loaded network, 4 frames per pass, background guessed per GIF.
     pub fn new(model: KpDetector) -> Self {
         FommDetector { model, batch: 4, background: None }
     }
@@ -71,6 +101,7 @@ impl FommDetector {
         Ok(Self::new(KpDetector::from_safetensors(bytes)?))
     }
 
+    /// The network this detector runs.
     pub fn model(&self) -> &KpDetector {
         &self.model
     }
@@ -172,7 +203,9 @@ fn check_image(rgba: &[u8], w: u32, h: u32) -> Result<(), FommError> {
 /// (e.g. the rest text rendered on a square canvas) and the text's ink box on it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SourceRaster {
+    /// Raster width, in pixels.
     pub width: u32,
+    /// Raster height, in pixels.
     pub height: u32,
     /// The text's box in raster pixels; the pipeline maps this box onto the outline's
     /// box, so it must be the outline's box under the raster's transform.

@@ -23,14 +23,24 @@ const BN_EPS: f64 = 1e-5;
 /// `common_params`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
+    /// Channel base of the hourglass: down block `k` (from 0) puts out
+    /// `min(max_features, block_expansion·2^(k+1))` channels (1 to 4096).
     pub block_expansion: usize,
+    /// Cap on any hourglass block's channels (1 to 8192).
     pub max_features: usize,
+    /// Down (and up) blocks of the hourglass, 1 to 6.
     pub num_blocks: usize,
+    /// Key points detected per image, 1 to 64.
     pub num_kp: usize,
+    /// Input channels; only 3 (RGB) is supported.
     pub num_channels: usize,
+    /// Softmax temperature of the heatmaps (> 0; lower is peakier).
     pub temperature: f64,
+    /// Downsampling of the input before the hourglass, in (0, 1] (0.25: 256 → 64).
     pub scale_factor: f64,
+    /// Whether the network also predicts a 2×2 Jacobian per key point.
     pub estimate_jacobian: bool,
+    /// One Jacobian map shared by all key points instead of one per key point.
     pub single_jacobian_map: bool,
     /// Padding of the 7×7 kp and jacobian convolutions.
     pub pad: usize,
@@ -355,10 +365,12 @@ impl KpDetector {
         Ok(KpDetector { config, blur, down_blocks, up_blocks, kp_weight, kp_bias, jacobian, device: Device::Cpu })
     }
 
+    /// The architecture the weights were loaded for.
     pub fn config(&self) -> &Config {
         &self.config
     }
 
+    /// The device the tensors live on (always the CPU).
     pub fn device(&self) -> &Device {
         &self.device
     }

@@ -7,7 +7,9 @@ use crate::FommError;
 /// and a 2×2 Jacobian per key point (row-major, `[[a, b], [c, d]]`) when estimated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Keypoints {
+    /// Positions `(x, y)` in [-1, 1], one per key point.
     pub value: Vec<[f64; 2]>,
+    /// One Jacobian per key point, when the detector estimates them.
     pub jacobian: Option<Vec<[[f64; 2]; 2]>>,
 }
 
