@@ -21,6 +21,7 @@ use crate::MotionError;
 /// row-major, `width * height * 4` bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Frame {
+    /// `width × height × 4` bytes of straight-alpha RGBA8, row by row.
     pub rgba: Vec<u8>,
     /// Display time of this frame. GIF delays of 0 or 1 centiseconds become 100 ms,
     /// as browsers do (such files are made for "as fast as possible" players).
@@ -30,8 +31,11 @@ pub struct Frame {
 /// A decoded animation: every frame is a full canvas of `width × height`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DecodedGif {
+    /// Logical screen width, in pixels.
     pub width: u32,
+    /// Logical screen height, in pixels.
     pub height: u32,
+    /// The frames in play order, at least one.
     pub frames: Vec<Frame>,
 }
 
@@ -50,8 +54,11 @@ impl DecodedGif {
 /// Bounds that protect against decompression bombs and huge inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DecodeLimits {
+    /// Widest screen accepted, in pixels (default 4096).
     pub max_width: u32,
+    /// Tallest screen accepted, in pixels (default 4096).
     pub max_height: u32,
+    /// Most frames accepted (default 2000).
     pub max_frames: usize,
     /// Bound on width × height × frames of the composited output, and on the pixels of all
     /// frames as stored (which may be larger than the screen).
@@ -68,6 +75,7 @@ impl Default for DecodeLimits {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Format {
+    /// GIF87a or GIF89a.
     Gif,
     /// PNG, animated (APNG) or still.
     Png,
@@ -123,6 +131,8 @@ impl fmt::Display for Format {
 /// Decodes video bytes into frames: kept apart from this crate's pure code, since it may run
 /// a program (ffmpeg). It must honour `limits` and composite onto a transparent canvas.
 pub trait VideoDecoder {
+    /// Decodes `bytes` of a video `format` ([`Format::is_video`]) into composited frames
+    /// with display times, or says why not.
     fn decode_video(&self, bytes: &[u8], format: Format, limits: &DecodeLimits) -> Result<DecodedGif, MotionError>;
 }
 

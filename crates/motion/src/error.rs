@@ -17,13 +17,25 @@ pub enum MotionError {
     /// A [`crate::DecodeLimits`] bound was exceeded (`limit` names it: `width`, `height`,
     /// `frame count`, `frame size`, `total pixels` or `decoded pixels`).
     #[error("the animation exceeds the {limit} limit: {value} > {max}")]
-    LimitExceeded { limit: &'static str, value: u64, max: u64 },
+    LimitExceeded {
+        /// Which bound.
+        limit: &'static str,
+        /// What the input has.
+        value: u64,
+        /// The bound's value.
+        max: u64,
+    },
     /// [`crate::decode_animation`] was given none of the formats it reads.
     #[error("not an animation Wakey reads (GIF, APNG, WebP, MP4, MOV, WebM): {0}")]
     UnknownFormat(String),
     /// A PNG, WebP or video input is damaged or cut short.
     #[error("the {format} is corrupt or truncated: {detail}")]
-    CorruptInput { format: Format, detail: String },
+    CorruptInput {
+        /// The input's container.
+        format: Format,
+        /// What is wrong, for the message.
+        detail: String,
+    },
     /// A PNG, WebP or video input decodes but holds no image.
     #[error("the {0} has no frames")]
     NoFramesIn(Format),
@@ -41,11 +53,19 @@ pub enum MotionError {
     KeypointMismatch(String),
     /// A frame index past the end.
     #[error("frame {index} does not exist (the GIF has {count} frames)")]
-    FrameOutOfRange { index: usize, count: usize },
+    FrameOutOfRange {
+        /// The index asked for (from 0).
+        index: usize,
+        /// Frames the GIF has.
+        count: usize,
+    },
     /// Nothing in the reference frame differs from the background.
     #[error("no character found on frame 1: the whole frame looks like background")]
     NoForeground,
     /// The caller's stop check said yes (see [`crate::Tracker::track_until`]).
     #[error("tracking was stopped before frame {frame}")]
-    Stopped { frame: usize },
+    Stopped {
+        /// The frame tracking would have done next, counted from 1.
+        frame: usize,
+    },
 }

@@ -46,6 +46,7 @@ pub fn warp_mask_idw(mask: &Mask, from: &[Point], to: &[Point], e: f64) -> Mask 
 pub struct IouReport {
     /// IoU of the warped frame-1 mask against each frame's mask (frame 1 included).
     pub per_frame: Vec<f64>,
+    /// Mean of `per_frame`, in [0, 1] (0 when there are no frames).
     pub mean: f64,
     /// IoU of frame 1's mask as is against each frame's mask, averaged.
     pub no_motion_mean: f64,

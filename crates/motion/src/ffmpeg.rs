@@ -20,7 +20,9 @@ pub const INSTALL_HINT: &str = "MP4, MOV and WebM input needs ffmpeg and ffprobe
 /// Runs `ffprobe` and `ffmpeg` (or `$WAKEY_FFMPEG` and the `ffprobe` beside it).
 #[derive(Debug, Clone)]
 pub struct FfmpegDecoder {
+    /// The `ffmpeg` program that decodes the frames.
     pub ffmpeg: PathBuf,
+    /// The `ffprobe` program that reads the stream's size, codec and timing.
     pub ffprobe: PathBuf,
 }
 

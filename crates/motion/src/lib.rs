@@ -6,6 +6,32 @@
 //! Everything here is pure computation on byte slices: no file I/O, so the crate
 //! builds for wasm32. The one exception is the `ffmpeg` feature's [`FfmpegDecoder`], a
 //! [`VideoDecoder`] that runs the `ffmpeg` program, kept in its own module.
+//!
+//! ```
+//! use wakey_motion::{decode_animation, foreground_mask, DecodeLimits, KeypointSource, Tracker, TrackerParams};
+//!
+//! // A 64×64 dark disc circling on white: centred at (38, 34) on frame 0, (32, 38) on frame 1.
+//! let bytes = wakey_synth::bad::small_gif(4);
+//! let gif = decode_animation(&bytes, &DecodeLimits::default())?;
+//! assert_eq!((gif.width, gif.height, gif.frames.len()), (64, 64, 4));
+//!
+//! // The character against the background colour read from the frame's border.
+//! let (cx, cy, _, _) = foreground_mask(&gif, 0, None)?.moments().expect("a character");
+//! assert!((cx - 38.0).abs() < 1.0 && (cy - 34.0).abs() < 1.0);
+//!
+//! // Key points on it, tracked through every frame: from frame 0 to 1 they move with the
+//! // disc, 6 px left and 4 px down.
+//! let tracks = Tracker::new(TrackerParams { count: 4, ..TrackerParams::default() }).keypoints(&gif)?;
+//! assert_eq!(tracks.frames.len(), 4);
+//! let mean = |f: usize| {
+//!     let pts = &tracks.frames[f];
+//!     let n = pts.len() as f64;
+//!     (pts.iter().map(|p| p.x).sum::<f64>() / n, pts.iter().map(|p| p.y).sum::<f64>() / n)
+//! };
+//! let ((x0, y0), (x1, y1)) = (mean(0), mean(1));
+//! assert!((x1 - x0 + 6.0).abs() < 1.0 && (y1 - y0 - 4.0).abs() < 1.0);
+//! # Ok::<(), wakey_motion::MotionError>(())
+//! ```
 
 mod decode;
 mod error;

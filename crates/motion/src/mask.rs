@@ -8,8 +8,11 @@ use crate::{DecodedGif, MotionError};
 /// A binary image, row-major, `true` = character.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Mask {
+    /// Width, in pixels.
     pub width: u32,
+    /// Height, in pixels.
     pub height: u32,
+    /// `width × height` flags, row by row.
     pub data: Vec<bool>,
 }
 
@@ -34,6 +37,7 @@ impl Mask {
         Some((mx, my, (sxx / k - mx * mx).max(0.25).sqrt(), (syy / k - my * my).max(0.25).sqrt()))
     }
 
+    /// An all-background mask of `width × height`.
     pub fn new(width: u32, height: u32) -> Self {
         Self { width, height, data: vec![false; width as usize * height as usize] }
     }
@@ -46,6 +50,7 @@ impl Mask {
         self.data[y as usize * self.width as usize + x as usize]
     }
 
+    /// Number of character pixels.
     pub fn count(&self) -> usize {
         self.data.iter().filter(|&&b| b).count()
     }

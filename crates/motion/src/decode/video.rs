@@ -10,7 +10,9 @@ use crate::MotionError;
 /// The facts about a video's first video stream that decoding needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VideoInfo {
+    /// Frame width, in pixels.
     pub width: u32,
+    /// Frame height, in pixels.
     pub height: u32,
     /// Codec name as ffprobe gives it (`vp9`, `h264`, ...).
     pub codec: String,
