@@ -9,8 +9,11 @@ pub(crate) const MAX_SIDE: u32 = 16_384;
 /// An image as straight (non-premultiplied) RGBA8, row by row.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rgba {
+    /// Width, in pixels.
     pub width: u32,
+    /// Height, in pixels.
     pub height: u32,
+    /// `width × height × 4` bytes, row by row.
     pub data: Vec<u8>,
 }
 
@@ -47,14 +50,18 @@ impl Rgba {
 /// What lies behind the text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Background {
+    /// Nothing: pixels the text does not cover have alpha 0.
     Transparent,
+    /// A straight RGBA colour under the whole frame.
     Color([u8; 4]),
 }
 
 /// How to paint: the default fill colour of parts without their own, and the background.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Style {
+    /// Straight RGBA fill of parts that have no colour of their own.
     pub color: [u8; 4],
+    /// What the frame is filled with before the parts are drawn.
     pub background: Background,
 }
 
@@ -69,9 +76,13 @@ impl Default for Style {
 /// `pixel = unit * scale + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Canvas {
+    /// Width, in pixels.
     pub width: u32,
+    /// Height, in pixels.
     pub height: u32,
+    /// Pixels per outline unit.
     pub scale: f64,
+    /// Pixel position of the outline's origin.
     pub offset: Vec2,
 }
 

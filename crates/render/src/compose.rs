@@ -9,17 +9,21 @@ use crate::{RenderError, Rgba};
 pub enum Side {
     /// Left of the text, scaled to the text canvas's height.
     Left,
+    /// Right of the text, scaled to the text canvas's height.
     Right,
     /// Above the text, scaled to the text canvas's width.
     Top,
+    /// Below the text, scaled to the text canvas's width.
     Bottom,
     /// Under the text, scaled to fit inside the text canvas and centred.
     Behind,
 }
 
 impl Side {
+    /// Every side, in the order help texts list them.
     pub const ALL: [Side; 5] = [Side::Left, Side::Right, Side::Top, Side::Bottom, Side::Behind];
 
+    /// The lower-case name options take: `left`, `right`, `top`, `bottom`, `behind`.
     pub fn name(self) -> &'static str {
         match self {
             Side::Left => "left",
@@ -30,6 +34,7 @@ impl Side {
         }
     }
 
+    /// The side of a [`name`](Self::name) (case and surrounding space ignored), or `None`.
     pub fn from_name(s: &str) -> Option<Side> {
         Side::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(s.trim()))
     }

@@ -45,6 +45,7 @@ pub fn encode_png_zip_loops(frames: &[Rgba], delays_ms: &[u32], loops: u32) -> R
 /// padding, transparency kept (RGBA PNG).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SpriteSheet {
+    /// The sheet as RGBA PNG bytes.
     pub png: Vec<u8>,
     /// The atlas, in the JSON-array layout of Aseprite and TexturePacker that Phaser and PixiJS
     /// load: `frames[i].frame` = `{x, y, w, h}` in the sheet, `frames[i].duration` in ms,

@@ -54,11 +54,13 @@ pub struct GifOptions {
     pub matte: [u8; 4],
     /// Pixels with alpha below this are fully transparent; 128 means "below 50 %".
     pub alpha_threshold: u8,
+    /// How each palette is built.
     pub quantizer: Quantizer,
     /// Colours per palette, transparent entry included: 2..=256.
     pub max_colors: u16,
     /// Encode only the rectangle that changed since the previous frame (much smaller files).
     pub optimize: bool,
+    /// One palette per frame or one for the whole animation.
     pub palette: PaletteMode,
     /// Used only where a palette has fewer colours than the frame.
     pub dither: Dither,

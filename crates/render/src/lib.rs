@@ -12,6 +12,42 @@
 //! - [`draw_keypoints`] and [`keypoint_color`] for debugging motion tracks.
 //!
 //! Nothing here touches the file system, so the crate builds for wasm32.
+//!
+//! ```
+//! use wakey_core::{Animation, Contour, Outline, Part, Point, Rect, Verb};
+//! use wakey_render::{encode_gif, encode_svg, render_all, Canvas, GifOptions, Style};
+//!
+//! // A 10×10 square that steps 10 units right on the second frame.
+//! let square = |x: f64| [(x, 0.0), (x + 10.0, 0.0), (x + 10.0, 10.0), (x, 10.0)].map(|(x, y)| Point::new(x, y));
+//! let outline = Outline {
+//!     points: square(0.0).to_vec(),
+//!     contours: vec![Contour {
+//!         part: 0,
+//!         verbs: vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Close],
+//!         first_point: 0,
+//!         point_count: 4,
+//!     }],
+//!     parts: vec![Part { text: "■".into(), ..Default::default() }],
+//!     layout_box: Rect::new(0.0, 0.0, 10.0, 10.0),
+//! };
+//! let anim = Animation { outline, frames: vec![square(0.0).to_vec(), square(10.0).to_vec()], delays_ms: vec![100, 100] };
+//!
+//! // One canvas for both frames, 1 px per unit: 20×10. Black on white by default.
+//! let canvas = Canvas::fit(&anim, 0.0, 1.0);
+//! assert_eq!((canvas.width, canvas.height), (20, 10));
+//! let frames = render_all(&anim, &Style::default(), &canvas)?;
+//! assert_eq!(frames[0].pixel(5, 5), [0, 0, 0, 255]);
+//! assert_eq!(frames[0].pixel(15, 5), [255, 255, 255, 255]);
+//! assert_eq!(frames[1].pixel(15, 5), [0, 0, 0, 255]);
+//!
+//! let gif = encode_gif(&frames, &anim.delays_ms, &GifOptions::default())?;
+//! assert!(gif.starts_with(b"GIF89a"));
+//! let svg = encode_svg(&anim, &Style::default(), &canvas, "square")?;
+//! assert!(svg.starts_with("<svg") && svg.contains("<title>square</title>"));
+//! # Ok::<(), wakey_render::RenderError>(())
+//! ```
+
+#![warn(missing_docs)]
 
 mod apng;
 mod canvas;

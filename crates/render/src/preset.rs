@@ -26,14 +26,20 @@ pub enum Preset {
 /// The container a preset writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Container {
+    /// Telegram's gzipped Lottie JSON.
     Tgs,
+    /// WebM video (VP9).
     Webm,
+    /// Animated WebP.
     Webp,
+    /// Animated PNG.
     Apng,
+    /// GIF.
     Gif,
 }
 
 impl Container {
+    /// The lower-case name, as the file extension: `tgs`, `webm`, `webp`, `apng`, `gif`.
     pub fn name(self) -> &'static str {
         match self {
             Container::Tgs => "tgs",
@@ -49,15 +55,25 @@ impl Container {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SideRule {
     /// Exactly this many pixels wide and high.
-    Exact { width: u32, height: u32 },
+    Exact {
+        /// Required width, in pixels.
+        width: u32,
+        /// Required height, in pixels.
+        height: u32,
+    },
     /// One side exactly `side` pixels, the other at most that.
-    OneSide { side: u32 },
+    OneSide {
+        /// The side length, in pixels.
+        side: u32,
+    },
 }
 
 /// A platform's rules. Every field is checked by [`Rules::violations`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rules {
+    /// The file type the platform takes.
     pub container: Container,
+    /// The canvas size it takes.
     pub size: SideRule,
     /// The longest playing time of one loop, in ms.
     pub max_duration_ms: Option<u32>,
@@ -109,6 +125,7 @@ const DISCORD: &str = "Discord support, \"Discord Stickers FAQ\": custom sticker
      Lottie, 320×320, at most 512 KB";
 
 impl Preset {
+    /// Every preset, in the order help texts list them.
     pub const ALL: [Preset; 4] = [Preset::Telegram, Preset::TelegramVideo, Preset::WhatsApp, Preset::Discord];
 
     /// The name `--preset` takes.
@@ -222,9 +239,13 @@ impl std::fmt::Display for Preset {
 /// What a finished file is, as read back from its bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
+    /// The container the bytes turned out to be.
     pub container: Container,
+    /// Width, in pixels.
     pub width: u32,
+    /// Height, in pixels.
     pub height: u32,
+    /// Frames in one loop.
     pub frames: usize,
     /// One loop's playing time in ms.
     pub duration_ms: f64,
@@ -232,12 +253,15 @@ pub struct Measured {
     pub max_fps: f64,
     /// The shortest frame in ms.
     pub min_frame_ms: f64,
+    /// File size, in bytes.
     pub bytes: u64,
+    /// Whether the file has an audio stream (WebM only; false otherwise).
     pub has_audio: bool,
     /// The video codec (WebM only).
     pub codec: Option<String>,
-    /// `.tgs`: the Lottie `fr`, and whether a solid layer (`ty` 1) is present.
+    /// `.tgs`: the Lottie frame rate `fr`.
     pub lottie_fr: Option<f64>,
+    /// `.tgs`: whether a solid layer (`ty` 1) is present.
     pub has_solid: bool,
 }
 

@@ -39,7 +39,9 @@ impl Default for Timing {
 /// One played frame: which source frame, for how long.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Step {
+    /// Index of the source frame (from 0).
     pub frame: usize,
+    /// How long it shows, in ms (at least [`MIN_DELAY_MS`]).
     pub delay_ms: u32,
 }
 
@@ -49,6 +51,8 @@ impl Timing {
         self.trim.is_some() || self.ping_pong || self.speed != 1.0 || self.fps.is_some()
     }
 
+    /// Checks the ranges: speed 0.01 to 100, fps above 0 and at most [`MAX_FPS`], a
+    /// non-empty trim.
     pub fn validate(&self) -> Result<(), RenderError> {
         let bad = |m: String| Err(RenderError::InvalidTiming(m));
         if !(self.speed.is_finite() && (0.01..=100.0).contains(&self.speed)) {

@@ -10,6 +10,7 @@ pub const MAX_VIDEO_FPS: u32 = 60;
 /// The most video frames one encode may send (frame duplication included).
 pub const MAX_VIDEO_FRAMES: usize = 100_000;
 
+/// The video codecs Wakey writes, each in its container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VideoCodec {
     /// H.264 in MP4, yuv420p: no alpha, so frames are flattened on the matte.
@@ -19,6 +20,7 @@ pub enum VideoCodec {
 }
 
 impl VideoCodec {
+    /// Whether the codec keeps transparency (VP9 only).
     pub fn has_alpha(self) -> bool {
         self == VideoCodec::Vp9
     }
@@ -28,11 +30,17 @@ impl VideoCodec {
 /// order to send them in at a constant `fps_num / fps_den` frames a second.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VideoInput {
+    /// The codec to encode with.
     pub codec: VideoCodec,
+    /// Frame width, in pixels (even).
     pub width: u32,
+    /// Frame height, in pixels (even).
     pub height: u32,
+    /// Frame rate numerator: the rate is `fps_num / fps_den` frames a second.
     pub fps_num: u32,
+    /// Frame rate denominator (at least 1).
     pub fps_den: u32,
+    /// The distinct frames, each sent as often as `order` says.
     pub frames: Vec<Rgba>,
     /// `order[k]` is the frame shown as video frame k.
     pub order: Vec<usize>,
@@ -47,6 +55,7 @@ impl VideoInput {
 
 /// Something that turns prepared frames into a video file's bytes.
 pub trait VideoEncoder {
+    /// Encodes the frames in `order` at the input's constant rate, giving the file's bytes.
     fn encode(&self, input: &VideoInput) -> Result<Vec<u8>, RenderError>;
 
     /// [`encode`](Self::encode) at a constant-quality factor (CRF: lower is better and
