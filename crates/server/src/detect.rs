@@ -9,11 +9,14 @@ use crate::error::{ApiError, ApiResult};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Detector {
+    /// The built-in model-free tracker (the default).
     #[default]
     Tracker,
+    /// FOMM's key point detector; needs `--fomm-weights`.
     Fomm,
 }
 
+/// The 422 error for a FOMM request on a server started without FOMM weights.
 pub fn not_configured() -> ApiError {
     ApiError::invalid(
         "the FOMM detector is not configured on this server: start it with `wakey serve --fomm-weights \
@@ -38,6 +41,7 @@ mod off {
     pub enum Fomm {}
 
     impl Fomm {
+        /// Always an error: this build has no FOMM detector.
         pub fn load(_path: &Path) -> ApiResult<Fomm> {
             Err(ApiError::invalid(
                 "this wakey was built without the FOMM detector; rebuild it with \

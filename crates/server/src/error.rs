@@ -4,32 +4,43 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
+/// An API error: answered as `status` with the JSON body `{"error": code, "message": message}`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ApiError {
+    /// The HTTP status of the response.
     pub status: StatusCode,
+    /// A short machine-readable code (`bad_request`, `invalid`, `not_found`, `busy`, ...).
     pub code: &'static str,
+    /// What went wrong, for people.
     pub message: String,
 }
 
 impl ApiError {
+    /// An error with any status and code.
     pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
         ApiError { status, code, message: message.into() }
     }
+    /// 400 `bad_request`: the request cannot be read (bad JSON, a bad path parameter).
     pub fn bad_request(message: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, "bad_request", message)
     }
+    /// 422 `invalid`: the request is well-formed but its content is refused.
     pub fn invalid(message: impl Into<String>) -> Self {
         Self::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid", message)
     }
+    /// 404 `not_found`: no such upload, project or route.
     pub fn not_found(message: impl Into<String>) -> Self {
         Self::new(StatusCode::NOT_FOUND, "not_found", message)
     }
+    /// 413 `too_large`: the body is over the route's limit.
     pub fn too_large(message: impl Into<String>) -> Self {
         Self::new(StatusCode::PAYLOAD_TOO_LARGE, "too_large", message)
     }
+    /// 500 `internal`: the server failed (database, storage, a crashed job).
     pub fn internal(message: impl Into<String>) -> Self {
         Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", message)
     }
+    /// 503 `busy` (with `Retry-After: 1`): the job queue is full.
     pub fn busy() -> Self {
         Self::new(
             StatusCode::SERVICE_UNAVAILABLE,
@@ -113,4 +124,5 @@ impl From<axum::extract::rejection::BytesRejection> for ApiError {
     }
 }
 
+/// A handler's result: a value or an [`ApiError`] response.
 pub type ApiResult<T> = Result<T, ApiError>;

@@ -24,6 +24,9 @@ use axum::response::{IntoResponse, Response};
 use crate::error::ApiError;
 use crate::AppState;
 
+/// The middleware in front of every route: checks Host, Origin and Content-Length as above,
+/// rewrites axum's plain-text rejections as JSON errors, and adds
+/// `X-Content-Type-Options: nosniff` to every response.
 pub async fn guard(State(s): State<Arc<AppState>>, req: Request, next: Next) -> Response {
     let mut res = check(&s, req, next).await;
     res.headers_mut().insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));

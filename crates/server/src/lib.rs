@@ -20,6 +20,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod api;
 mod assets;
 pub mod detect;
@@ -94,6 +96,7 @@ impl Default for Limits {
 /// How to run the server.
 #[derive(Debug, Clone)]
 pub struct Config {
+    /// Address to bind: a host name or an IPv4/IPv6 address (default `127.0.0.1`).
     pub host: String,
     /// 0 picks a free port.
     pub port: u16,
@@ -103,6 +106,7 @@ pub struct Config {
     pub workers: usize,
     /// Pipeline jobs that may wait for a worker; more get "busy".
     pub queue: usize,
+    /// Limits on uploads, requests and generations.
     pub limits: Limits,
     /// Origins allowed to call the API from another site (the browser extension's,
     /// e.g. `chrome-extension://<id>`). Empty: same origin only.
@@ -147,6 +151,7 @@ impl Drop for Admission<'_> {
 }
 
 impl Pool {
+    /// A pool of `workers` (at least 1) running jobs and `queue` more waiting.
     pub fn new(workers: usize, queue: usize) -> Pool {
         let workers = workers.max(1);
         Pool { workers: Arc::new(Semaphore::new(workers)), admitted: AtomicUsize::new(0), capacity: workers + queue }
@@ -206,8 +211,11 @@ pub(crate) type TrackKey = (String, usize, Option<[u8; 3]>, u64);
 
 /// Everything the handlers share.
 pub struct AppState {
+    /// The configuration the server started with.
     pub config: Config,
+    /// Uploads and projects.
     pub store: Store,
+    /// The queue pipeline jobs run through.
     pub pool: Pool,
     pub(crate) gifs: Cache<String, Arc<wakey::motion::DecodedGif>>,
     pub(crate) tracks: Cache<TrackKey, Arc<api::Tracked>>,
@@ -222,6 +230,8 @@ pub struct AppState {
 }
 
 impl AppState {
+    /// Opens (or creates) the store in `config.data_dir` and loads the FOMM weights when
+    /// configured; fails when either cannot be used.
     pub fn new(config: Config) -> ApiResult<Arc<AppState>> {
         let fomm = config.fomm_weights.as_deref().map(detect::load).transpose()?;
         let store = Store::open(&config.data_dir)?;

@@ -18,8 +18,11 @@ use crate::error::{ApiError, ApiResult};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kind {
+    /// A driving GIF.
     Gif,
+    /// A font file.
     Font,
+    /// An SVG drawing to animate instead of text.
     Svg,
 }
 
@@ -46,28 +49,42 @@ impl Kind {
 pub struct Upload {
     /// SHA-256 of the bytes, lowercase hex: the only name the file has on disk.
     pub id: String,
+    /// What the file is.
     pub kind: Kind,
     /// The name the client gave, for display only (never a path).
     pub name: String,
+    /// Size of the file, in bytes.
     pub bytes: u64,
+    /// Width in pixels (a GIF) or user units (an SVG); `None` for a font.
     pub width: Option<u32>,
+    /// Height in pixels (a GIF) or user units (an SVG); `None` for a font.
     pub height: Option<u32>,
+    /// Frame count of a GIF; for an SVG, its number of paths (parts).
     pub frames: Option<u32>,
+    /// Family name of a font.
     pub family: Option<String>,
+    /// When it was last uploaded, in ms since the Unix epoch.
     pub created_at: i64,
 }
 
 /// A saved project's summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProjectRow {
+    /// The project's number, assigned by the database.
     pub id: i64,
+    /// Its title.
     pub title: String,
+    /// The upload id of its driving GIF.
     pub gif: String,
+    /// Its font: `bundled:<name>`, `upload:<sha256>` or `system:<family>`.
     pub font: String,
+    /// When it was created, in ms since the Unix epoch.
     pub created_at: i64,
+    /// When it was last saved, in ms since the Unix epoch.
     pub updated_at: i64,
 }
 
+/// The database and the folder of uploaded files, shared by all handlers.
 pub struct Store {
     files: PathBuf,
     db: Mutex<Connection>,
@@ -86,10 +103,12 @@ fn remove_temporary_files(files: &Path) {
     }
 }
 
+/// The time now, in ms since the Unix epoch (0 if the clock is before it).
 pub fn now() -> i64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_millis() as i64).unwrap_or(0)
 }
 
+/// SHA-256 of `bytes` as 64 lowercase hex digits: an upload's id.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     let d = Sha256::digest(bytes);
     d.iter().map(|b| format!("{b:02x}")).collect()
@@ -114,6 +133,8 @@ pub fn clean_name(name: &str) -> String {
 }
 
 impl Store {
+    /// Opens or creates the store in `dir` (`wakey.sqlite3` and `files/`), removing
+    /// temporary files a killed process left behind.
     pub fn open(dir: &Path) -> ApiResult<Store> {
         let files = dir.join("files");
         fs::create_dir_all(&files)?;
@@ -227,6 +248,7 @@ impl Store {
         })
     }
 
+    /// An upload's metadata; 404 when no upload has that id.
     pub fn upload(&self, id: &str) -> ApiResult<Upload> {
         if !is_hash(id) {
             return Err(ApiError::not_found("no such upload"));
@@ -251,6 +273,7 @@ impl Store {
         Ok((meta, bytes))
     }
 
+    /// The `limit` most recent uploads, of one kind or all, newest first.
     pub fn uploads(&self, kind: Option<Kind>, limit: usize) -> ApiResult<Vec<Upload>> {
         let conn = self.conn();
         let mut st = conn.prepare(
@@ -261,6 +284,7 @@ impl Store {
         Ok(rows.collect::<Result<_, _>>()?)
     }
 
+    /// Saves a new project (its JSON as given) and returns its summary.
     pub fn create_project(&self, title: &str, gif: &str, font: &str, json: &str) -> ApiResult<ProjectRow> {
         let t = now();
         let mut conn = self.conn();
@@ -274,6 +298,7 @@ impl Store {
         Ok(ProjectRow { id, title: title.into(), gif: gif.into(), font: font.into(), created_at: t, updated_at: t })
     }
 
+    /// Replaces a project's title, inputs and JSON; 404 when there is no such project.
     pub fn update_project(&self, id: i64, title: &str, gif: &str, font: &str, json: &str) -> ApiResult<ProjectRow> {
         let t = now();
         let mut conn = self.conn();
@@ -290,6 +315,7 @@ impl Store {
         Ok(ProjectRow { id, title: title.into(), gif: gif.into(), font: font.into(), created_at, updated_at: t })
     }
 
+    /// A project's summary and its JSON; 404 when there is no such project.
     pub fn project(&self, id: i64) -> ApiResult<(ProjectRow, String)> {
         self.conn()
             .query_row(
@@ -313,6 +339,7 @@ impl Store {
             .ok_or_else(|| ApiError::not_found(format!("no project {id}")))
     }
 
+    /// The `limit` most recently saved projects, newest first.
     pub fn projects(&self, limit: usize) -> ApiResult<Vec<ProjectRow>> {
         let conn = self.conn();
         let mut st = conn.prepare(
@@ -331,6 +358,7 @@ impl Store {
         Ok(rows.collect::<Result<_, _>>()?)
     }
 
+    /// Deletes a project; 404 when there is no such project.
     pub fn delete_project(&self, id: i64) -> ApiResult<()> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
