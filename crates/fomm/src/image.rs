@@ -1,7 +1,7 @@
 //! Frames to the detector's input: transparent pixels over white, resampled to the
 //! network's square size, RGB in [0,1], CHW.
 
-/// Resamples an RGBA image (straight alpha) to `size × size` RGB in [0,1], CHW planes,
+/// Resamples an RGBA image (straight alpha) to `size × size` RGB in 0..=1, CHW planes,
 /// composited over white. A separable tent filter whose support grows with the
 /// reduction factor: bilinear when enlarging, area-like (anti-aliased) when shrinking,
 /// close to the `skimage.transform.resize` FOMM's demo used.

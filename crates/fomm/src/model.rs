@@ -375,7 +375,7 @@ impl KpDetector {
         &self.device
     }
 
-    /// Runs the detector on a batch of RGB images in [0,1], NCHW. FOMM's detectors
+    /// Runs the detector on a batch of RGB images with values in 0..=1, NCHW. FOMM's detectors
     /// are trained on 256×256; the size after downsampling must be divisible by 2^B.
     pub fn forward(&self, x: &Tensor) -> Result<Forward, FommError> {
         let c = &self.config;
