@@ -436,7 +436,7 @@ pub struct ServeArgs {
     /// An origin that may call the API from elsewhere (the browser extension's); repeatable.
     #[arg(long)]
     pub allow_origin: Vec<String>,
-    /// A host name the server also answers to besides localhost, 127.0.0.1 and [::1]
+    /// A host name the server also answers to besides localhost, 127.0.0.1 and `[::1]`
     /// (requests naming any other host are refused: DNS rebinding); repeatable.
     #[arg(long)]
     pub allow_host: Vec<String>,

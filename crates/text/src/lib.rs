@@ -12,6 +12,8 @@
 //!
 //! The library does no I/O except [`system_font`] (feature `system-fonts`).
 
+#![warn(missing_docs)]
+
 pub mod bundled;
 mod error;
 mod font;

@@ -1,4 +1,4 @@
-//! The errors of the facade: one [`Error`] for every stage, and [`LimitExceeded`] for a
+//! The errors of the facade: one [`enum@Error`] for every stage, and [`LimitExceeded`] for a
 //! bound of [`crate::Limits`].
 
 use std::fmt;
@@ -93,7 +93,7 @@ impl Limit {
     }
 }
 
-/// A job went past one of its [`Limits`]: which, by how much, and how to raise it.
+/// A job went past one of its [`Limits`](crate::Limits): which, by how much, and how to raise it.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub struct LimitExceeded {
     /// Which bound.

@@ -3,7 +3,7 @@
 //! This crate owns the pipeline: a [`Source`] (text, a word cloud, an SVG) and a
 //! [`Motion`] (the built-in tracker, a key point file, FOMM's detector) go through
 //! [`generate`], one call with a [`Budget`] (limits and deadline) and a progress report,
-//! and come out as a [`Project`] ready to [`export`]. Its stages are the crates below:
+//! and come out as a [`Project`] ready to [`export()`]. Its stages are the crates below:
 //!
 //! 1. [`wakey_motion`] decodes the GIF and tracks motion key points;
 //! 2. [`wakey_text`] shapes the text into glyph control points;
