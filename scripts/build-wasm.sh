@@ -21,7 +21,7 @@ fi
 # The JS glue comes from tools/bindgen (wakey-bindgen), the wasm-bindgen-cli-support library
 # at exactly the wasm-bindgen version in Cargo.lock, built with the workspace: no
 # `cargo install wasm-bindgen-cli` (which compiled for 12 minutes on a fresh machine).
-cargo build --locked --workspace --bin wakey-bindgen
+cargo build --locked --workspace --exclude wakey-python --bin wakey-bindgen
 bindgen="$target_dir/debug/wakey-bindgen"
 
 # No debug info in the shipped module, whatever the release profile says.

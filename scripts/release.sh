@@ -60,12 +60,8 @@ zip -q -j -X "$ext" THIRD-PARTY-NOTICES.md
 unzip -l "$ext" | grep -q 'pkg/wakey_wasm_bg.wasm' || fail "the extension zip has no WebAssembly module"
 
 # --- the Python wheel ------------------------------------------------------------------------
-if grep -q '^exclude = \["crates/python"\]' Cargo.toml; then
-  echo "release: NO Python wheel: crates/python is still excluded from the workspace (Cargo.toml)" >&2
-else
-  WAKEY_PY_PROFILE=dist ./scripts/test-python.sh -q
-  cp "$target_dir"/wheels-test/wakey-*.whl "$dist/"
-fi
+WAKEY_PY_PROFILE=dist ./scripts/test-python.sh -q
+cp "$target_dir"/wheels-test/wakey-*.whl "$dist/"
 
 (cd "$dist" && sha256sum -- * > SHA256SUMS)
 echo "release: $dist" >&2

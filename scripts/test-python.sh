@@ -7,8 +7,8 @@
 #                     scripts/release.sh builds with dist)
 #   PYTHON            the interpreter for the environments (default python3, 3.9 or newer)
 # Honours CARGO_TARGET_DIR. Extra arguments go to pytest.
-# crates/python is a workspace of its own (see its Cargo.toml); it is built into the main
-# target dir, so the pipeline's crates compile once for both.
+# crates/python is a member of the workspace (one lock file and target dir), so the pipeline's
+# crates it needs are mostly those scripts/test.sh's cargo test run compiled.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)

@@ -6,16 +6,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
-# Formatting first (rustfmt.toml): a second, and no build. crates/python is its own workspace.
+# Formatting first (rustfmt.toml): a second, and no build.
 cargo fmt --all --check
-(cd crates/python && cargo fmt --check)
 # One full run gains nothing from incremental caches, and they cost gigabytes of disk.
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
-cargo test --workspace --locked "$@"
+# crates/python is built by maturin below: PyO3 cannot link a test binary without libpython.
+cargo test --workspace --exclude wakey-python --locked "$@"
 # The optional FOMM detector in the CLI and the server. The same workspace-wide feature set
 # plus fomm, so little is rebuilt; it also leaves target/debug/wakey (used by the browser
 # tests) built with every feature.
-cargo test --workspace --locked --features wakey-cli/fomm,wakey-server/fomm --test detector --test fomm
+cargo test --workspace --exclude wakey-python --locked --features wakey-cli/fomm,wakey-server/fomm --test detector --test fomm
+# The Python module: a wheel built with maturin, installed into a fresh venv, its pytest tests
+# (which compare it with the CLI built above, byte for byte).
+./scripts/test-python.sh -q
 ./scripts/build-wasm.sh              # target/wasm-pkg and extension/pkg, for the wasm and extension tests
 ./scripts/build-extension.sh         # dist/wakey-extension-{chromium,firefox}.zip
 (cd tests/browser && npm test)
