@@ -54,6 +54,7 @@ pub fn router(state: Arc<AppState>) -> Router {
     let mut app = Router::new()
         .route("/", get(|| async { assets::asset("") }))
         .route("/{file}", get(|Path(f): Path<String>| async move { assets::asset(&f) }))
+        .route("/engine/{file}", get(|Path(f): Path<String>| async move { assets::engine(&f) }))
         .merge(api)
         .with_state(state.clone());
     let origins: Vec<HeaderValue> =
@@ -562,6 +563,9 @@ fn system_font(family: &str) -> ApiResult<Font> {
 struct Generated {
     gif: Arc<DecodedGif>,
     g: wakey::Generated,
+    /// The rest outline deformed (before densification), when the browser can deform it
+    /// again itself: text, SVG and glyph-deformed word clouds driven by key points.
+    rest: Option<Arc<Outline>>,
     shape_ms: f64,
     deform_ms: f64,
 }
@@ -627,6 +631,12 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         }
     };
     let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
+    let rest = match (&source, req.detector) {
+        (_, Detector::Fomm) => None,
+        (wakey::Source::Outline { outline, .. }, _) => Some(outline.clone()),
+        (wakey::Source::WordCloud { cloud, deform_glyphs: true, .. }, _) => Some(Arc::new(cloud.outline.clone())),
+        _ => None,
+    };
     let corrected = match &req.keypoints {
         Some(file) => Some(wakey::pipeline::keypoints_for(file.clone(), &gif)?),
         None => None,
@@ -644,7 +654,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
     };
     let t1 = Instant::now();
     let g = wakey::generate(&source, motion, &settings, &gif, RunOptions { budget, progress: None, gif_name })?;
-    Ok(Generated { gif, g, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
+    Ok(Generated { gif, g, rest, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
 }
 
 fn rgba_css(c: [u8; 4]) -> String {
@@ -674,7 +684,13 @@ fn verbs(v: &[Verb]) -> String {
 /// The outline's topology once, and each frame's control points as flat `[x, y, …]`
 /// arrays (before hand edits, which the browser adds itself), so that the browser
 /// draws frames with `Path2D`.
-async fn preview(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection>) -> ApiResult<Json<Value>> {
+/// With `?engine=1`, also `engine.outline`: the rest outline (before densification) that the
+/// app's WebAssembly engine deforms again for new parameters, absent where it cannot.
+async fn preview(
+    State(s): St,
+    Query(q): Query<PreviewQuery>,
+    body: Result<Json<GenerateRequest>, JsonRejection>,
+) -> ApiResult<Json<Value>> {
     let Json(req) = body?;
     let t0 = Instant::now();
     let st = s.clone();
@@ -708,12 +724,21 @@ async fn preview(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection
                 "gif": {"width": g.gif.width, "height": g.gif.height, "frames": g.gif.frames.len()},
                 "timing_ms": {"shape": g.shape_ms, "deform": g.deform_ms},
                 "params": g.g.project.params,
+                "engine": match (&g.rest, q.engine) {
+                    (Some(rest), Some(1)) => json!({"outline": rest.as_ref()}),
+                    _ => Value::Null,
+                },
             }))
         })
         .await?;
     let mut out = out;
     out["timing_ms"]["server"] = json!(t0.elapsed().as_secs_f64() * 1000.0);
     Ok(Json(out))
+}
+
+#[derive(Deserialize)]
+struct PreviewQuery {
+    engine: Option<u8>,
 }
 
 // ---- projects ----

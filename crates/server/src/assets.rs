@@ -11,7 +11,9 @@ const STYLE: &str = include_str!("../../../web/style.css");
 const ICON: &str = include_str!("../../../web/icon.svg");
 
 /// Only our own scripts and styles; images from us, blobs (previews) and data URLs.
-const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' blob: data:; \
+/// 'wasm-unsafe-eval' lets the app compile the preview engine (WebAssembly), nothing else.
+const CSP: &str =
+    "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; img-src 'self' blob: data:; \
                    font-src 'self' blob: data:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
                    frame-ancestors 'none'";
 
@@ -31,5 +33,43 @@ pub fn asset(name: &str) -> Response {
     h.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(CSP));
     h.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
     h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    r
+}
+
+/// The files of the WebAssembly build (`scripts/build-wasm.sh`, its `web/` folder) the app
+/// loads to compute previews itself. A fixed list: no request path reaches the file system.
+const ENGINE_FILES: [(&str, &str); 2] =
+    [("wakey_wasm.js", "text/javascript; charset=utf-8"), ("wakey_wasm_bg.wasm", "application/wasm")];
+
+/// Where the WebAssembly build is: `$WAKEY_WASM_DIR` if set, else `wasm-pkg/web` in the
+/// binary's folder or its parent (`target/debug/wakey` finds `target/wasm-pkg/web`).
+/// `None` when it is in neither: the app then previews through `/api/preview`.
+pub fn engine_dir() -> Option<std::path::PathBuf> {
+    if let Some(d) = std::env::var_os("WAKEY_WASM_DIR") {
+        return Some(std::path::PathBuf::from(d));
+    }
+    let exe = std::env::current_exe().ok()?;
+    let dir = exe.parent()?;
+    [dir.join("wasm-pkg/web"), dir.parent()?.join("wasm-pkg/web")]
+        .into_iter()
+        .find(|d| ENGINE_FILES.iter().all(|(f, _)| d.join(f).is_file()))
+}
+
+/// `GET /engine/<file>`: the wasm engine's glue or module, read from [`engine_dir`] on each
+/// request (a rebuilt engine is served at once); 404 when there is none.
+pub fn engine(name: &str) -> Response {
+    let Some(&(file, mime)) = ENGINE_FILES.iter().find(|(f, _)| *f == name) else {
+        return crate::ApiError::not_found("no such engine file").into_response();
+    };
+    let Some(bytes) = engine_dir().and_then(|d| std::fs::read(d.join(file)).ok()) else {
+        return crate::ApiError::not_found("this server has no WebAssembly engine (scripts/build-wasm.sh builds it)")
+            .into_response();
+    };
+    let mut r = (StatusCode::OK, bytes).into_response();
+    let h = r.headers_mut();
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(mime));
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    h.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(CSP));
+    h.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
     r
 }

@@ -179,6 +179,146 @@ pub fn generate(gif_bytes: &[u8], opts: &Options, format_name: &str, font_data: 
     encode(&project, format)
 }
 
+/// What [`Preview::deform`] returns: the control points of the frames asked for, in the
+/// shape of `POST /api/preview`'s `frames` (flat `[x0, y0, x1, y1, …]` per frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewFrames {
+    /// The frame index of each entry of `points`.
+    pub frames: Vec<usize>,
+    /// Per frame asked for, its control points as `[x0, y0, x1, y1, …]`.
+    pub points: Vec<Vec<f64>>,
+    /// Control points per frame (the outline's, after any densification).
+    pub point_count: usize,
+    /// The box around the rest outline and every frame computed: `[x0, y0, x1, y1]`.
+    pub bounds: [f64; 4],
+    /// The contours of the deformed outline (densification changes them) as `/api/preview`
+    /// gives them: `(part, verbs as "MLQCZ" letters, first point, point count)`.
+    pub contours: Vec<(u32, String, u32, u32)>,
+}
+
+fn verb_letters(v: &[wakey::core::Verb]) -> String {
+    use wakey::core::Verb;
+    v.iter()
+        .map(|v| match v {
+            Verb::Move => 'M',
+            Verb::Line => 'L',
+            Verb::Quad => 'Q',
+            Verb::Cubic => 'C',
+            Verb::Close => 'Z',
+        })
+        .collect()
+}
+
+/// The deformation stage alone, for previews in the browser: built once from what the server
+/// sent (the GIF and the rest outline, before densification), it deforms the outline again
+/// for new parameters or corrected key points without shaping or tracking.
+///
+/// It runs [`wakey::generate`] with [`wakey::Source::Outline`] and the key points at hand, as
+/// the server's `/api/preview` does, so the frames are the server's for the same settings.
+#[derive(Debug, Clone)]
+pub struct Preview {
+    gif: DecodedGif,
+    outline: std::sync::Arc<wakey::core::Outline>,
+}
+
+impl Preview {
+    /// A preview engine for a GIF and the rest outline (the JSON of a `wakey::core::Outline`,
+    /// `engine.outline` of `POST /api/preview?engine=1`).
+    pub fn new(gif: DecodedGif, outline_json: &str) -> Result<Preview> {
+        let outline: wakey::core::Outline =
+            serde_json::from_str(outline_json).map_err(|e| format!("not a valid outline: {e}"))?;
+        Preview::from_outline(gif, outline)
+    }
+
+    /// A preview engine for a GIF and an outline at hand.
+    pub fn from_outline(gif: DecodedGif, outline: wakey::core::Outline) -> Result<Preview> {
+        outline.validate().map_err(|e| format!("not a valid outline: {e}"))?;
+        if outline.is_empty() {
+            return Err("the outline has no points".into());
+        }
+        Limits::default().check_gif(&gif).map_err(msg)?;
+        Ok(Preview { gif, outline: std::sync::Arc::new(outline) })
+    }
+
+    /// Frames of the GIF.
+    pub fn frame_count(&self) -> usize {
+        self.gif.frames.len()
+    }
+
+    /// Control points of the rest outline (before densification).
+    pub fn point_count(&self) -> usize {
+        self.outline.len()
+    }
+
+    /// Deforms the outline by the key points (the key point JSON, as `tracks_from_json`
+    /// reads it) with the parameters of `opts` (its deformation and guard parameters count;
+    /// text, font and style do not, the outline being given).
+    ///
+    /// `only`: `None` computes every frame (the full preview). `Some(frames)` computes just
+    /// those (a draft, e.g. the frame on screen while a slider is dragged): they are solved
+    /// one by one (λ = 0), against the first frame's key points as the full run does, so
+    /// each equals the full preview's frame at λ = 0.
+    pub fn deform(&self, opts: &Options, keypoints_json: &str, only: Option<&[usize]>) -> Result<PreviewFrames> {
+        let mut settings = opts.settings()?;
+        let tracks = tracks_from_json(keypoints_json, &self.gif)?;
+        let n = self.gif.frames.len();
+        let reference = FontRef { family: String::new(), source: "preview".into() };
+        let source = Source::Outline { outline: self.outline.clone(), reference };
+        let (gif, tracks, frames) = match only {
+            None => (std::borrow::Cow::Borrowed(&self.gif), tracks, (0..n).collect::<Vec<_>>()),
+            Some(want) => {
+                if want.is_empty() {
+                    return Err("no frames asked for".into());
+                }
+                if let Some(&f) = want.iter().find(|&&f| f >= n) {
+                    return Err(format!("frame {f} does not exist: the GIF has {n} frames"));
+                }
+                let mut frames = want.to_vec();
+                frames.sort_unstable();
+                frames.dedup();
+                // The first frame stays first: relative motion is measured from it. Solved
+                // frame by frame, the others do not depend on each other.
+                let mut keep = frames.clone();
+                if keep[0] != 0 {
+                    keep.insert(0, 0);
+                }
+                settings.params.deform.smoothness = 0.0;
+                let sub = DecodedGif {
+                    width: self.gif.width,
+                    height: self.gif.height,
+                    frames: keep.iter().map(|&f| self.gif.frames[f].clone()).collect(),
+                };
+                let mut t = tracks.clone();
+                t.frames = keep.iter().map(|&f| tracks.frames[f].clone()).collect();
+                if let Some(c) = &tracks.confidence {
+                    t.confidence = Some(keep.iter().map(|&f| c[f].clone()).collect());
+                }
+                (std::borrow::Cow::Owned(sub), t, frames)
+            }
+        };
+        let g = run(&source, Motion::Keypoints(tracks), &settings, &gif, RunOptions::default()).map_err(msg)?;
+        let anim = &g.project.animation;
+        // With a subset, the animation holds the first frame too when it was not asked for.
+        let skip = anim.frames.len() - frames.len();
+        let points: Vec<Vec<f64>> =
+            anim.frames[skip..].iter().map(|f| f.iter().flat_map(|p| [p.x, p.y]).collect()).collect();
+        let b = anim.bounds();
+        let contours = anim
+            .outline
+            .contours
+            .iter()
+            .map(|c| (c.part, verb_letters(&c.verbs), c.first_point, c.point_count))
+            .collect();
+        Ok(PreviewFrames {
+            frames,
+            points,
+            point_count: anim.outline.len(),
+            bounds: [b.x0, b.y0, b.x1, b.y1],
+            contours,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -266,5 +406,96 @@ mod tests {
         assert!(tracks_from_json("{", &gif).is_err());
         assert!(generate(&sample_gif(), &opts(r#"{"text":"   "}"#), "gif", None).unwrap_err().contains("empty"));
         assert!(generate(&sample_gif(), &opts(r#"{"text":"x"}"#), "bmp", None).is_err());
+    }
+
+    /// The sample GIF, its tracks, and "Hi" shaped in Akronim: what a server would send.
+    fn preview_inputs() -> (DecodedGif, KeypointTracks, wakey::core::Outline) {
+        let gif = decode(&sample_gif()).unwrap();
+        let tracks = track(&gif, &opts(r#"{"keypoints":6}"#)).unwrap();
+        let job = wakey::Job::new("Hi");
+        let Source::Text { fonts, .. } = Source::bundled_text("akronim").unwrap() else { unreachable!() };
+        let outline = job.shape(&fonts, &Budget::unlimited()).unwrap();
+        (gif, tracks, outline)
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        assert_eq!(a.len(), b.len());
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn preview_matches_the_whole_pipeline() {
+        let (gif, tracks, outline) = preview_inputs();
+        let kp = tracks.to_json();
+        let pv = Preview::new(gif.clone(), &serde_json::to_string(&outline).unwrap()).unwrap();
+        assert_eq!(pv.frame_count(), gif.frames.len());
+        assert_eq!(pv.point_count(), outline.len());
+        let o = opts(r#"{"text":"Hi","font":"akronim","alpha":5,"maxGlyphLean":12}"#);
+        let full = pv.deform(&o, &kp, None).unwrap();
+        assert_eq!(full.frames, (0..gif.frames.len()).collect::<Vec<_>>());
+        // The same as shaping, aligning and optimising in one call (the server's path).
+        let tracks_in = tracks_from_json(&kp, &gif).unwrap();
+        let p = animate(&gif, &tracks_in, &o, None, None).unwrap();
+        assert_eq!(full.points.len(), p.animation.frames.len());
+        for (a, b) in full.points.iter().zip(&p.animation.frames) {
+            let b: Vec<f64> = b.iter().flat_map(|q| [q.x, q.y]).collect();
+            assert!(max_diff(a, &b) < 1e-9);
+        }
+        let bb = p.animation.bounds();
+        assert_eq!(full.bounds, [bb.x0, bb.y0, bb.x1, bb.y1]);
+        // α counts: a stiffer text moves its points differently.
+        let soft = pv.deform(&opts(r#"{"alpha":0,"maxGlyphLean":12}"#), &kp, None).unwrap();
+        let moved = soft.points.iter().zip(&full.points).map(|(a, b)| max_diff(a, b)).fold(0.0, f64::max);
+        assert!(moved > 0.5, "α changed nothing ({moved})");
+        // Densification adds points, to the deformed outline only.
+        let dense = pv.deform(&opts(r#"{"densify":0.02}"#), &kp, None).unwrap();
+        assert!(dense.point_count > outline.len());
+        assert_eq!(dense.contours.len(), outline.contours.len());
+        assert_eq!(dense.contours.iter().map(|c| c.3 as usize).sum::<usize>(), dense.point_count);
+        assert_eq!(full.contours.iter().map(|c| c.3 as usize).sum::<usize>(), outline.len());
+        assert_eq!(full.contours[0].1.chars().next(), Some('M'));
+        assert_eq!(dense.points[0].len(), 2 * dense.point_count);
+    }
+
+    #[test]
+    fn a_draft_frame_is_the_full_preview_frame_at_zero_smoothness() {
+        let (gif, tracks, outline) = preview_inputs();
+        let kp = tracks.to_json();
+        let pv = Preview::from_outline(gif, outline).unwrap();
+        let full0 = pv.deform(&opts(r#"{"alpha":3,"smoothness":0}"#), &kp, None).unwrap();
+        for want in [vec![0], vec![7], vec![11, 3, 3]] {
+            // The smoothness given is ignored: drafts are solved frame by frame.
+            let d = pv.deform(&opts(r#"{"alpha":3,"smoothness":0.5}"#), &kp, Some(&want)).unwrap();
+            let mut sorted = want.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            assert_eq!(d.frames, sorted);
+            for (f, pts) in d.frames.iter().zip(&d.points) {
+                assert!(max_diff(pts, &full0.points[*f]) < 1e-9, "frame {f}");
+            }
+        }
+        // With smoothness the full preview differs from the draft somewhere.
+        let smooth = pv.deform(&opts(r#"{"alpha":3,"smoothness":0.5}"#), &kp, None).unwrap();
+        assert!(smooth.points.iter().zip(&full0.points).any(|(a, b)| max_diff(a, b) > 1e-3));
+    }
+
+    #[test]
+    fn preview_refuses_bad_input() {
+        let (gif, tracks, outline) = preview_inputs();
+        assert!(Preview::new(gif.clone(), "{").unwrap_err().contains("outline"));
+        assert!(Preview::from_outline(gif.clone(), wakey::core::Outline::default()).unwrap_err().contains("no points"));
+        let mut broken = outline.clone();
+        broken.contours[0].point_count += 1;
+        assert!(Preview::from_outline(gif.clone(), broken).is_err());
+        let pv = Preview::from_outline(gif.clone(), outline).unwrap();
+        let kp = tracks.to_json();
+        let n = gif.frames.len();
+        assert!(pv.deform(&Options::default(), &kp, Some(&[n])).unwrap_err().contains("does not exist"));
+        assert!(pv.deform(&Options::default(), &kp, Some(&[])).is_err());
+        assert!(pv.deform(&Options::default(), "[1]", None).is_err());
+        let mut short = tracks.clone();
+        short.frames.truncate(2);
+        assert!(pv.deform(&Options::default(), &short.to_json(), None).is_err());
+        assert!(Options::from_json(r#"{"alpha":-1}"#).is_err());
     }
 }

@@ -320,6 +320,87 @@ impl Animation {
     }
 }
 
+/// The deformation stage alone, for previews: built once from a GIF and the rest outline
+/// a server sent (`engine.outline` of `POST /api/preview?engine=1`), it deforms the outline
+/// again for new parameters or key points, without shaping or tracking.
+///
+/// ```js
+/// const pv = new Preview(gif, JSON.stringify(outline)); // a Gif, and the outline's JSON
+/// const r = pv.deform({ alpha: 4 }, JSON.stringify(keypointFile));        // every frame
+/// const d = pv.deform({ alpha: 4 }, JSON.stringify(keypointFile), [3]);   // a draft of frame 3
+/// // r.frames: frame indices; r.points[i]: Float64Array [x0, y0, …] of frame r.frames[i];
+/// // r.pointCount; r.bounds: [x0, y0, x1, y1]; r.contours: [{part, verbs, first, count}]
+/// // (as /api/preview's outline.contours; densification changes them)
+/// ```
+#[wasm_bindgen]
+pub struct Preview {
+    inner: engine::Preview,
+}
+
+#[wasm_bindgen]
+impl Preview {
+    /// `outline` is the JSON of the rest outline; the engine keeps a copy of `gif`.
+    #[wasm_bindgen(constructor)]
+    pub fn new(gif: &Gif, outline: &str) -> Result<Preview, JsError> {
+        Ok(Preview { inner: engine::Preview::new(gif.inner.clone(), outline).map_err(err)? })
+    }
+
+    #[wasm_bindgen(getter, js_name = frameCount)]
+    pub fn frame_count(&self) -> usize {
+        self.inner.frame_count()
+    }
+
+    /// Control points of the rest outline (before densification).
+    #[wasm_bindgen(getter, js_name = pointCount)]
+    pub fn point_count(&self) -> usize {
+        self.inner.point_count()
+    }
+
+    /// Deforms with the options' deformation and guard parameters and the key point JSON.
+    /// `frames` (optional): only these frames, solved one by one (a draft); each equals the
+    /// full result's frame at `smoothness: 0`.
+    pub fn deform(&self, options: &OptionsArg, keypoints: &str, frames: Option<Vec<u32>>) -> Result<JsValue, JsError> {
+        let o = self::options(options)?;
+        let only: Option<Vec<usize>> = frames.map(|f| f.into_iter().map(|i| i as usize).collect());
+        let r = self.inner.deform(&o, keypoints, only.as_deref()).map_err(err)?;
+        let out = js_sys::Object::new();
+        let set = |k: &str, v: &JsValue| js_sys::Reflect::set(&out, &JsValue::from_str(k), v).map(|_| ());
+        let idx = js_sys::Array::new();
+        for f in &r.frames {
+            idx.push(&JsValue::from(*f as u32));
+        }
+        let pts = js_sys::Array::new();
+        for p in &r.points {
+            pts.push(&js_sys::Float64Array::from(&p[..]));
+        }
+        let bounds = js_sys::Array::new();
+        for b in r.bounds {
+            bounds.push(&JsValue::from(b));
+        }
+        let contours = js_sys::Array::new();
+        for (part, verbs, first, count) in &r.contours {
+            let c = js_sys::Object::new();
+            for (k, v) in [
+                ("part", JsValue::from(*part)),
+                ("verbs", JsValue::from_str(verbs)),
+                ("first", JsValue::from(*first)),
+                ("count", JsValue::from(*count)),
+            ] {
+                js_sys::Reflect::set(&c, &JsValue::from_str(k), &v)
+                    .map_err(|_| JsError::new("cannot build the result object"))?;
+            }
+            contours.push(&c);
+        }
+        set("frames", &idx)
+            .and_then(|_| set("contours", &contours))
+            .and_then(|_| set("points", &pts))
+            .and_then(|_| set("pointCount", &JsValue::from(r.point_count as u32)))
+            .and_then(|_| set("bounds", &bounds))
+            .map_err(|_| JsError::new("cannot build the result object"))?;
+        Ok(out.into())
+    }
+}
+
 /// The whole pipeline in one call: GIF bytes in, encoded bytes out.
 #[wasm_bindgen]
 pub fn generate(
