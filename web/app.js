@@ -55,7 +55,10 @@ function clientOf(canvas, t, x, y) {
 }
 window.wakey = {
   state, stats, autosaveMs: 2000,
-  previewing: () => !!inflight || pending,
+  previewing: () => !!inflight || pending || !!localRun,
+  engine: () => ({ status: engine.status, reason: engine.reason, ready: !!engineUsable() }),
+  // The server's full preview for the current settings, to compare with the browser's.
+  serverPreview: () => postJson('/api/preview', requestBody(false)),
   loops: () => loops(),
   keypointAt: (k) => { const p = state.kp.file.keypoints[state.frame][k]; return clientOf($('#kp-canvas'), drawT.kp, p[0], p[1]); },
   controlPointAt: (j) => { const p = framePoints(state.frame); return clientOf($('#out-canvas'), drawT.out, p[2 * j], p[2 * j + 1]); },
@@ -315,11 +318,147 @@ function loadImages() {
   state.images.gif = id;
 }
 
-// ---------- preview (alignment + optimisation on the server; drawing here) ----------
+// ---------- preview: in the browser (WebAssembly) when it can, else on the server ----------
 
-// While a slider or a key point is being dragged, previews are drafts: frames solved one by
-// one (λ = 0), which is several times faster than the joint temporal solve. Releasing asks
-// for the full-quality result.
+// The server shapes the text and tracks the GIF; its preview (`/api/preview?engine=1`) also
+// sends the rest outline. From then on the wasm build of the same pipeline (/engine/, the
+// `Preview` class of crates/wasm) deforms it again here for every slider move or key point
+// edit, until the shape itself changes (text, font, size, source, GIF, detector). Without the
+// engine (the server has no wasm build, or it fails) every preview goes to the server.
+const engine = { status: 'loading', reason: '', worker: null, gifId: null, ready: false, key: null };
+let engineSeq = 0;
+const engineCalls = new Map();
+
+/** One request to the engine worker (web/engine-worker.js). */
+function engineCall(op, msg = {}, transfer = []) {
+  return new Promise((ok, fail) => {
+    const id = ++engineSeq;
+    engineCalls.set(id, { ok, fail });
+    engine.worker.postMessage({ id, op, ...msg }, transfer);
+  });
+}
+
+async function loadEngine() {
+  try {
+    if (typeof WebAssembly !== 'object' || typeof Worker !== 'function') throw new Error('this browser has no WebAssembly or workers');
+    engine.worker = new Worker('/engine-worker.js', { type: 'module' });
+    engine.worker.onmessage = ({ data }) => {
+      const c = engineCalls.get(data.id);
+      engineCalls.delete(data.id);
+      if (data.ok) c?.ok(data.result);
+      else c?.fail(Object.assign(new Error(data.error), { trap: data.trap }));
+    };
+    engine.worker.onerror = (e) => {
+      e.preventDefault?.();
+      engineOff(new Error(e.message || 'the engine worker failed'));
+    };
+    await engineCall('load');
+    if (engine.status === 'loading') engine.status = 'ready';
+  } catch (e) {
+    engineOff(e);
+  }
+  showLatency();
+}
+
+function engineOff(e) {
+  engine.status = 'off';
+  engine.reason = e?.message || String(e);
+  engine.ready = false;
+  engine.worker?.terminate();
+  for (const c of engineCalls.values()) c.fail(Object.assign(new Error(engine.reason), { trap: true }));
+  engineCalls.clear();
+  console.warn('wakey: previews on the server:', engine.reason);
+}
+
+/** What the engine's outline depends on: when it changes, the server shapes again. */
+function shapeKey() {
+  return JSON.stringify([state.gif?.id, textSettings(), fontSpec(), sourceSettings(), $('#detector').value]);
+}
+
+const engineUsable = () => engine.status === 'ready' && engine.ready && engine.key === shapeKey() && state.kp?.file && state.preview;
+
+/** After a server preview: the engine takes its outline (and the GIF, fetched once). */
+async function adoptEngine(p, key) {
+  const outline = p.engine?.outline;
+  delete p.engine;
+  if (engine.status !== 'ready') return;
+  engine.ready = false;
+  if (!outline) return;
+  try {
+    const id = state.gif.id;
+    let gif = null;
+    if (engine.gifId !== id) {
+      gif = await (await fetch(`/api/uploads/${encodeURIComponent(id)}`)).arrayBuffer();
+      engine.gifId = null;
+    }
+    await engineCall('adopt', { gif, outline: JSON.stringify(outline) }, gif ? [gif] : []);
+    engine.gifId = id;
+    engine.key = key;
+    engine.ready = true;
+  } catch (e) { engineOff(e); }
+}
+
+let localRun = null, localPending = false;
+
+/** Runs previews in the engine until no change is waiting; changes that arrive while one is
+ * computed are coalesced into the next. */
+function runLocal() {
+  if (localRun) { localPending = true; return localRun; }
+  localRun = (async () => {
+    try {
+      do {
+        localPending = false;
+        await localOnce();
+      } while (localPending && engineUsable());
+    } finally { localRun = null; }
+    // The engine went away meanwhile: the server takes what is waiting.
+    if (localPending) { localPending = false; await previewNow(); }
+  })();
+  return localRun;
+}
+
+/** One preview in the browser: the frame on screen alone for a draft, else every frame. */
+async function localOnce() {
+  const started = pendingSince ?? performance.now();
+  const draft = wantDraft;
+  pendingSince = null;
+  const key = engine.key, base = state.preview, frame = state.frame;
+  const params = { ...state.params }, keypoints = JSON.stringify(state.kp.file);
+  let r;
+  try {
+    r = await engineCall('deform', { params, keypoints, frames: draft ? [frame] : null });
+    // A draft that changed the outline (densification) cannot be mixed with the shown frames.
+    if (r.frames.length < base.frames.length && r.pointCount !== base.outline.points) {
+      r = await engineCall('deform', { params: { ...params, smoothness: 0 }, keypoints, frames: null });
+    }
+  } catch (e) {
+    if (!e.trap) throw e; // a setting out of range: the user's to fix, shown as any error
+    engineOff(e);
+    localPending = true;
+    return;
+  }
+  const now = state.preview;
+  if (engine.key !== key || now.outline.points !== base.outline.points) return; // the shape changed meanwhile
+  let frames = r.points;
+  if (r.frames.length < now.frames.length) {
+    frames = now.frames.slice();
+    r.frames.forEach((f, i) => { frames[f] = r.points[i]; });
+  }
+  showPreview({
+    ...now,
+    outline: { points: r.pointCount, contours: r.contours, parts: now.outline.parts },
+    frames,
+    bounds: r.bounds,
+    params,
+    timing_ms: { wasm: r.ms },
+    computed: 'browser',
+    computedFrames: r.frames,
+  }, started, draft);
+}
+
+// While a slider or a key point is being dragged, previews are drafts: in the browser the
+// frame on screen alone, solved by itself (λ = 0); on the server every frame solved one by
+// one (λ = 0). Releasing asks for the full-quality result.
 function requestBody(draft = false) {
   return {
     gif: state.gif.id,
@@ -335,46 +474,85 @@ function requestBody(draft = false) {
 
 let inflight = null, pending = false, pendingSince = null, wantDraft = false;
 
-/** Asks for a new preview (a draft while dragging); while one is in flight, later changes
- * are coalesced into one. */
-function schedulePreview(draft = false) {
+/** Asks for a new preview (a draft while dragging). In the browser, changes that arrive while
+ * one is computed are coalesced into the next; on the server, while one is in flight.
+ * `since`: when the change happened (an event's timeStamp), for the latency figures. */
+function schedulePreview(draft = false, since = performance.now()) {
   wantDraft = draft;
-  pendingSince ??= performance.now();
+  pendingSince ??= since;
+  if (engineUsable() && !inflight) { runLocal().catch(fail); return; }
   if (inflight) { pending = true; return; }
   previewNow().catch(fail);
 }
 
+/** Calls `cb(t)` once the frame drawn now has been painted (the task after its rendering). */
+function afterPaint(cb) {
+  requestAnimationFrame(() => {
+    const ch = new MessageChannel();
+    ch.port1.onmessage = () => cb(performance.now());
+    ch.port2.postMessage(0);
+  });
+}
+
 async function previewNow() {
+  if (engineUsable()) return runLocal();
   const started = pendingSince ?? performance.now();
   const draft = wantDraft;
   pendingSince = null; pending = false;
   const ctrl = new AbortController();
   inflight = ctrl;
+  const key = shapeKey();
   try {
-    const p = await postJson('/api/preview', requestBody(draft), { signal: ctrl.signal });
+    const q = engine.status === 'ready' ? '?engine=1' : '';
+    const p = await postJson(`/api/preview${q}`, requestBody(draft), { signal: ctrl.signal });
     if (inflight !== ctrl) return;
-    const prevPoints = state.preview?.outline.points;
-    state.preview = p;
-    // What the canvases show: the server's bounds grown to every frame's points, so that no
-    // frame of the animation (a second line that bobs down, say) is cut off at the edge.
-    p.view = frameBounds(p);
-    state.off = offCurve(p.outline);
-    if (prevPoints !== undefined && prevPoints !== p.outline.points && state.offsets.some(Boolean)) {
-      state.offsets = [];
-      toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
-    }
-    state.frame = Math.min(state.frame, p.frames.length - 1);
-    clearToast('error');
-    setupSliders();
-    layout();
-    redraw();
-    const rt = performance.now() - started;
-    stats.previews.push({ roundtrip: rt, server: p.timing_ms.server, deform: p.timing_ms.deform, draft });
-    $('#latency').textContent = `${draft ? 'Draft preview' : 'Preview'}: ${rt.toFixed(0)} ms (server ${p.timing_ms.server.toFixed(0)} ms, ${p.frames.length} frames, ${p.outline.points} points)`;
+    p.computed = 'server';
+    await adoptEngine(p, key);
+    showPreview(p, started, draft);
   } finally {
     if (inflight === ctrl) inflight = null;
     if (pending) schedulePreview(wantDraft);
   }
+}
+
+function showPreview(p, started, draft) {
+  const prevPoints = state.preview?.outline.points;
+  state.preview = p;
+  // What the canvases show: the server's bounds grown to every frame's points, so that no
+  // frame of the animation (a second line that bobs down, say) is cut off at the edge.
+  p.view = frameBounds(p);
+  state.off = offCurve(p.outline);
+  if (prevPoints !== undefined && prevPoints !== p.outline.points && state.offsets.some(Boolean)) {
+    state.offsets = [];
+    toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
+  }
+  state.frame = Math.min(state.frame, p.frames.length - 1);
+  clearToast('error');
+  setupSliders();
+  layout();
+  redraw();
+  const drawn = performance.now();
+  const entry = {
+    roundtrip: drawn - started, server: p.timing_ms.server, deform: p.timing_ms.deform, wasm: p.timing_ms.wasm,
+    draft, computed: p.computed, frames: p.computedFrames?.length ?? p.frames.length, painted: null,
+  };
+  stats.previews.push(entry);
+  showLatency(entry);
+  afterPaint((t) => { entry.painted = t - started; });
+}
+
+/** The status line: the last preview's time and where it was computed. */
+function showLatency(e = stats.previews.at(-1)) {
+  const el = $('#latency');
+  const off = engine.status === 'off' ? ' · previews on the server (in-browser engine unavailable)' : '';
+  el.dataset.engine = engine.status;
+  el.title = engine.status === 'off' ? `The in-browser preview engine did not load: ${engine.reason}` : '';
+  if (!e) { el.textContent = off.slice(3); return; }
+  const what = e.draft ? 'Draft preview' : 'Preview';
+  const n = state.preview ? `${state.preview.frames.length} frames, ${state.preview.outline.points} points` : '';
+  el.textContent = e.computed === 'browser'
+    ? `${what}: ${e.roundtrip.toFixed(0)} ms (in the browser, ${e.frames === 1 ? 'this frame' : n})`
+    : `${what}: ${e.roundtrip.toFixed(0)} ms (server ${e.server.toFixed(0)} ms, ${n})${off}`;
 }
 
 /** Frame f's control points with the hand edits added. */
@@ -904,9 +1082,9 @@ function wire() {
       state.params[id] = Number(e.target.value);
       e.target.nextElementSibling.textContent = OFF_AT_ZERO.has(id) && !state.params[id] ? 'off' : e.target.value;
       setDirty();
-      schedulePreview(true);
+      schedulePreview(true, e.timeStamp);
     });
-    $(`#${id}`).addEventListener('change', () => schedulePreview(false));
+    $(`#${id}`).addEventListener('change', (e) => schedulePreview(false, e.timeStamp));
   }
   $('#mode').addEventListener('change', (e) => { state.params.mode = e.target.value; setDirty(); schedulePreview(); });
   $('#couple').addEventListener('change', (e) => { state.params.couple_glyphs = e.target.checked; setDirty(); schedulePreview(); });
@@ -942,6 +1120,7 @@ function wire() {
 }
 
 async function init() {
+  loadEngine();
   try {
     await loadSchema();
   } catch (e) { fail(e); return; }

@@ -7,6 +7,7 @@ use axum::response::{IntoResponse, Response};
 const INDEX: &str = include_str!("../../../web/index.html");
 const APP_JS: &str = include_str!("../../../web/app.js");
 const VIEWS_JS: &str = include_str!("../../../web/views.js");
+const ENGINE_WORKER_JS: &str = include_str!("../../../web/engine-worker.js");
 const STYLE: &str = include_str!("../../../web/style.css");
 const ICON: &str = include_str!("../../../web/icon.svg");
 
@@ -22,6 +23,8 @@ pub fn asset(name: &str) -> Response {
         "" | "index.html" => (INDEX, "text/html; charset=utf-8"),
         "app.js" => (APP_JS, "text/javascript; charset=utf-8"),
         "views.js" => (VIEWS_JS, "text/javascript; charset=utf-8"),
+        // Its own CSP (this one) lets it compile the wasm engine.
+        "engine-worker.js" => (ENGINE_WORKER_JS, "text/javascript; charset=utf-8"),
         "style.css" => (STYLE, "text/css; charset=utf-8"),
         "icon.svg" => (ICON, "image/svg+xml"),
         _ => return crate::ApiError::not_found("no such page").into_response(),
