@@ -421,7 +421,7 @@ function runLocal() {
 async function localOnce() {
   const started = pendingSince ?? performance.now();
   const draft = wantDraft;
-  pendingSince = null;
+  pendingSince = null; pending = false;
   const key = engine.key, base = state.preview, frame = state.frame;
   const params = { ...state.params }, keypoints = JSON.stringify(state.kp.file);
   let r;
@@ -511,7 +511,7 @@ async function previewNow() {
     showPreview(p, started, draft);
   } finally {
     if (inflight === ctrl) inflight = null;
-    if (pending) schedulePreview(wantDraft);
+    if (pending) { pending = false; schedulePreview(wantDraft); }
   }
 }
 
@@ -528,12 +528,13 @@ function showPreview(p, started, draft) {
   }
   state.frame = Math.min(state.frame, p.frames.length - 1);
   clearToast('error');
+  const t0 = performance.now();
   setupSliders();
   layout();
   redraw();
   const drawn = performance.now();
   const entry = {
-    roundtrip: drawn - started, server: p.timing_ms.server, deform: p.timing_ms.deform, wasm: p.timing_ms.wasm,
+    roundtrip: drawn - started, server: p.timing_ms.server, deform: p.timing_ms.deform, wasm: p.timing_ms.wasm, draw: drawn - t0,
     draft, computed: p.computed, frames: p.computedFrames?.length ?? p.frames.length, painted: null,
   };
   stats.previews.push(entry);

@@ -93,6 +93,7 @@ export function figures({ previews, dragMs }) {
     inputToPaintMedianMs: median(drafts.map((p) => p.painted)),
     inputToPaintMaxMs: Math.max(...drafts.map((p) => p.painted)),
     draftComputeMedianMs: median(drafts.map((p) => p.wasm ?? p.server)),
+    drawMedianMs: median(drafts.map((p) => p.draw)),
     fullComputeMs: full.at(-1)?.wasm ?? full.at(-1)?.server,
     fullInputToPaintMs: full.at(-1)?.painted,
     computed: [...new Set(previews.map((p) => p.computed))],

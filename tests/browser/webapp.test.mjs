@@ -178,7 +178,7 @@ test('slider changes preview live; latency', async () => {
   const med = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
   const info = await page.evaluate(() => ({ f: window.wakey.state.preview.frames.length, m: window.wakey.state.preview.outline.points }));
   for (const [label, ts] of [['draft (while dragging)', times.filter((t) => t.draft)], ['full', times.filter((t) => !t.draft)]]) {
-    if (ts.length) console.log(`preview latency, ${label} (${info.f} frames, ${info.m} points, ${ts.length} previews): round trip median ${med(ts.map((t) => t.roundtrip)).toFixed(1)} ms, server median ${med(ts.map((t) => t.server)).toFixed(1)} ms`);
+    if (ts.length) console.log(`preview latency, ${label} (${info.f} frames, ${info.m} points, ${ts.length} previews): round trip median ${med(ts.map((t) => t.roundtrip)).toFixed(1)} ms, ${ts[0].computed === 'browser' ? 'in-browser compute' : 'server'} median ${med(ts.map((t) => t.server ?? t.wasm)).toFixed(1)} ms`);
   }
   // Whatever the drafts, the settled preview is the full-quality one.
   assert.equal(times[times.length - 1].draft, false, 'the last preview is not a draft');
