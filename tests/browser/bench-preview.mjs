@@ -2,7 +2,9 @@
 // headless Chromium at 1280×800 (issue #20's bar: the preview follows at ≥ 20 updates a
 // second). webapp-preview.test.mjs runs the same scenario and checks what it does; this file
 // measures it: `node bench-preview.mjs [runs]` prints one JSON line per run and a summary
-// with the date and the machine's load (not a test: speed goals are benchmarks).
+// with the date and the machine's load (at the start, then the 1/5/15-minute averages at the
+// end), for a mouse drag and for a 60 Hz stream of input events (not a test: speed goals are
+// benchmarks).
 // Needs target/debug/wakey (or WAKEY_BIN) and the wasm build (./scripts/build-wasm.sh).
 import { mkdtempSync, writeFileSync } from 'node:fs';
 import { loadavg, tmpdir, cpus } from 'node:os';
@@ -77,18 +79,48 @@ export async function dragAlpha(page, { to = 6, steps = 60, gapMs = 8 } = {}) {
   await page.waitForFunction((n) => window.wakey.stats.previews.slice(n).every((p) => p.painted !== null), n0);
   page.off('request', onReq);
   const previews = await page.evaluate((n) => window.wakey.stats.previews.slice(n), n0);
-  return { previews, dragMs, requests };
+  return { previews, dragMs, requests, inputs: steps };
+}
+
+/**
+ * The same drag as a steady stream of `input` events at `hz` for `ms` (a mouse reports at
+ * 60 Hz or more), dispatched in the page, then `change`. The mouse drag above is paced by
+ * the test driver's round trips, which on a loaded machine send fewer events than a hand.
+ */
+export async function streamAlpha(page, { to = 6, ms = 2000, hz = 60 } = {}) {
+  const n0 = await page.evaluate(() => window.wakey.stats.previews.length);
+  const { dragMs, inputs } = await page.evaluate(({ to, ms, hz }) => new Promise((done) => {
+    const el = document.querySelector('#alpha');
+    const from = Number(el.value), t0 = performance.now();
+    let inputs = 0;
+    const iv = setInterval(() => {
+      const t = Math.min(1, (performance.now() - t0) / ms);
+      el.value = String(from + (to - from) * t);
+      el.dispatchEvent(new Event('input', { bubbles: true }));
+      inputs++;
+      if (t >= 1) {
+        clearInterval(iv);
+        el.dispatchEvent(new Event('change', { bubbles: true }));
+        done({ dragMs: performance.now() - t0, inputs });
+      }
+    }, 1000 / hz);
+  }), { to, ms, hz });
+  await idle(page);
+  await page.waitForFunction((n) => window.wakey.stats.previews.slice(n).every((p) => p.painted !== null), n0);
+  const previews = await page.evaluate((n) => window.wakey.stats.previews.slice(n), n0);
+  return { previews, dragMs, requests: [], inputs };
 }
 
 export const median = (xs) => { const s = xs.slice().sort((a, b) => a - b); return s.length ? s[Math.floor(s.length / 2)] : NaN; };
 
 /** The figures of one drag: drafts per second while dragging, and input → painted times. */
-export function figures({ previews, dragMs }) {
+export function figures({ previews, dragMs, inputs }) {
   const drafts = previews.filter((p) => p.draft);
   const full = previews.filter((p) => !p.draft);
   return {
     drafts: drafts.length,
-    dragMs,
+    dragMs: Math.round(dragMs),
+    inputsPerSecond: (1000 * inputs) / dragMs,
     updatesPerSecond: (1000 * drafts.length) / dragMs,
     inputToPaintMedianMs: median(drafts.map((p) => p.painted)),
     inputToPaintMaxMs: Math.max(...drafts.map((p) => p.painted)),
@@ -112,20 +144,27 @@ if (resolve(process.argv[1] || '') === fileURLToPath(import.meta.url)) {
       engine: window.wakey.engine(),
     }));
     if (!info.engine.ready) throw new Error(`the in-browser engine is not in use: ${JSON.stringify(info.engine)}`);
-    const all = [];
-    for (let r = 0; r < runs; r++) {
-      // Back and forth, so each run starts where the last one ended.
-      const f = figures(await dragAlpha(page, { to: r % 2 ? 2 : 6 }));
-      all.push(f);
-      console.log(JSON.stringify(f));
+    const load0 = loadavg()[0];
+    const summary = {};
+    for (const [mode, drag] of [['mouse', dragAlpha], ['stream60Hz', streamAlpha]]) {
+      const all = [];
+      for (let r = 0; r < runs; r++) {
+        // Back and forth, so each run starts where the last one ended.
+        const f = figures(await drag(page, { to: r % 2 ? 2 : 6 }));
+        all.push(f);
+        console.log(JSON.stringify({ mode, ...f }));
+      }
+      summary[mode] = {
+        updatesPerSecondMedian: median(all.map((f) => f.updatesPerSecond)),
+        inputsPerSecondMedian: median(all.map((f) => f.inputsPerSecond)),
+        inputToPaintMedianMs: median(all.map((f) => f.inputToPaintMedianMs)),
+        draftComputeMedianMs: median(all.map((f) => f.draftComputeMedianMs)),
+        fullComputeMedianMs: median(all.map((f) => f.fullComputeMs)),
+      };
     }
     console.log(JSON.stringify({
-      date: new Date().toISOString(), load: loadavg().map((l) => Number(l.toFixed(2))), cores: cpus().length,
-      text: TEXT, font: 'akronim', ...info, viewport: '1280x800', runs,
-      updatesPerSecondMedian: median(all.map((f) => f.updatesPerSecond)),
-      inputToPaintMedianMs: median(all.map((f) => f.inputToPaintMedianMs)),
-      draftComputeMedianMs: median(all.map((f) => f.draftComputeMedianMs)),
-      fullComputeMedianMs: median(all.map((f) => f.fullComputeMs)),
+      date: new Date().toISOString(), load: [load0, ...loadavg()].map((l) => Number(l.toFixed(2))), cores: cpus().length,
+      text: TEXT, font: 'akronim', ...info, viewport: '1280x800', runs, ...summary,
     }));
   } finally {
     await browser.close();

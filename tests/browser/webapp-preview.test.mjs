@@ -68,7 +68,8 @@ test('an α drag is previewed in the browser, and its full preview is the server
 
   const run = await dragAlpha(page, { to: 6 });
   const fig = figures(run);
-  console.log(`α drag, ${info.frames} frames, ${info.points} points: ${fig.drafts} drafts in ${fig.dragMs} ms = ` +
+  console.log(`α drag, ${info.frames} frames, ${info.points} points: ${fig.drafts} drafts in ${fig.dragMs} ms ` +
+    `(${fig.inputsPerSecond.toFixed(1)} mouse events/s) = ` +
     `${fig.updatesPerSecond.toFixed(1)} updates/s; input → painted median ${fig.inputToPaintMedianMs.toFixed(1)} ms ` +
     `(max ${fig.inputToPaintMaxMs.toFixed(1)}), draft compute median ${fig.draftComputeMedianMs.toFixed(1)} ms, ` +
     `full preview ${fig.fullComputeMs.toFixed(0)} ms`);
