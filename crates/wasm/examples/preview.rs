@@ -39,7 +39,9 @@ fn main() {
     let full = median(runs, &mut || drop(pv.deform(&opts(r#"{"alpha":3}"#), &kp, None).unwrap()));
     let flat = median(runs, &mut || drop(pv.deform(&opts(r#"{"alpha":3,"smoothness":0}"#), &kp, None).unwrap()));
     let draft = median(runs, &mut || drop(pv.deform(&opts(r#"{"alpha":3}"#), &kp, Some(&[n / 2])).unwrap()));
+    let unguarded =
+        median(runs, &mut || drop(pv.deform(&opts(r#"{"alpha":3,"guard":false}"#), &kp, Some(&[n / 2])).unwrap()));
     println!(
-        "{{\"gif\":{path:?},\"text\":{text:?},\"font\":{font:?},\"frames\":{n},\"points\":{points},\"full\":{full:.2},\"fullLambda0\":{flat:.2},\"draftOneFrame\":{draft:.2}}}"
+        "{{\"gif\":{path:?},\"text\":{text:?},\"font\":{font:?},\"frames\":{n},\"points\":{points},\"full\":{full:.2},\"fullLambda0\":{flat:.2},\"draftOneFrame\":{draft:.2},\"draftOneFrameNoGuard\":{unguarded:.2}}}"
     );
 }
