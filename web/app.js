@@ -325,34 +325,40 @@ function loadImages() {
 // `Preview` class of crates/wasm) deforms it again here for every slider move or key point
 // edit, until the shape itself changes (text, font, size, source, GIF, detector). Without the
 // engine (the server has no wasm build, or it fails) every preview goes to the server.
-const engine = { status: 'loading', reason: '', worker: null, gifId: null, ready: false, key: null };
+const engine = { status: 'loading', reason: '', workers: [], gifId: null, ready: false, key: null };
 let engineSeq = 0;
 const engineCalls = new Map();
 
-/** One request to the engine worker (web/engine-worker.js). */
-function engineCall(op, msg = {}, transfer = []) {
+/** One request to an engine worker (web/engine-worker.js). */
+function engineCall(w, op, msg = {}, transfer = []) {
   return new Promise((ok, fail) => {
     const id = ++engineSeq;
     engineCalls.set(id, { ok, fail });
-    engine.worker.postMessage({ id, op, ...msg }, transfer);
+    w.worker.postMessage({ id, op, ...msg }, transfer);
   });
 }
 
+// Two workers where there are two cores: drafts are computed in parallel, so a new one need
+// not wait for the last to finish (each worker holds its own copy of the GIF and outline).
 async function loadEngine() {
   try {
     if (typeof WebAssembly !== 'object' || typeof Worker !== 'function') throw new Error('this browser has no WebAssembly or workers');
-    engine.worker = new Worker('/engine-worker.js', { type: 'module' });
-    engine.worker.onmessage = ({ data }) => {
-      const c = engineCalls.get(data.id);
-      engineCalls.delete(data.id);
-      if (data.ok) c?.ok(data.result);
-      else c?.fail(Object.assign(new Error(data.error), { trap: data.trap }));
-    };
-    engine.worker.onerror = (e) => {
-      e.preventDefault?.();
-      engineOff(new Error(e.message || 'the engine worker failed'));
-    };
-    await engineCall('load');
+    const n = (navigator.hardwareConcurrency || 1) >= 2 ? 2 : 1;
+    for (let i = 0; i < n; i++) {
+      const w = { worker: new Worker('/engine-worker.js', { type: 'module' }), busy: false };
+      w.worker.onmessage = ({ data }) => {
+        const c = engineCalls.get(data.id);
+        engineCalls.delete(data.id);
+        if (data.ok) c?.ok(data.result);
+        else c?.fail(Object.assign(new Error(data.error), { trap: data.trap }));
+      };
+      w.worker.onerror = (e) => {
+        e.preventDefault?.();
+        engineOff(new Error(e.message || 'the engine worker failed'));
+      };
+      engine.workers.push(w);
+    }
+    await Promise.all(engine.workers.map((w) => engineCall(w, 'load')));
     if (engine.status === 'loading') engine.status = 'ready';
   } catch (e) {
     engineOff(e);
@@ -364,7 +370,8 @@ function engineOff(e) {
   engine.status = 'off';
   engine.reason = e?.message || String(e);
   engine.ready = false;
-  engine.worker?.terminate();
+  for (const w of engine.workers) w.worker.terminate();
+  engine.workers = [];
   for (const c of engineCalls.values()) c.fail(Object.assign(new Error(engine.reason), { trap: true }));
   engineCalls.clear();
   console.warn('wakey: previews on the server:', engine.reason);
@@ -391,34 +398,44 @@ async function adoptEngine(p, key) {
       gif = await (await fetch(`/api/uploads/${encodeURIComponent(id)}`)).arrayBuffer();
       engine.gifId = null;
     }
-    await engineCall('adopt', { gif, outline: JSON.stringify(outline) }, gif ? [gif] : []);
+    const json = JSON.stringify(outline);
+    await Promise.all(engine.workers.map((w) => engineCall(w, 'adopt', { gif, outline: json })));
     engine.gifId = id;
     engine.key = key;
     engine.ready = true;
   } catch (e) { engineOff(e); }
 }
 
-let localRun = null, localPending = false;
+let localRun = null, localDone = null, localPending = false, localSeq = 0, localShown = 0;
 
-/** Runs previews in the engine until no change is waiting; changes that arrive while one is
- * computed are coalesced into the next. */
+/** Computes previews in the engine while changes wait and a worker is free; resolves when
+ * none is left. A result older than the one on screen is dropped. */
 function runLocal() {
-  if (localRun) { localPending = true; return localRun; }
-  localRun = (async () => {
-    try {
-      do {
-        localPending = false;
-        await localOnce();
-      } while (localPending && engineUsable());
-    } finally { localRun = null; }
-    // The engine went away meanwhile: the server takes what is waiting.
-    if (localPending) { localPending = false; await previewNow(); }
-  })();
-  return localRun;
+  localPending = true;
+  if (!localRun) localRun = new Promise((ok) => { localDone = ok; });
+  const run = localRun;
+  pump();
+  return run;
+}
+
+function pump() {
+  while (localPending && engineUsable()) {
+    const w = engine.workers.find((x) => !x.busy);
+    if (!w) return;
+    localPending = false;
+    localOnce(w).catch(fail).finally(() => { w.busy = false; pump(); });
+  }
+  if (engine.workers.some((x) => x.busy)) return;
+  // Nothing in flight: done, or the engine went away and the server takes what is waiting.
+  const done = localDone;
+  localRun = null; localDone = null;
+  if (localPending) { localPending = false; previewNow().catch(fail).finally(() => done?.()); } else done?.();
 }
 
 /** One preview in the browser: the frame on screen alone for a draft, else every frame. */
-async function localOnce() {
+async function localOnce(w) {
+  w.busy = true;
+  const seq = ++localSeq;
   const started = pendingSince ?? performance.now();
   const draft = wantDraft;
   pendingSince = null; pending = false;
@@ -426,19 +443,21 @@ async function localOnce() {
   const params = { ...state.params }, keypoints = JSON.stringify(state.kp.file);
   let r;
   try {
-    r = await engineCall('deform', { params, keypoints, frames: draft ? [frame] : null });
+    r = await engineCall(w, 'deform', { params, keypoints, frames: draft ? [frame] : null });
     // A draft that changed the outline (densification) cannot be mixed with the shown frames.
     if (r.frames.length < base.frames.length && r.pointCount !== base.outline.points) {
-      r = await engineCall('deform', { params: { ...params, smoothness: 0 }, keypoints, frames: null });
+      r = await engineCall(w, 'deform', { params: { ...params, smoothness: 0 }, keypoints, frames: null });
     }
   } catch (e) {
     if (!e.trap) throw e; // a setting out of range: the user's to fix, shown as any error
-    engineOff(e);
+    if (engine.status !== 'off') engineOff(e);
     localPending = true;
     return;
   }
   const now = state.preview;
+  if (seq < localShown) return; // a newer one is on screen
   if (engine.key !== key || now.outline.points !== base.outline.points) return; // the shape changed meanwhile
+  localShown = seq;
   let frames = r.points;
   if (r.frames.length < now.frames.length) {
     frames = now.frames.slice();

@@ -13,14 +13,13 @@ self.onmessage = async ({ data: m }) => {
       await mod.default();
       self.postMessage({ id: m.id, ok: true, result: { version: mod.version() } });
     } else if (m.op === 'adopt') {
-      if (m.gif) {
-        gif?.free();
-        gif = null;
-        gif = new mod.Gif(new Uint8Array(m.gif));
-      }
+      // The GIF is kept as its bytes and decoded for each outline, so that only the
+      // engine's copy of the frames stays in memory.
+      if (m.gif) gif = new Uint8Array(m.gif);
       pv?.free();
       pv = null;
-      pv = new mod.Preview(gif, m.outline);
+      const decoded = new mod.Gif(gif);
+      try { pv = new mod.Preview(decoded, m.outline); } finally { decoded.free(); }
       self.postMessage({ id: m.id, ok: true, result: { points: pv.pointCount } });
     } else if (m.op === 'deform') {
       const t0 = performance.now();
