@@ -286,6 +286,9 @@ struct Seg {
 const GRID_SIDE: usize = 512;
 /// Cells per segment at most (fewer when segments are long).
 const GRID_CELLS_PER_SEGMENT: f64 = 4.0;
+/// A cell's side at least, in mean segment extents: larger cells test a few more pairs
+/// but build and walk far fewer cells (4 cost the least on Akronim's flattened glyphs).
+const GRID_SEGMENT_CELL: f64 = 4.0;
 
 /// A uniform grid over one glyph's segments, about one cell per segment, so that the
 /// pairs of segments whose boxes meet are found in time about linear in the segments
@@ -323,9 +326,9 @@ impl SegmentGrid {
             extent += (b[2] - b[0]).max(b[3] - b[1]);
         }
         let (w, h) = (x1 - x0, y1 - y0);
-        // About one cell per segment, and no smaller than a segment's mean extent, so a
-        // segment covers few cells.
-        let mut side = (w * h / (GRID_CELLS_PER_SEGMENT * m as f64)).sqrt().max(extent / m as f64);
+        // About one cell per segment, and no smaller than a few segments' mean extent, so
+        // a segment covers few cells.
+        let mut side = (w * h / (GRID_CELLS_PER_SEGMENT * m as f64)).sqrt().max(GRID_SEGMENT_CELL * extent / m as f64);
         if !(side.is_finite() && side > 0.0) {
             side = w.max(h).max(1.0);
         }

@@ -35,6 +35,8 @@ struct Block {
     stiffness: Vec<f64>,
     /// Per frame: stiffened since the block was last solved there.
     dirty: Vec<bool>,
+    /// Solved at least once (so `out` holds its last solution).
+    solved: bool,
 }
 
 impl Blocks {
@@ -92,7 +94,14 @@ impl Blocks {
                 .collect();
             let solver = LaplacianSolver::with_neighbors_at_scale(&rest, nb, params, scale)?;
             let len = nodes.len();
-            blocks.push(Block { nodes, part, solver, stiffness: vec![1.0; frames * len], dirty: vec![false; frames] });
+            blocks.push(Block {
+                nodes,
+                part,
+                solver,
+                stiffness: vec![1.0; frames * len],
+                dirty: vec![false; frames],
+                solved: false,
+            });
         }
         Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts: (0..part_count as u32).collect() })
     }
@@ -154,16 +163,22 @@ impl Blocks {
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
                 let solved = block.solver.solve_sequence_stiffened(&targets, &self.temporal, stiff)?;
+                let parts = block.part.as_ref().map_or(&self.all_parts[..], std::slice::from_ref);
+                // A re-solve moves only the frames near those stiffened (the joint solve
+                // works on a window around them): the others keep their values exactly,
+                // and need no new checks.
                 for (f, s) in solved.iter().enumerate() {
+                    let mut moved = false;
                     for (&n, &p) in block.nodes.iter().zip(s) {
+                        moved |= out[f][n] != p;
                         out[f][n] = p;
+                    }
+                    if moved || !block.solved {
+                        changed[f].extend_from_slice(parts);
                     }
                 }
                 block.dirty.fill(false);
-                let parts = block.part.as_ref().map_or(&self.all_parts[..], std::slice::from_ref);
-                for c in &mut changed {
-                    c.extend_from_slice(parts);
-                }
+                block.solved = true;
             }
         } else {
             for f in 0..frames {

@@ -76,6 +76,12 @@ const PCG_MAX_ITERATIONS: usize = 80;
 /// Starts of the iteration from the true residual (the first and restarts after the
 /// recurrences drifted) before it gives up for the direct solve.
 const PCG_STARTS: usize = 3;
+/// Hops in the temporal coupling (each up to two frames) from the changed frames that a
+/// warm-started joint solve first works on; the window doubles while the residual
+/// outside it is what keeps the solve from the tolerance.
+const WINDOW_HOPS: usize = 4;
+/// A window is spent when its own residual is below this share of the tolerance.
+const WINDOW_SPENT: f64 = 0.25;
 
 /// What one joint solve is made of, besides the aligned frames.
 struct Joint<'a> {
@@ -104,6 +110,12 @@ pub(super) struct FrameFactors {
     blocks: Vec<FrameBlock>,
     /// The last solution, frame by frame (n × 2 column-major each): the next start.
     solution: Vec<f64>,
+    /// Its residual and right-hand side (same layout), so that the next solve computes
+    /// the residual again only on the frames whose system changed.
+    residual: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Per unknown frame: whether the last solve changed its solution.
+    pub(super) changed: Vec<bool>,
 }
 
 /// One frame's diagonal block M_f: its spatial system plus the temporal term's diagonal.
@@ -187,6 +199,9 @@ impl LaplacianSolver {
                 time_w: j.time_w.to_vec(),
                 blocks: (0..unknown).map(|_| FrameBlock::default()).collect(),
                 solution: Vec::new(),
+                residual: Vec::new(),
+                rhs: Vec::new(),
+                changed: Vec::new(),
             });
         }
         let cache = cache.as_mut().expect("just built");
@@ -202,6 +217,7 @@ impl LaplacianSolver {
         let keep_values = !sys.factor.is_simplicial();
         let mut w = Vec::new();
         let mut values = vec![0.0; sys.values.len()];
+        let mut rebuilt = vec![false; unknown];
         for f in first..frames {
             let block = &mut cache.blocks[f - first];
             let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
@@ -224,6 +240,7 @@ impl LaplacianSolver {
             block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
             block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
             block.values = keep_values.then(|| values.clone());
+            rebuilt[f - first] = true;
         }
         let blocks = &cache.blocks;
         let couplings = temporal_couplings(j);
@@ -254,121 +271,224 @@ impl LaplacianSolver {
             }
         }
         let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
-        // y += T_off x: the temporal term between frames.
-        let couple = |x: &[f64], y: &mut [f64]| {
-            for &(f, g, c) in &couplings {
-                let (xf, yf) = (&x[frame(g)], &mut y[frame(f)]);
-                for (xs, ys) in xf.chunks_exact(n).zip(yf.chunks_exact_mut(n)) {
+        // Per unknown frame, the frames the temporal term couples it to, with the factor.
+        let mut coupled: Vec<Vec<(usize, f64)>> = vec![Vec::new(); unknown];
+        for &(f, g, c) in &couplings {
+            coupled[f].push((g, c));
+        }
+        // Row block k of A x: M_k x_k + Σ_g T_kg x_g, into `y` (2n values).
+        let row = |sys: &mut NormalSystem, k: usize, x: &[f64], y: &mut [f64]| {
+            y.fill(0.0);
+            let bl = &blocks[k];
+            match &bl.values {
+                Some(v) => sys.mul_add(v, &x[frame(k)], y),
+                None => sys.factor.mul_add(&bl.l_values, &x[frame(k)], y),
+            }
+            for &(g, c) in &coupled[k] {
+                for (ys, xs) in y.chunks_exact_mut(n).zip(x[frame(g)].chunks_exact(n)) {
                     for ((yv, xv), t) in ys.iter_mut().zip(xs).zip(time_w) {
                         *yv += c * t * xv;
                     }
                 }
             }
         };
-        // y = A x = M x + T_off x, with M from its factors.
-        let apply = |sys: &mut NormalSystem, x: &[f64], y: &mut [f64]| {
-            y.fill(0.0);
-            for (k, bl) in blocks.iter().enumerate() {
-                match &bl.values {
-                    Some(v) => sys.mul_add(v, &x[frame(k)], &mut y[frame(k)]),
-                    None => sys.factor.mul_add(&bl.l_values, &x[frame(k)], &mut y[frame(k)]),
-                }
-            }
-            couple(x, y);
-        };
-        let dot = |a: &[f64], b: &[f64], c: usize| -> f64 {
-            (0..unknown)
-                .map(|k| {
+        let dot = |a: &[f64], b: &[f64], c: usize, rows: &[usize]| -> f64 {
+            rows.iter()
+                .map(|&k| {
                     let r = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
                     a[r.clone()].iter().zip(&b[r]).map(|(x, y)| x * y).sum::<f64>()
                 })
                 .sum()
         };
-        let coords = |c: usize| (0..unknown).map(move |k| k * 2 * n + c * n..k * 2 * n + (c + 1) * n);
-        let goal: [f64; 2] = std::array::from_fn(|c| PCG_TOLERANCE * dot(&b, &b, c).sqrt());
-        let mut x = if cache.solution.len() == len { std::mem::take(&mut cache.solution) } else { vec![0.0; len] };
-        let mut r = vec![0.0; len];
+        let all: Vec<usize> = (0..unknown).collect();
+        let goal: [f64; 2] = std::array::from_fn(|c| PCG_TOLERANCE * dot(&b, &b, c, &all).sqrt());
+        // A warm start from the last solve of this system: only the frames whose block or
+        // right-hand side changed (a guard round's stiffened frames) have a new residual,
+        // and the correction they need fades within a few frames of them, so the
+        // iteration runs on a window around them, widened until the whole residual
+        // (every frame's) meets the tolerance. A cold start is the window of all frames.
+        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.rhs.len() == len;
+        // A cold start from the per-frame solutions (at e = 2 the alignment): they are
+        // within the deformation of the answer, where 0 is a whole text's coordinates
+        // away, so the iteration starts a few hundred times closer.
+        let mut x = if warm {
+            std::mem::take(&mut cache.solution)
+        } else {
+            let mut x = vec![0.0; len];
+            for (k, pf) in per_frame[first..].iter().enumerate() {
+                let (xs, ys) = x[frame(k)].split_at_mut(n);
+                for ((xv, yv), p) in xs.iter_mut().zip(ys).zip(pf) {
+                    (*xv, *yv) = (p.x, p.y);
+                }
+            }
+            x
+        };
+        let mut r = if warm { std::mem::take(&mut cache.residual) } else { b.clone() };
+        let changed: Vec<bool> = if warm {
+            (0..unknown).map(|k| rebuilt[k] || b[frame(k)] != cache.rhs[frame(k)]).collect()
+        } else {
+            vec![true; unknown]
+        };
+        let mut y = vec![0.0; 2 * n];
+        // Hops in the temporal coupling from the nearest changed frame.
+        let mut hops = vec![usize::MAX; unknown];
+        let mut queue: std::collections::VecDeque<usize> = (0..unknown).filter(|&k| changed[k]).collect();
+        for &k in &queue {
+            hops[k] = 0;
+        }
+        while let Some(k) = queue.pop_front() {
+            for &(g, _) in &coupled[k] {
+                if hops[g] == usize::MAX {
+                    hops[g] = hops[k] + 1;
+                    queue.push_back(g);
+                }
+            }
+        }
         let mut z = vec![0.0; len];
         let mut p = vec![0.0; len];
         let mut mp = vec![0.0; len];
         let mut q = vec![0.0; len];
-        // Conjugate gradients, restarted from the true residual if the recurrences
-        // drifted: each start costs one product with the whole matrix, and inside the
-        // iterations M p follows from M z = r, so only the temporal term is multiplied.
         let mut converged = false;
-        let (mut iterations, mut starts) = (0, 0);
-        'restart: loop {
-            if x.iter().all(|&v| v == 0.0) {
-                r.copy_from_slice(&b);
-            } else {
-                apply(sys, &x, &mut r);
-                for (ri, bi) in r.iter_mut().zip(&b) {
-                    *ri = bi - *ri;
+        let mut iterations = 0;
+        let mut in_window = vec![false; unknown];
+        let mut radius = if warm { WINDOW_HOPS } else { usize::MAX };
+        'window: loop {
+            // The window, and its border (the frames the window's unknowns reach).
+            let window: Vec<usize> = (0..unknown).filter(|&k| hops[k] <= radius).collect();
+            in_window.fill(false);
+            for &k in &window {
+                in_window[k] = true;
+            }
+            let mut reach: Vec<usize> = window.clone();
+            for &k in &window {
+                reach.extend(coupled[k].iter().map(|&(g, _)| g).filter(|&g| !in_window[g]));
+            }
+            reach.sort_unstable();
+            reach.dedup();
+            let whole = window.len() == unknown;
+            let mut starts = 0;
+            // Conjugate gradients on the window's unknowns (the others held), restarted
+            // from the true residual if the recurrences drifted: each start costs one
+            // product with the window's rows, and inside the iterations M p follows from
+            // M z = r, so only the temporal term is multiplied.
+            'restart: loop {
+                if x.iter().any(|&v| v != 0.0) {
+                    for &k in &reach {
+                        row(sys, k, &x, &mut y);
+                        for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
+                            *rv = bv - yv;
+                        }
+                    }
                 }
-            }
-            let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c).sqrt() <= goal[c]);
-            if done[0] && done[1] {
-                converged = true;
-                break;
-            }
-            starts += 1;
-            if iterations > PCG_MAX_ITERATIONS || starts > PCG_STARTS {
-                break;
-            }
-            z.copy_from_slice(&r);
-            for k in 0..unknown {
-                sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
-            }
-            p.copy_from_slice(&z);
-            mp.copy_from_slice(&r);
-            let mut rz: [f64; 2] = std::array::from_fn(|c| dot(&r, &z, c));
-            loop {
-                let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c).sqrt() <= goal[c]);
+                let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt() <= goal[c]);
                 if done[0] && done[1] {
-                    // Checked against the true residual at the next start.
-                    continue 'restart;
+                    converged = true;
+                    break 'window;
                 }
-                iterations += 1;
-                if iterations > PCG_MAX_ITERATIONS {
+                starts += 1;
+                if iterations > PCG_MAX_ITERATIONS || starts > PCG_STARTS {
+                    if whole {
+                        break 'window;
+                    }
                     break 'restart;
                 }
-                q.copy_from_slice(&mp);
-                couple(&p, &mut q);
-                for c in 0..2 {
-                    let pq = dot(&p, &q, c);
-                    let a = if done[c] || pq <= 0.0 || !pq.is_finite() { 0.0 } else { rz[c] / pq };
-                    for rg in coords(c) {
-                        for ((xv, rv), (pv, qv)) in
-                            x[rg.clone()].iter_mut().zip(&mut r[rg.clone()]).zip(p[rg.clone()].iter().zip(&q[rg]))
-                        {
-                            *xv += a * pv;
-                            *rv -= a * qv;
-                        }
+                for v in [&mut z, &mut p, &mut mp, &mut q] {
+                    for &k in &reach {
+                        v[frame(k)].fill(0.0);
                     }
                 }
-                z.copy_from_slice(&r);
-                for k in 0..unknown {
+                for &k in &window {
+                    z[frame(k)].copy_from_slice(&r[frame(k)]);
                     sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+                    p[frame(k)].copy_from_slice(&z[frame(k)]);
+                    mp[frame(k)].copy_from_slice(&r[frame(k)]);
                 }
-                for (c, rzc) in rz.iter_mut().enumerate() {
-                    let rz_new = dot(&r, &z, c);
-                    let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
-                    *rzc = rz_new;
-                    for rg in coords(c) {
-                        for ((pv, mv), (zv, rv)) in
-                            p[rg.clone()].iter_mut().zip(&mut mp[rg.clone()]).zip(z[rg.clone()].iter().zip(&r[rg]))
-                        {
-                            *pv = zv + beta * *pv;
-                            *mv = rv + beta * *mv;
+                let mut rz: [f64; 2] = std::array::from_fn(|c| dot(&r, &z, c, &window));
+                loop {
+                    let full: [f64; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt());
+                    let done: [bool; 2] = std::array::from_fn(|c| full[c] <= goal[c]);
+                    if done[0] && done[1] {
+                        // Checked against the true residual at the next start.
+                        continue 'restart;
+                    }
+                    // The window's own residual is gone but the whole one is not: what is
+                    // left lies outside it, so widen it.
+                    if !whole && (0..2).all(|c| done[c] || dot(&r, &r, c, &window).sqrt() <= WINDOW_SPENT * goal[c]) {
+                        break 'restart;
+                    }
+                    iterations += 1;
+                    if iterations > PCG_MAX_ITERATIONS {
+                        if whole {
+                            break 'window;
+                        }
+                        break 'restart;
+                    }
+                    for &k in &reach {
+                        if in_window[k] {
+                            q[frame(k)].copy_from_slice(&mp[frame(k)]);
+                        } else {
+                            q[frame(k)].fill(0.0);
+                        }
+                        for &(g, c) in &coupled[k] {
+                            if !in_window[g] {
+                                continue;
+                            }
+                            let (qs, ps) = (&mut q[frame(k)], &p[frame(g)]);
+                            for (qc, pc) in qs.chunks_exact_mut(n).zip(ps.chunks_exact(n)) {
+                                for ((qv, pv), t) in qc.iter_mut().zip(pc).zip(time_w) {
+                                    *qv += c * t * pv;
+                                }
+                            }
+                        }
+                    }
+                    for c in 0..2 {
+                        let pq = dot(&p, &q, c, &window);
+                        let a = if done[c] || pq <= 0.0 || !pq.is_finite() { 0.0 } else { rz[c] / pq };
+                        for &k in &window {
+                            let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                            for (xv, pv) in x[rg.clone()].iter_mut().zip(&p[rg]) {
+                                *xv += a * pv;
+                            }
+                        }
+                        for &k in &reach {
+                            let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                            for (rv, qv) in r[rg.clone()].iter_mut().zip(&q[rg]) {
+                                *rv -= a * qv;
+                            }
+                        }
+                    }
+                    for &k in &window {
+                        z[frame(k)].copy_from_slice(&r[frame(k)]);
+                        sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+                    }
+                    for (c, rzc) in rz.iter_mut().enumerate() {
+                        let rz_new = dot(&r, &z, c, &window);
+                        let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
+                        *rzc = rz_new;
+                        for &k in &window {
+                            let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                            for ((pv, mv), (zv, rv)) in
+                                p[rg.clone()].iter_mut().zip(&mut mp[rg.clone()]).zip(z[rg.clone()].iter().zip(&r[rg]))
+                            {
+                                *pv = zv + beta * *pv;
+                                *mv = rv + beta * *mv;
+                            }
                         }
                     }
                 }
             }
+            // Widen the window (to every frame at last).
+            radius = if whole { break 'window } else { radius.saturating_mul(2) };
         }
         if !converged || x.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
+        // The frames the solve changed: every frame the window reached (none other's
+        // unknowns moved).
+        cache.changed = (0..unknown).map(|k| hops[k] <= radius).collect();
         cache.solution.clone_from(&x);
+        cache.residual = r;
+        cache.rhs = b;
         Ok(Some(x))
     }
 
