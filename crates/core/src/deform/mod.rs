@@ -45,9 +45,9 @@ pub struct DeformParams {
     pub looping: Option<bool>,
     /// Geometry guard: where a frame's contours cross, flip or collapse
     /// ([`crate::geometry`]), raise α on those contours of that frame and solve again,
-    /// up to [`GUARD_ROUNDS`] times; then blend what is still wrong towards the
-    /// glyph's best rigid fit, as little as needed. Anything left is reported in
-    /// [`Deformed::defects`]. Off in the paper's method.
+    /// up to [`GUARD_ROUNDS`] times while each round lowers the count of problems; then
+    /// blend what is still wrong towards the glyph's best rigid fit, as little as needed.
+    /// Anything left is reported in [`Deformed::defects`]. Off in the paper's method.
     pub guard: bool,
     /// Legibility guard (with `guard` on): the most a glyph may differ from a rotated,
     /// scaled and moved copy of itself on any frame, as the similarity residual of
@@ -386,10 +386,16 @@ pub fn deform_until(
             part_contours[contour.part as usize].push(c as u32);
         }
         let m = nodes.len();
+        let problems = |d: &[Vec<Defect>], x: &[Vec<u32>]| -> usize {
+            d.iter().map(Vec::len).sum::<usize>() + x.iter().map(Vec::len).sum::<usize>()
+        };
+        let mut best = problems(&defects, &distorted);
         while guard_rounds < GUARD_ROUNDS && needs_work(&defects, &distorted) {
             if guard_rounds >= DISTORTION_ROUNDS && !has_defects(&defects) {
                 break; // only distortion left: the blend below is enough
             }
+            // What the round may have to give back (see the end of the loop).
+            let before = (frames.clone(), defects.clone(), distorted.clone());
             guard_rounds += 1;
             stopped(&format!("geometry guard round {guard_rounds}"))?;
             let mut touched = vec![false; m];
@@ -427,6 +433,20 @@ pub fn deform_until(
                 distorted[f].extend(over_cap(&frames[f], &mut parts.iter().copied()));
                 distorted[f].sort_unstable();
             }
+            // Stiffening helps only while it lowers the problems (defects, and glyphs over
+            // the cap): the Laplacian's weights follow the aligned frame, so a glyph that is
+            // all but rigid there can fold in new ways, and on a word cloud the defects grew
+            // every round (378 to 2,511 over six). A round that adds problems is undone;
+            // one that removes none ends the rounds; the blend below does the rest.
+            let now = problems(&defects, &distorted);
+            if now > best {
+                (frames, defects, distorted) = before;
+                break;
+            }
+            if now == best {
+                break;
+            }
+            best = now;
         }
     }
     if params.guard && needs_work(&defects, &distorted) {
