@@ -141,6 +141,17 @@ impl NormalSystem {
         })
     }
 
+    /// A copy for another matrix of this pattern, when its factor is simplicial.
+    fn clone_simplicial(&self) -> Option<Self> {
+        Some(NormalSystem {
+            pattern: self.pattern.clone(),
+            values: vec![0.0; self.values.len()],
+            factor: self.factor.clone_simplicial()?,
+            l_values: vec![0.0; self.l_values.len()],
+            rhs: vec![0.0; self.rhs.len()],
+        })
+    }
+
     /// Where (column, row) lies in `values`; the entry must be in the pattern.
     fn position(&self, row: usize, col: usize) -> u32 {
         let (ptr, idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
@@ -269,6 +280,20 @@ impl LaplacianSolver {
         params: LaplacianParams,
         scale: f64,
     ) -> Result<Self, CoreError> {
+        Self::with_neighbors_like(rest, neighbours, params, scale, None)
+    }
+
+    /// [`with_neighbors_at_scale`](Self::with_neighbors_at_scale) that takes the normal
+    /// matrix's pattern and symbolic factor from `like` when its neighbourhoods are the
+    /// same (a glyph that appears again in the text): the same pattern gives the same
+    /// ordering and factor pattern, so the result is the same as building them.
+    pub(crate) fn with_neighbors_like(
+        rest: &[Point],
+        neighbours: Vec<Vec<u32>>,
+        params: LaplacianParams,
+        scale: f64,
+        like: Option<&LaplacianSolver>,
+    ) -> Result<Self, CoreError> {
         check_params(&params)?;
         if !(scale.is_finite() && scale > 0.0) {
             return Err(CoreError::InvalidParameter(format!("shape size must be finite and > 0, got {scale}")));
@@ -323,7 +348,16 @@ impl LaplacianSolver {
             return Err(CoreError::InvalidOutline("rest coordinates are too large".into()));
         }
         if n > 0 {
-            solver.build_system()?;
+            let same = like.filter(|l| l.nbr_ptr == solver.nbr_ptr && l.nbr_idx == solver.nbr_idx);
+            match same.and_then(|l| Some((l, l.system.as_ref()?.clone_simplicial()?))) {
+                Some((l, system)) => {
+                    solver.diag_pos.clone_from(&l.diag_pos);
+                    solver.pair_ptr.clone_from(&l.pair_ptr);
+                    solver.pair_pos.clone_from(&l.pair_pos);
+                    solver.system = Some(system);
+                }
+                None => solver.build_system()?,
+            }
         }
         Ok(solver)
     }

@@ -85,14 +85,19 @@ impl Blocks {
             }
         }
         let mut neighbours = neighbours;
-        let mut blocks = Vec::with_capacity(members.len());
+        let mut blocks: Vec<Block> = Vec::with_capacity(members.len());
+        // Blocks by their neighbourhoods: a glyph that appears again has the same ones, and
+        // its solver takes the first's pattern and symbolic factor.
+        let mut seen: std::collections::HashMap<Vec<Vec<u32>>, usize> = std::collections::HashMap::new();
         for (part, nodes) in members.drain(..) {
             let rest: Vec<Point> = nodes.iter().map(|&n| node_rest[n]).collect();
             let nb: Vec<Vec<u32>> = nodes
                 .iter()
                 .map(|&n| std::mem::take(&mut neighbours[n]).into_iter().map(|k| block_of[k as usize].1).collect())
                 .collect();
-            let solver = LaplacianSolver::with_neighbors_at_scale(&rest, nb, params, scale)?;
+            let like = seen.get(&nb).map(|&b| &blocks[b].solver);
+            let solver = LaplacianSolver::with_neighbors_like(&rest, nb.clone(), params, scale, like)?;
+            seen.entry(nb).or_insert(blocks.len());
             let len = nodes.len();
             blocks.push(Block {
                 nodes,

@@ -32,6 +32,7 @@ pub(super) enum Factor {
 
 /// `P A Pᵀ = L Lᵀ` with L stored by columns, rows ascending and the diagonal first (as
 /// its reciprocal, so that the solves multiply).
+#[derive(Clone)]
 pub(super) struct Simplicial {
     /// `fwd[i]`: the original index at position i of the ordering; `inv` its inverse.
     fwd: Vec<u32>,
@@ -47,8 +48,11 @@ pub(super) struct Simplicial {
     row_end: Vec<u32>,
     /// The column k of each of those entries.
     row_col: Vec<u32>,
-    /// Scratch: a column's row → position map, and the permuted right-hand sides.
-    map: Vec<u32>,
+    /// For the numeric factorisation, in its order (columns j, then their entries L(j, k)):
+    /// where each product L(i, k) L(j, k), i ≥ j, lands in column j. Fixed by the pattern,
+    /// so the factorisation scatters without a row map.
+    update_at: Vec<u32>,
+    /// Scratch: the permuted right-hand sides.
     work: Vec<[f64; 2]>,
 }
 
@@ -118,6 +122,21 @@ impl Factor {
                     row_col[at] = k as u32;
                 }
             }
+            let mut update_at = Vec::new();
+            let mut map = vec![0u32; n];
+            for j in 0..n {
+                let (s, e) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
+                for p in s..e {
+                    map[row_idx[p] as usize] = p as u32;
+                }
+                let rows = row_ptr[j] as usize..row_ptr[j + 1] as usize;
+                for (&pos, &end) in row_pos[rows.clone()].iter().zip(&row_end[rows]) {
+                    update_at.extend((pos..end).map(|p| map[row_idx[p as usize] as usize]));
+                }
+            }
+            if !fits(update_at.len()) {
+                return Err(CoreError::Solve("the factorisation is too large".into()));
+            }
             return Ok(Factor::Simplicial(Simplicial {
                 fwd,
                 inv,
@@ -128,7 +147,7 @@ impl Factor {
                 row_pos,
                 row_end,
                 row_col,
-                map: vec![0; n],
+                update_at,
                 work: vec![[0.0; 2]; n],
             }));
         }
@@ -139,6 +158,16 @@ impl Factor {
         let scratch =
             MemBuffer::try_new(req).map_err(|_| CoreError::Solve("out of memory for the factorisation".into()))?;
         Ok(Factor::Faer { symbolic, scratch })
+    }
+
+    /// A copy of a simplicial symbolic factor (`None` for faer's), for another matrix of
+    /// the same pattern: equal glyphs share their pattern, and copying it costs a fraction
+    /// of ordering and analysing it again.
+    pub(super) fn clone_simplicial(&self) -> Option<Factor> {
+        match self {
+            Factor::Simplicial(s) => Some(Factor::Simplicial(s.clone())),
+            Factor::Faer { .. } => None,
+        }
     }
 
     /// Length of a numeric factor's values.
@@ -210,20 +239,18 @@ impl Simplicial {
         for (&v, &at) in values.iter().zip(&self.a_to_l) {
             l[at as usize] += v;
         }
-        let map = &mut self.map;
+        let mut next = 0usize;
         for j in 0..n {
             let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            for p in s..e {
-                map[self.row_idx[p] as usize] = p as u32;
-            }
             // Column j less L(j:, k) L(j, k) for each earlier column k with L(j, k) ≠ 0.
             let rows = self.row_ptr[j] as usize..self.row_ptr[j + 1] as usize;
             for (&pos, &end) in self.row_pos[rows.clone()].iter().zip(&self.row_end[rows]) {
                 let (pos, end) = (pos as usize, end as usize);
                 let ljk = l[pos];
-                for p in pos..end {
-                    let at = map[self.row_idx[p] as usize] as usize;
-                    l[at] -= l[p] * ljk;
+                let targets = &self.update_at[next..next + (end - pos)];
+                next += end - pos;
+                for (p, &at) in (pos..end).zip(targets) {
+                    l[at as usize] -= l[p] * ljk;
                 }
             }
             let d = l[s];
