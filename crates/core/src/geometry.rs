@@ -235,9 +235,9 @@ impl GeometryCheck {
     /// given by `line`.
     fn crossings_where<'a>(&self, line: &dyn Fn(u32) -> &'a [Point], parts: &[u32]) -> HashMap<(u32, u32), usize> {
         let mut found = HashMap::new();
-        let mut grid = SegmentGrid::default();
+        let mut chains = Chains::default();
         for &part in parts {
-            grid.segs.clear();
+            chains.clear();
             for &c in &self.by_part[part as usize] {
                 let line = line(c);
                 let closed = self.contours[c as usize].closed;
@@ -250,10 +250,10 @@ impl GeometryCheck {
                     if p == q {
                         continue;
                     }
-                    grid.segs.push(Seg { contour: c, index: i as u32, len: count as u32, closed, p, q });
+                    chains.push(Seg { contour: c, index: i as u32, len: count as u32, closed, p, q });
                 }
             }
-            grid.pairs(|s, t| {
+            chains.pairs(|s, t| {
                 if s.contour == t.contour {
                     // Neighbouring segments share an end point; that is no crossing.
                     let d = s.index.abs_diff(t.index);
@@ -271,6 +271,100 @@ impl GeometryCheck {
     }
 }
 
+/// One glyph's segments cut into x-monotone chains: runs of consecutive segments of a
+/// contour along which x never turns back. Two segments of one such chain cannot cross
+/// properly (the chain is the graph of a function of x, and segments that share only an
+/// x coordinate meet at most at an end), so only pairs from different chains are tested,
+/// and for two chains whose boxes meet, the segments are walked in x order together: the
+/// cost is about linear in the segments, where pairs of segments met in a grid's cells
+/// grow with how many segments share a cell.
+#[derive(Default)]
+struct Chains {
+    /// Segments, each with p.x ≤ q.x, chain by chain, each chain's in increasing x.
+    segs: Vec<Seg>,
+    /// Per chain: its range in `segs` and its box (x0, y0, x1, y1).
+    chains: Vec<(std::ops::Range<usize>, [f64; 4])>,
+    /// The open chain: its first segment in `segs`, its contour and direction in x.
+    open: Option<(usize, u32, f64)>,
+    /// The index the next segment of the open chain must have.
+    next_index: u32,
+}
+
+impl Chains {
+    fn clear(&mut self) {
+        self.segs.clear();
+        self.chains.clear();
+        self.open = None;
+    }
+
+    /// Adds the next segment of a contour (segments of a contour come in order).
+    fn push(&mut self, mut s: Seg) {
+        let dx = s.q.x - s.p.x;
+        let extends = self.open.is_some_and(|(_, c, dir)| {
+            c == s.contour && s.index == self.next_index && !(dir > 0.0 && dx < 0.0) && !(dir < 0.0 && dx > 0.0)
+        });
+        if !extends {
+            self.close();
+            self.open = Some((self.segs.len(), s.contour, 0.0));
+        }
+        if let Some((_, _, dir)) = &mut self.open {
+            if *dir == 0.0 && dx != 0.0 {
+                *dir = dx.signum();
+            }
+        }
+        self.next_index = s.index + 1;
+        if s.p.x > s.q.x {
+            std::mem::swap(&mut s.p, &mut s.q);
+        }
+        self.segs.push(s);
+    }
+
+    /// Ends the open chain: in increasing x, with its box.
+    fn close(&mut self) {
+        let Some((start, _, dir)) = self.open.take() else { return };
+        let range = start..self.segs.len();
+        if dir < 0.0 {
+            self.segs[range.clone()].reverse();
+        }
+        let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        for s in &self.segs[range.clone()] {
+            b = [b[0].min(s.p.x), b[1].min(s.p.y.min(s.q.y)), b[2].max(s.q.x), b[3].max(s.p.y.max(s.q.y))];
+        }
+        self.chains.push((range, b));
+    }
+
+    /// Calls `f` once for every pair of segments from different chains whose x extents
+    /// meet (touching included): every pair that may cross properly.
+    fn pairs(&mut self, mut f: impl FnMut(&Seg, &Seg)) {
+        self.close();
+        for (k, (ra, ba)) in self.chains.iter().enumerate() {
+            for (rb, bb) in &self.chains[k + 1..] {
+                if ba[0] > bb[2] || bb[0] > ba[2] || ba[1] > bb[3] || bb[1] > ba[3] {
+                    continue;
+                }
+                let (a, b) = (&self.segs[ra.clone()], &self.segs[rb.clone()]);
+                let (lo, hi) = (ba[0].max(bb[0]), ba[2].min(bb[2]));
+                // Both chains' segments have non-decreasing x extents along the chain.
+                let mut j0 = b.partition_point(|t| t.q.x < lo);
+                for s in &a[a.partition_point(|s| s.q.x < lo)..] {
+                    if s.p.x > hi {
+                        break;
+                    }
+                    while j0 < b.len() && b[j0].q.x < s.p.x {
+                        j0 += 1;
+                    }
+                    for t in &b[j0..] {
+                        if t.p.x > s.q.x {
+                            break;
+                        }
+                        f(s, t);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A segment of a flattened contour, for the crossing tests.
 struct Seg {
     contour: u32,
@@ -280,116 +374,6 @@ struct Seg {
     closed: bool,
     p: Point,
     q: Point,
-}
-
-/// Most cells along a side of the crossing tests' grid.
-const GRID_SIDE: usize = 512;
-/// Cells per segment at most (fewer when segments are long).
-const GRID_CELLS_PER_SEGMENT: f64 = 4.0;
-/// A cell's side at least, in mean segment extents: larger cells test a few more pairs
-/// but build and walk far fewer cells (4 cost the least on Akronim's flattened glyphs).
-const GRID_SEGMENT_CELL: f64 = 4.0;
-
-/// A uniform grid over one glyph's segments, about one cell per segment, so that the
-/// pairs of segments whose boxes meet are found in time about linear in the segments
-/// (a sweep over x meets every segment of a vertical stroke with every other).
-#[derive(Default)]
-struct SegmentGrid {
-    segs: Vec<Seg>,
-    /// Per cell, its segments (CSR).
-    cell_ptr: Vec<u32>,
-    cell_segs: Vec<u32>,
-    /// Per segment, its bounding box and its cells' range (x0, y0, x1, y1).
-    boxes: Vec<[f64; 4]>,
-    ranges: Vec<[u32; 4]>,
-    next: Vec<u32>,
-}
-
-impl SegmentGrid {
-    /// Calls `f` once for every pair of `segs` whose bounding boxes meet (touching
-    /// included), each pair once.
-    fn pairs(&mut self, mut f: impl FnMut(&Seg, &Seg)) {
-        let m = self.segs.len();
-        if m < 2 {
-            return;
-        }
-        self.boxes.clear();
-        self.boxes
-            .extend(self.segs.iter().map(|s| [s.p.x.min(s.q.x), s.p.y.min(s.q.y), s.p.x.max(s.q.x), s.p.y.max(s.q.y)]));
-        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-        let mut extent = 0.0;
-        for b in &self.boxes {
-            x0 = x0.min(b[0]);
-            y0 = y0.min(b[1]);
-            x1 = x1.max(b[2]);
-            y1 = y1.max(b[3]);
-            extent += (b[2] - b[0]).max(b[3] - b[1]);
-        }
-        let (w, h) = (x1 - x0, y1 - y0);
-        // About one cell per segment, and no smaller than a few segments' mean extent, so
-        // a segment covers few cells.
-        let mut side = (w * h / (GRID_CELLS_PER_SEGMENT * m as f64)).sqrt().max(GRID_SEGMENT_CELL * extent / m as f64);
-        if !(side.is_finite() && side > 0.0) {
-            side = w.max(h).max(1.0);
-        }
-        let inv = 1.0 / side;
-        // Offsets from the grid's corner are ≥ 0, so truncation is the floor.
-        let count = |len: f64| ((len * inv) as usize).min(GRID_SIDE - 1) + 1;
-        let (nx, ny) = (count(w), count(h));
-        let cell = |v: f64, origin: f64, n: usize| (((v - origin) * inv).max(0.0) as usize).min(n - 1) as u32;
-        self.ranges.clear();
-        self.ranges.extend(
-            self.boxes.iter().map(|b| [cell(b[0], x0, nx), cell(b[1], y0, ny), cell(b[2], x0, nx), cell(b[3], y0, ny)]),
-        );
-        self.cell_ptr.clear();
-        self.cell_ptr.resize(nx * ny + 1, 0);
-        for r in &self.ranges {
-            for cy in r[1]..=r[3] {
-                for cx in r[0]..=r[2] {
-                    self.cell_ptr[cy as usize * nx + cx as usize + 1] += 1;
-                }
-            }
-        }
-        for c in 0..nx * ny {
-            self.cell_ptr[c + 1] += self.cell_ptr[c];
-        }
-        self.cell_segs.clear();
-        self.cell_segs.resize(self.cell_ptr[nx * ny] as usize, 0);
-        self.next.clear();
-        self.next.extend_from_slice(&self.cell_ptr[..nx * ny]);
-        for (i, r) in self.ranges.iter().enumerate() {
-            for cy in r[1]..=r[3] {
-                for cx in r[0]..=r[2] {
-                    let c = cy as usize * nx + cx as usize;
-                    self.cell_segs[self.next[c] as usize] = i as u32;
-                    self.next[c] += 1;
-                }
-            }
-        }
-        for c in 0..nx * ny {
-            let members = &self.cell_segs[self.cell_ptr[c] as usize..self.cell_ptr[c + 1] as usize];
-            if members.len() < 2 {
-                continue;
-            }
-            let (cx, cy) = ((c % nx) as u32, (c / nx) as u32);
-            for (k, &a) in members.iter().enumerate() {
-                let (ba, ra) = (self.boxes[a as usize], self.ranges[a as usize]);
-                for &b in &members[k + 1..] {
-                    let (bb, rb) = (self.boxes[b as usize], self.ranges[b as usize]);
-                    if ba[0] > bb[2] || bb[0] > ba[2] || ba[1] > bb[3] || bb[1] > ba[3] {
-                        continue;
-                    }
-                    // The pair is seen in every cell both cover; count it in the one that
-                    // holds the low corner of their boxes' overlap (the cell of a max is the
-                    // max of the cells).
-                    if ra[0].max(rb[0]) != cx || ra[1].max(rb[1]) != cy {
-                        continue;
-                    }
-                    f(&self.segs[a as usize], &self.segs[b as usize]);
-                }
-            }
-        }
-    }
 }
 
 /// One glyph's flattened contours on a frame, for spacing tests between glyphs.
@@ -621,6 +605,58 @@ mod tests {
         let shapes = GeometryCheck::new(&o).glyph_shapes(&o.points);
         let b = shapes[1].as_ref().unwrap().translated(kurbo::Vec2::new(-1.5, 0.0));
         assert!((clearance(shapes[0].as_ref().unwrap(), &b, 5.0) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn crossings_by_chains_are_every_crossing_pair() {
+        // Random jagged contours on a coarse lattice (many equal x: vertical segments, and
+        // runs that turn back at once), one part, against all pairs of segments.
+        let mut rng = crate::test_rng::Rng(0x9E37_79B9_7F4A_7C15);
+        for round in 0..40 {
+            let mut o = Outline { layout_box: Rect::new(0.0, 0.0, 10.0, 10.0), ..Outline::default() };
+            o.parts.push(Part::default());
+            for c in 0..3u32 {
+                let first = o.points.len() as u32;
+                let n = 4 + (rng.next_f64() * 40.0) as u32;
+                for _ in 0..n {
+                    let q = |v: f64| (v * 20.0).round() / 2.0;
+                    o.points.push(Point::new(q(rng.next_f64()), q(rng.next_f64())));
+                }
+                let mut verbs = vec![Verb::Move];
+                verbs.extend((1..n).map(|_| Verb::Line));
+                if round % 2 == 0 || c > 0 {
+                    verbs.push(Verb::Close);
+                }
+                o.contours.push(Contour { part: 0, verbs, first_point: first, point_count: n });
+            }
+            let check = GeometryCheck::new(&o);
+            let lines = check.polylines(&o.points);
+            let mut segs = Vec::new();
+            for (c, line) in lines.iter().enumerate() {
+                let closed = check.contours[c].closed;
+                let count = if closed { line.len() } else { line.len().saturating_sub(1) };
+                for i in 0..count {
+                    let (p, q) = (line[i], line[(i + 1) % line.len()]);
+                    if p != q {
+                        segs.push((c as u32, i, count, closed, p, q));
+                    }
+                }
+            }
+            let mut brute: HashMap<(u32, u32), usize> = HashMap::new();
+            for (k, s) in segs.iter().enumerate() {
+                for t in &segs[k + 1..] {
+                    let d = s.1.abs_diff(t.1);
+                    if s.0 == t.0 && (d <= 1 || (s.3 && d == s.2 - 1)) {
+                        continue;
+                    }
+                    if segments_cross(s.4, s.5, t.4, t.5) {
+                        *brute.entry((s.0.min(t.0), s.0.max(t.0))).or_insert(0) += 1;
+                    }
+                }
+            }
+            assert!(!brute.is_empty(), "round {round}: the test needs crossings");
+            assert_eq!(check.crossings(&lines), brute, "round {round}");
+        }
     }
 
     #[test]
