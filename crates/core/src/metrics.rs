@@ -98,7 +98,8 @@ pub fn similarity_fit(outline: &Outline, part: usize, frame: &[Point]) -> Option
     if part >= outline.parts.len() {
         return None;
     }
-    PartSamples::new(outline, part).fit(outline, frame)
+    let contours = outline.contours.iter().enumerate().filter(|(_, c)| c.part as usize == part).map(|(i, _)| i);
+    PartSamples::new(outline, contours.collect()).fit(outline, frame)
 }
 
 /// The rest shape moved, turned and scaled like `frame` as a whole: the best
@@ -139,7 +140,13 @@ pub struct SimilarityFitter {
 
 impl SimilarityFitter {
     pub fn new(outline: &Outline) -> Self {
-        SimilarityFitter { parts: (0..outline.parts.len()).map(|p| PartSamples::new(outline, p)).collect() }
+        let mut contours = vec![Vec::new(); outline.parts.len()];
+        for (c, contour) in outline.contours.iter().enumerate() {
+            if let Some(list) = contours.get_mut(contour.part as usize) {
+                list.push(c);
+            }
+        }
+        SimilarityFitter { parts: contours.into_iter().map(|contours| PartSamples::new(outline, contours)).collect() }
     }
 
     /// The fit of `part` on `frame`, as [`similarity_fit`] gives it.
@@ -157,7 +164,8 @@ impl SimilarityFitter {
 /// lies on the rest shape (centred on their mean).
 #[derive(Debug, Clone)]
 struct PartSamples {
-    part: usize,
+    /// The part's contours, in outline order (so its path is [`Outline::part_path`]'s).
+    contours: Vec<usize>,
     at: Vec<(u32, f64)>,
     rest: Vec<Vec2>,
     centre: Vec2,
@@ -166,8 +174,19 @@ struct PartSamples {
 }
 
 impl PartSamples {
-    fn new(outline: &Outline, part: usize) -> Self {
-        let rest_path = outline.part_path(part, &outline.points);
+    /// The part's path on `positions`, as [`Outline::part_path`] builds it, at the cost
+    /// of its own contours.
+    fn path(&self, outline: &Outline, positions: &[Point]) -> kurbo::BezPath {
+        let mut path = kurbo::BezPath::new();
+        for &c in &self.contours {
+            path.extend(outline.contour_path(c, positions));
+        }
+        path
+    }
+
+    fn new(outline: &Outline, contours: Vec<usize>) -> Self {
+        let mut samples = PartSamples { contours, at: Vec::new(), rest: Vec::new(), centre: Vec2::ZERO, spread: 0.0 };
+        let rest_path = samples.path(outline, &outline.points);
         let size = {
             let b = kurbo::Shape::bounding_box(&rest_path);
             (b.width().hypot(b.height())).max(1e-12)
@@ -185,14 +204,15 @@ impl PartSamples {
         let centre =
             if rest.is_empty() { Vec2::ZERO } else { rest.iter().fold(Vec2::ZERO, |a, v| a + *v) / rest.len() as f64 };
         let spread = rest.iter().map(|x| (*x - centre).hypot2()).sum();
-        PartSamples { part, at, rest, centre, spread }
+        (samples.at, samples.rest, samples.centre, samples.spread) = (at, rest, centre, spread);
+        samples
     }
 
     fn fit(&self, outline: &Outline, frame: &[Point]) -> Option<SimilarityFit> {
         if frame.len() != outline.len() || self.rest.len() < 2 || self.spread <= 0.0 {
             return None;
         }
-        let segs: Vec<kurbo::PathSeg> = outline.part_path(self.part, frame).segments().collect();
+        let segs: Vec<kurbo::PathSeg> = self.path(outline, frame).segments().collect();
         let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| segs[i as usize].eval(t).to_vec2()).collect();
         let (cx, k) = (self.centre, ys.len() as f64);
         let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
