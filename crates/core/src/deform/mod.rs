@@ -395,7 +395,9 @@ pub fn deform_until(
                 break; // only distortion left: the blend below is enough
             }
             // What the round may have to give back (see the end of the loop).
-            let before = (frames.clone(), defects.clone(), distorted.clone());
+            let before = (defects.clone(), distorted.clone());
+            // The frames' values the round overwrites: (frame, point, old value).
+            let mut undo: Vec<(u32, u32, Point)> = Vec::new();
             guard_rounds += 1;
             stopped(&format!("geometry guard round {guard_rounds}"))?;
             let mut touched = vec![false; m];
@@ -423,6 +425,7 @@ pub fn deform_until(
                 for &p in parts {
                     is_changed[p as usize] = true;
                     for &j in members.of_part(p as usize) {
+                        undo.push((f as u32, j as u32, frames[f][j]));
                         frames[f][j] = solved[f][node_of[j]];
                     }
                 }
@@ -440,7 +443,10 @@ pub fn deform_until(
             // one that removes none ends the rounds; the blend below does the rest.
             let now = problems(&defects, &distorted);
             if now > best {
-                (frames, defects, distorted) = before;
+                for &(f, j, p) in undo.iter().rev() {
+                    frames[f as usize][j as usize] = p;
+                }
+                (defects, distorted) = before;
                 break;
             }
             if now == best {

@@ -110,12 +110,11 @@ pub(super) struct FrameFactors {
     blocks: Vec<FrameBlock>,
     /// The last solution, frame by frame (n × 2 column-major each): the next start.
     solution: Vec<f64>,
-    /// Its residual and right-hand side (same layout), so that the next solve computes
-    /// the residual again only on the frames whose system changed.
+    /// Its residual (same layout), so that the next solve computes the residual again
+    /// only on the frames whose system changed, and the pinned frame it was solved with
+    /// (its share of the right-hand side).
     residual: Vec<f64>,
-    rhs: Vec<f64>,
-    /// Per unknown frame: whether the last solve changed its solution.
-    pub(super) changed: Vec<bool>,
+    pinned: Vec<Point>,
 }
 
 /// One frame's diagonal block M_f: its spatial system plus the temporal term's diagonal.
@@ -200,8 +199,7 @@ impl LaplacianSolver {
                 blocks: (0..unknown).map(|_| FrameBlock::default()).collect(),
                 solution: Vec::new(),
                 residual: Vec::new(),
-                rhs: Vec::new(),
-                changed: Vec::new(),
+                pinned: Vec::new(),
             });
         }
         let cache = cache.as_mut().expect("just built");
@@ -307,7 +305,8 @@ impl LaplacianSolver {
         // and the correction they need fades within a few frames of them, so the
         // iteration runs on a window around them, widened until the whole residual
         // (every frame's) meets the tolerance. A cold start is the window of all frames.
-        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.rhs.len() == len;
+        let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
+        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.pinned == pinned;
         // A cold start from the per-frame solutions (at e = 2 the alignment): they are
         // within the deformation of the answer, where 0 is a whole text's coordinates
         // away, so the iteration starts a few hundred times closer.
@@ -325,7 +324,9 @@ impl LaplacianSolver {
         };
         let mut r = if warm { std::mem::take(&mut cache.residual) } else { b.clone() };
         let changed: Vec<bool> = if warm {
-            (0..unknown).map(|k| rebuilt[k] || b[frame(k)] != cache.rhs[frame(k)]).collect()
+            // A frame's right-hand side is its block's plus the pinned frame's share, and
+            // the pinned frame is the same (else the start is cold).
+            rebuilt.clone()
         } else {
             vec![true; unknown]
         };
@@ -483,12 +484,9 @@ impl LaplacianSolver {
         if !converged || x.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
-        // The frames the solve changed: every frame the window reached (none other's
-        // unknowns moved).
-        cache.changed = (0..unknown).map(|k| hops[k] <= radius).collect();
         cache.solution.clone_from(&x);
         cache.residual = r;
-        cache.rhs = b;
+        cache.pinned = pinned.to_vec();
         Ok(Some(x))
     }
 
