@@ -1,7 +1,8 @@
 //! Runs one default `deform()` case of the text benchmark and prints its time, guard
 //! rounds and defects left; for `/usr/bin/time -v` (memory) and profilers.
 //!
-//! `cargo run --release -p wakey-core --example deform_case -- hello_robot|uist|uist200|paragraph200|paragraph400|cloud [runs]
+//! `cargo build --workspace --release --example deform_case`, then
+//! `target/release/examples/deform_case hello_robot|uist|uist200|paragraph200|paragraph400|cloud [runs]`
 //! (cloud: 200 words stacked in rows, sans, 72 frames)`
 use std::path::Path;
 use std::time::Instant;
