@@ -30,7 +30,9 @@ pub enum MotionMode {
 /// Maps GIF pixels onto the text's box: `p ↦ offset + (sx p.x, sy p.y)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LayoutMap {
+    /// Scale from GIF pixels to text units, per axis.
     pub scale: Vec2,
+    /// Where the GIF's origin lands in text units.
     pub offset: Vec2,
 }
 
@@ -51,6 +53,7 @@ impl LayoutMap {
         LayoutMap { scale, offset }
     }
 
+    /// The text-space position of GIF point `p`.
     pub fn map_point(&self, p: Point) -> Point {
         Point::new(self.offset.x + p.x * self.scale.x, self.offset.y + p.y * self.scale.y)
     }
@@ -65,7 +68,9 @@ impl LayoutMap {
 /// Key points in text units: the anchors `X^1` the weights are built on, and `X^f` per frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextKeypoints {
+    /// `X^1`: the key points on the reference frame, in text units.
     pub anchors: Vec<Point>,
+    /// `X^f`: `frames[f][i]`, key point i on frame f, in text units.
     pub frames: Vec<Vec<Point>>,
 }
 

@@ -8,6 +8,7 @@ use crate::Outline;
 /// Kinetic typography as data: the rest outline and its control points on every frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Animation {
+    /// The rest outline: topology, parts and rest control points.
     pub outline: Outline,
     /// `frames[f][j]`: control point j on frame f, in the outline's units.
     pub frames: Vec<Vec<Point>>,
@@ -16,6 +17,7 @@ pub struct Animation {
 }
 
 impl Animation {
+    /// Number of frames.
     pub fn frame_count(&self) -> usize {
         self.frames.len()
     }

@@ -28,14 +28,30 @@ pub const COLLAPSE_FRACTION: f64 = 0.1;
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Defect {
     /// Contour `a` crosses contour `b` (`a == b`: itself), which it did not at rest.
-    Crossing { a: u32, b: u32 },
+    Crossing {
+        /// The crossing contour.
+        a: u32,
+        /// The contour it crosses.
+        b: u32,
+    },
     /// The contour's signed area changed sign: it turned inside out.
-    Flipped { contour: u32 },
+    Flipped {
+        /// The contour.
+        contour: u32,
+    },
     /// The contour's area fell below [`COLLAPSE_FRACTION`] of its rest area.
-    Collapsed { contour: u32 },
+    Collapsed {
+        /// The contour.
+        contour: u32,
+    },
     /// The contour lay inside contour `of` at rest (a counter in its glyph) and now
     /// lies outside it without crossing it: the hole escaped.
-    Escaped { contour: u32, of: u32 },
+    Escaped {
+        /// The counter that escaped.
+        contour: u32,
+        /// The contour it lay in at rest.
+        of: u32,
+    },
 }
 
 impl Defect {
@@ -82,6 +98,7 @@ pub struct GeometryCheck {
 }
 
 impl GeometryCheck {
+    /// Prepares the checks for `outline`: its rest contours flattened, their rest areas and nesting.
     pub fn new(outline: &Outline) -> Self {
         let contours: Vec<FlatContour> = (0..outline.contours.len()).map(|c| flatten(outline, c)).collect();
         let parts = outline.parts.len().max(contours.iter().map(|c| c.part as usize + 1).max().unwrap_or(0));
@@ -392,6 +409,7 @@ impl GlyphShape {
         }
     }
 
+    /// The box around the glyph's flattened contours.
     pub fn bounds(&self) -> kurbo::Rect {
         self.bounds
     }

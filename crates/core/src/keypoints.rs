@@ -8,7 +8,9 @@ use crate::CoreError;
 /// Key point tracks of a driving GIF. x right, y down, origin top left, in GIF pixels.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct KeypointTracks {
+    /// Width of the GIF the key points are in, in pixels.
     pub width: u32,
+    /// Height of the GIF, in pixels.
     pub height: u32,
     /// `frames[f][i]`: key point i on frame f.
     pub frames: Vec<Vec<Point>>,
@@ -24,17 +26,24 @@ pub struct KeypointTracks {
 /// Extra fields (as in FOMM reference files) are ignored on reading.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KeypointFile {
+    /// Width of the GIF, in pixels, when the file says.
     pub width: Option<u32>,
+    /// Height of the GIF, in pixels, when the file says.
     pub height: Option<u32>,
+    /// Number of frames, when the file says (checked against `keypoints`).
     pub frames: Option<usize>,
+    /// `keypoints[f][i]`: key point i on frame f as `[x, y]` in GIF pixels.
     pub keypoints: Vec<Vec<[f64; 2]>>,
+    /// `confidence[f][i]` in [0, 1], when the source gives one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confidence: Option<Vec<Vec<f32>>>,
+    /// The character's box on the reference frame as `[x0, y0, x1, y1]`, when known.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subject: Option<[f64; 4]>,
 }
 
 impl KeypointTracks {
+    /// Number of frames.
     pub fn frame_count(&self) -> usize {
         self.frames.len()
     }

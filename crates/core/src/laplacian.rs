@@ -444,6 +444,7 @@ impl LaplacianSolver {
         self.nbr_ptr.len() - 1
     }
 
+    /// Whether there are no control points.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

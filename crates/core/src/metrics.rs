@@ -139,6 +139,7 @@ pub struct SimilarityFitter {
 }
 
 impl SimilarityFitter {
+    /// Samples every part of `outline` once, for fits against any number of frames.
     pub fn new(outline: &Outline) -> Self {
         let mut contours = vec![Vec::new(); outline.parts.len()];
         for (c, contour) in outline.contours.iter().enumerate() {

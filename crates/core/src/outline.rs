@@ -14,10 +14,15 @@ use serde::{Deserialize, Serialize};
 /// `Move` and `Line` one, `Quad` two (control, end), `Cubic` three.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Verb {
+    /// Starts a contour at the next point.
     Move,
+    /// A straight segment to the next point.
     Line,
+    /// A quadratic Bézier: one control point, then the end point.
     Quad,
+    /// A cubic Bézier: two control points, then the end point.
     Cubic,
+    /// Closes the contour back to its first point (takes no point).
     Close,
 }
 
@@ -38,6 +43,7 @@ impl Verb {
 pub struct Contour {
     /// Index of the [`Part`] (glyph or SVG path) this contour belongs to.
     pub part: u32,
+    /// The contour's path commands, in order; each takes its points from `first_point` on.
     pub verbs: Vec<Verb>,
     /// First point of this contour in [`Outline::points`].
     pub first_point: u32,
@@ -98,8 +104,10 @@ fn is_true(b: &bool) -> bool {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FillRule {
+    /// Nonzero winding (SVG's default, and every glyph's).
     #[default]
     NonZero,
+    /// Even-odd.
     EvenOdd,
 }
 
@@ -113,9 +121,12 @@ impl FillRule {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LineJoin {
+    /// Sharp corners, bevelled past the miter limit (SVG's default).
     #[default]
     Miter,
+    /// Rounded corners.
     Round,
+    /// Corners cut off flat.
     Bevel,
 }
 
@@ -123,9 +134,12 @@ pub enum LineJoin {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LineCap {
+    /// Ends flat at the path's end (SVG's default).
     #[default]
     Butt,
+    /// Ends with a half circle.
     Round,
+    /// Ends with a half square past the path's end.
     Square,
 }
 
@@ -136,9 +150,12 @@ pub struct Stroke {
     /// Colour as RGBA, or `None` for the animation's default colour.
     #[serde(default)]
     pub color: Option<[u8; 4]>,
+    /// Pen width in outline units.
     pub width: f64,
+    /// How corners are drawn.
     #[serde(default)]
     pub join: LineJoin,
+    /// How open ends are drawn.
     #[serde(default)]
     pub cap: LineCap,
     /// SVG's `stroke-miterlimit`: miter joins longer than this many widths are bevelled.
@@ -161,8 +178,11 @@ fn default_miter_limit() -> f64 {
 /// x right, y down, origin at the top left of the layout box.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Outline {
+    /// Every control point at rest, in outline units; contours index into it.
     pub points: Vec<Point>,
+    /// The contours, each a run of `points` with its verbs.
     pub contours: Vec<Contour>,
+    /// The parts (a glyph or an SVG path each) with their fill and stroke.
     pub parts: Vec<Part>,
     /// The layout box: the advance box of the shaped text (ascender to descender).
     pub layout_box: Rect,
@@ -174,6 +194,7 @@ impl Outline {
         self.points.len()
     }
 
+    /// Whether the outline has no control points.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

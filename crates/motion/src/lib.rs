@@ -33,6 +33,8 @@
 //! # Ok::<(), wakey_motion::MotionError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod decode;
 mod error;
 pub mod eval;

@@ -35,6 +35,7 @@ use place::place_keypoints;
 
 /// Anything that gives key point tracks for a decoded GIF.
 pub trait KeypointSource {
+    /// The key point tracks of `gif`, in its pixels, with confidences where the source has them.
     fn keypoints(&self, gif: &DecodedGif) -> Result<KeypointTracks, MotionError>;
 }
 
@@ -67,10 +68,12 @@ impl Default for TrackerParams {
 /// The built-in model-free tracker.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Tracker {
+    /// The tracker's settings (number of key points, rim, background).
     pub params: TrackerParams,
 }
 
 impl Tracker {
+    /// A tracker with these settings.
     pub fn new(params: TrackerParams) -> Self {
         Self { params }
     }

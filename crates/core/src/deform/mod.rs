@@ -23,6 +23,7 @@ pub struct DeformParams {
     pub e: f64,
     /// Laplacian neighbours per control point (K).
     pub neighbors: usize,
+    /// How GIF key points become text key points: relative to frame 1 (the default) or absolute.
     pub mode: MotionMode,
     /// Scales every displacement; 1 moves the text as much as the character moves.
     pub amplitude: f64,
@@ -163,6 +164,7 @@ impl DeformParams {
 }
 
 impl DeformParams {
+    /// Checks every parameter's range and their combination; the error names the parameter.
     pub fn validate(&self) -> Result<(), CoreError> {
         let bad = |m: String| Err(CoreError::InvalidParameter(m));
         if !(self.alpha.is_finite() && self.alpha >= 0.0) {
@@ -211,6 +213,7 @@ impl DeformParams {
 /// What the deformation produced, with the intermediate key points the views show.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deformed {
+    /// The rest outline with its control points on every frame.
     pub animation: Animation,
     /// Key points in text units (anchors and per frame) that drove the control points.
     pub text_keypoints: TextKeypoints,
