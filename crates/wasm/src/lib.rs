@@ -37,6 +37,8 @@
 //! the hook set in [`start`]) and the module must be re-instantiated. Inputs are checked
 //! up front, so this needs a bug or a font that breaks the shaper.
 
+#![warn(missing_docs)]
+
 pub mod engine;
 
 use engine::Options;
@@ -140,9 +142,11 @@ export type WakeyFormat =
 
 #[wasm_bindgen]
 extern "C" {
+    /// The options object (`WakeyOptions`), or `undefined` for the defaults.
     #[wasm_bindgen(typescript_type = "WakeyOptions | undefined")]
     pub type OptionsArg;
 
+    /// A format name or file extension (`WakeyFormat`).
     #[wasm_bindgen(typescript_type = "WakeyFormat | string")]
     pub type FormatArg;
 
@@ -194,16 +198,19 @@ impl Gif {
         Ok(Gif { inner: engine::decode(bytes).map_err(err)? })
     }
 
+    /// Width in pixels.
     #[wasm_bindgen(getter)]
     pub fn width(&self) -> u32 {
         self.inner.width
     }
 
+    /// Height in pixels.
     #[wasm_bindgen(getter)]
     pub fn height(&self) -> u32 {
         self.inner.height
     }
 
+    /// Number of frames.
     #[wasm_bindgen(getter, js_name = frameCount)]
     pub fn frame_count(&self) -> usize {
         self.inner.frames.len()
@@ -249,6 +256,7 @@ impl Tracks {
         self.inner.count()
     }
 
+    /// Number of frames.
     #[wasm_bindgen(getter, js_name = frameCount)]
     pub fn frame_count(&self) -> usize {
         self.inner.frame_count()
@@ -304,6 +312,7 @@ impl Animation {
         self.project.to_json()
     }
 
+    /// Number of frames.
     #[wasm_bindgen(getter, js_name = frameCount)]
     pub fn frame_count(&self) -> usize {
         self.project.animation.frames.len()
@@ -315,11 +324,13 @@ impl Animation {
         engine::canvas_size(&self.project).0
     }
 
+    /// Canvas height in pixels, shared by every frame.
     #[wasm_bindgen(getter)]
     pub fn height(&self) -> u32 {
         engine::canvas_size(&self.project).1
     }
 
+    /// Delay of each frame in milliseconds.
     pub fn delays(&self) -> Vec<u32> {
         self.project.animation.delays_ms.clone()
     }
@@ -375,6 +386,7 @@ impl Preview {
         Ok(Preview { inner: engine::Preview::new(gif.inner.clone(), outline).map_err(err)? })
     }
 
+    /// Frames of the GIF the preview deforms over.
     #[wasm_bindgen(getter, js_name = frameCount)]
     pub fn frame_count(&self) -> usize {
         self.inner.frame_count()
