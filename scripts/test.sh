@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # The project's test command: installs what the tests need, then runs every test: the
-# formatting check, the Rust workspace (and its FOMM tests), the Node, Chromium and Firefox tests
-# in tests/browser (web app, wasm, npm package, extension zips, playback), and the Lottie players
-# in tests/players. 16 minutes on this project's 2-core machine with dependencies built (2026-12-16).
+# formatting check, the Rust workspace (and its FOMM tests), the Python module (a wheel in a
+# fresh venv), the Node, Chromium and Firefox tests in tests/browser (web app, wasm, npm
+# package, extension zips, playback), and the Lottie players in tests/players.
+# 14 min 52 s on this project's 2-core machine with the dependencies built, at load 2-4
+# (2026-12-22); a fresh machine took 48 min that day at load 5-7 with three other builds
+# running, 12.5 of them compiling wasm-bindgen-cli, which tools/bindgen has replaced since.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
