@@ -27,6 +27,18 @@ pub enum Verb {
 }
 
 impl Verb {
+    /// The command's SVG path letter: `M`, `L`, `Q`, `C` or `Z` (how the server's previews
+    /// and the wasm engine spell a contour's verbs for the browser).
+    pub fn letter(self) -> char {
+        match self {
+            Verb::Move => 'M',
+            Verb::Line => 'L',
+            Verb::Quad => 'Q',
+            Verb::Cubic => 'C',
+            Verb::Close => 'Z',
+        }
+    }
+
     /// How many points the command consumes.
     pub fn arity(self) -> usize {
         match self {

@@ -675,15 +675,7 @@ fn flat(points: &[wakey::core::Point]) -> Vec<f64> {
 }
 
 fn verbs(v: &[Verb]) -> String {
-    v.iter()
-        .map(|v| match v {
-            Verb::Move => 'M',
-            Verb::Line => 'L',
-            Verb::Quad => 'Q',
-            Verb::Cubic => 'C',
-            Verb::Close => 'Z',
-        })
-        .collect()
+    v.iter().map(|v| v.letter()).collect()
 }
 
 /// The outline's topology once, and each frame's control points as flat `[x, y, …]`

@@ -4,20 +4,11 @@
 //! `cargo run --release -p wakey-wasm --example bench -- GIF [TEXT]`
 //! (default GIF: ../shared/data/driving/puppy-sticker.gif, else the bundled sample).
 
-use std::time::Instant;
 use wakey_wasm::engine::{self, Options};
 
-fn median(runs: usize, f: &mut dyn FnMut()) -> f64 {
-    let mut ts: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1000.0
-        })
-        .collect();
-    ts.sort_by(f64::total_cmp);
-    ts[runs / 2]
-}
+#[path = "common/mod.rs"]
+mod common;
+use common::median;
 
 fn main() {
     let mut args = std::env::args().skip(1);

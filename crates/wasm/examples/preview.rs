@@ -4,21 +4,12 @@
 //! `cargo run --release -p wakey-wasm --example preview -- [GIF] [TEXT] [FONT]`
 //! (default: ../shared/data/driving/mgif-train-00307.gif, 8 frames, "Hello\nrobot", akronim).
 
-use std::time::Instant;
 use wakey::{Budget, Job, Source};
 use wakey_wasm::engine::{self, Options, Preview};
 
-fn median(runs: usize, f: &mut dyn FnMut()) -> f64 {
-    let mut ts: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1000.0
-        })
-        .collect();
-    ts.sort_by(f64::total_cmp);
-    ts[runs / 2]
-}
+#[path = "common/mod.rs"]
+mod common;
+use common::median;
 
 fn main() {
     let mut args = std::env::args().skip(1);

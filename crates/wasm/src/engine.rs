@@ -206,19 +206,6 @@ pub struct PreviewFrames {
     pub contours: Vec<(u32, String, u32, u32)>,
 }
 
-fn verb_letters(v: &[wakey::core::Verb]) -> String {
-    use wakey::core::Verb;
-    v.iter()
-        .map(|v| match v {
-            Verb::Move => 'M',
-            Verb::Line => 'L',
-            Verb::Quad => 'Q',
-            Verb::Cubic => 'C',
-            Verb::Close => 'Z',
-        })
-        .collect()
-}
-
 /// The deformation stage alone, for previews in the browser: built once from what the server
 /// sent (the GIF and the rest outline, before densification), it deforms the outline again
 /// for new parameters or corrected key points without shaping or tracking.
@@ -317,7 +304,7 @@ impl Preview {
             .outline
             .contours
             .iter()
-            .map(|c| (c.part, verb_letters(&c.verbs), c.first_point, c.point_count))
+            .map(|c| (c.part, c.verbs.iter().map(|v| v.letter()).collect(), c.first_point, c.point_count))
             .collect();
         Ok(PreviewFrames {
             frames,
