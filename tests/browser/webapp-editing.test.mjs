@@ -127,7 +127,8 @@ test('opening another project saves the edits of the open one first', { timeout:
 
 test('the format menu uses human names', { timeout: 90_000 }, async () => {
   const labels = await page.$$eval('#format option', (os) => os.map((o) => o.textContent));
-  for (const want of ['GIF (.gif)', 'SVG (CSS) (.svg)', 'dotLottie (.lottie)', 'Frames (.zip)', 'Lottie (.lottie.json)', 'WebP (.webp)']) {
+  // MP4 and WebM where the server has ffmpeg (scripts/setup.sh installs it).
+  for (const want of ['GIF (.gif)', 'SVG (CSS) (.svg)', 'dotLottie (.lottie)', 'Frames (.zip)', 'Lottie (.lottie.json)', 'WebP (.webp)', 'MP4 video (.mp4)', 'WebM video (.webm)']) {
     assert.ok(labels.includes(want), `no "${want}" in ${labels.join(', ')}`);
   }
   // The raw names the menu once showed (the format's name in capitals).

@@ -86,8 +86,17 @@ async fn health(State(s): St) -> Json<Value> {
         },
         // The key point detectors a job may ask for (`detector`); fomm only with --fomm-weights.
         "detectors": if s.fomm.is_some() { vec!["tracker", "fomm"] } else { vec!["tracker"] },
-        "formats": Format::ALL.iter().map(|f| json!({"name": f.name(), "extension": f.extension(), "mime": f.mime()})).collect::<Vec<_>>(),
+        // What the export offers: every format, MP4 and WebM only where ffmpeg runs.
+        "formats": export_formats().iter().map(|f| json!({"name": f.name(), "extension": f.extension(), "mime": f.mime()})).collect::<Vec<_>>(),
     }))
+}
+
+/// The formats `GET /api/projects/{id}/export` writes here: [`Format::ALL`], then MP4 and
+/// WebM when the ffmpeg program runs (asked once per process).
+fn export_formats() -> Vec<Format> {
+    static VIDEO: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let video = *VIDEO.get_or_init(|| wakey::ffmpeg::Ffmpeg::default().available());
+    Format::ALL.into_iter().chain(Format::VIDEO.into_iter().filter(|_| video)).collect()
 }
 
 /// The parameter schema (`wakey::settings::PARAMS`): name, type, default, range, off value,

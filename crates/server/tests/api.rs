@@ -33,7 +33,13 @@ async fn health_and_fonts() {
     let app = app();
     let h = get(&app, "/api/health").await.json();
     assert_eq!(h["ok"], true);
-    assert_eq!(h["formats"].as_array().unwrap().len(), wakey::Format::ALL.len());
+    // Every format, and MP4 and WebM where ffmpeg runs (scripts/setup.sh installs it).
+    let names: Vec<&str> = h["formats"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
+    let video = wakey::ffmpeg::Ffmpeg::default().available();
+    assert_eq!(names.len(), wakey::Format::ALL.len() + if video { 2 } else { 0 }, "{names:?}");
+    if !video {
+        eprintln!("NOTE: ffmpeg is not installed: the MP4/WebM export is not offered and not tested here");
+    }
     let f = get(&app, "/api/fonts").await.json();
     assert!(f["bundled"].as_array().unwrap().iter().any(|b| b["id"] == "bundled:inter"));
 }
@@ -310,6 +316,18 @@ async fn projects_save_reopen_update_export_delete() {
         assert!(cd.contains(&format!(".{}\"", f.extension())), "{cd}");
         assert!(r.body.len() > 50);
     }
+    // MP4 through ffmpeg, with the output settings of the schema (twice the speed).
+    if wakey::ffmpeg::Ffmpeg::default().available() {
+        let r = get(&app, &format!("/api/projects/{pid}/export?format=mp4&speed=2")).await;
+        assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+        assert_eq!(r.headers[header::CONTENT_TYPE], "video/mp4");
+        assert_eq!(&r.body[4..8], b"ftyp", "an MP4 file");
+    }
+    let r = get(&app, &format!("/api/projects/{pid}/export?format=gif&speed=fast")).await;
+    assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY, "a bad output value names the parameter");
+    assert!(String::from_utf8_lossy(&r.body).contains("speed"));
+    let r = get(&app, &format!("/api/projects/{pid}/export?format=gif&alpha=3")).await;
+    assert_eq!(r.status, StatusCode::BAD_REQUEST, "only output parameters");
     let gif = get(&app, &format!("/api/projects/{pid}/export?format=gif")).await;
     let decoded = wakey::motion::decode_gif(&gif.body, &Default::default()).unwrap();
     assert_eq!(decoded.frames.len(), got["project"]["animation"]["frames"].as_array().unwrap().len());

@@ -25,6 +25,19 @@ pub struct Ffmpeg {
     pub crf: Option<u8>,
 }
 
+impl Ffmpeg {
+    /// Whether the program runs here (`ffmpeg -version` succeeds): what a server asks before
+    /// it offers MP4 and WebM.
+    pub fn available(&self) -> bool {
+        std::process::Command::new(&self.program)
+            .arg("-version")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    }
+}
+
 impl Default for Ffmpeg {
     fn default() -> Self {
         Ffmpeg {
