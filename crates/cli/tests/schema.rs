@@ -104,7 +104,7 @@ fn random_output(rng: &mut Rng, format: &str, run: usize) -> Map<String, Value> 
             "interpolate" if !vector => continue,
             "preset" if format != "tgs" => continue,
             "preset" => json!("telegram"),
-            "interpolate" => json!(run % 2 == 0),
+            "interpolate" => json!(run.is_multiple_of(2)),
             "speed" => rng.pick(&[json!(0.5), json!(1.25), json!(2)]),
             "fps" => rng.pick(&[Value::Null, json!(10), json!(24.5)]),
             "loop" => json!(rng.next() % 4),
