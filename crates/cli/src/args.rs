@@ -54,7 +54,7 @@ pub enum Command {
     #[command(after_help = "Examples:\n  wakey demo\n  wakey demo --text Hi --out-dir /tmp")]
     Demo(DemoArgs),
     /// Animate text with a driving GIF.
-    #[command(after_help = crate::output::ANIMATE_EXAMPLES)]
+    #[command(after_help = ANIMATE_EXAMPLES)]
     Animate(AnimateArgs),
     /// Track motion key points on a GIF and write them as JSON.
     #[command(
@@ -62,7 +62,7 @@ pub enum Command {
     )]
     Keypoints(KeypointsArgs),
     /// Re-render a saved project (.json) in another format.
-    #[command(after_help = crate::output::RENDER_EXAMPLES)]
+    #[command(after_help = RENDER_EXAMPLES)]
     Render(RenderArgs),
     /// List the bundled fonts, with their licences.
     #[command(
@@ -447,6 +447,38 @@ pub struct ServeArgs {
 }
 
 const LIMITS: &str = "Limits (0 = no limit; a job past one gets HTTP 422 naming it)";
+
+/// `wakey animate --help` examples.
+const ANIMATE_EXAMPLES: &str = "\
+Examples:
+  wakey animate --gif dog.gif --text Hello -o hello.gif
+  wakey animate --gif dog.gif --text Hello --alpha 0 --e 3 -o raw.svg
+  wakey animate --gif dog.gif --text Hi --background transparent --color '#0a84ff' -o hi.gif
+  wakey animate --gif puppy.gif --text UIST --keypoints-file puppy.fomm.json -o uist.gif
+  wakey animate --gif dog.gif --text Hi -o hi.mp4                      # H.264 (needs ffmpeg)
+  wakey animate --gif dog.gif --text Hi --background transparent -o hi.webm   # VP9 with alpha
+  wakey animate --gif dog.gif --text Hi --quality 80 -o hi.webp        # lossy WebP
+  wakey animate --gif dog.gif --text Hi --compose left -o vlog.gif     # the GIF beside the text
+  wakey animate --gif dog.gif --text Hi --speed 1.5 --ping-pong --loop 3 -o hi.gif
+  wakey animate --gif dog.gif --text Hi --trim 4..16 --fps 30 -o hi.apng
+  wakey animate --gif dog.gif --text Hi --gif-palette global --dither ordered -o hi.gif
+  wakey animate --gif dog.gif --text Hi --background transparent --matte '#202124' -o dark.gif
+  wakey animate --gif dog.gif --text Hi --format webm -o hi.video    # --format beats the extension
+  wakey animate --gif dog.gif --text Hi --interpolate -o smooth.svg  # vector paths move between frames
+  wakey animate --gif dog.gif --text Hi -o hi.tgs                    # Telegram sticker (gzipped Lottie)
+  wakey animate --gif dog.gif --text Hi --preset telegram -o hi.tgs  # ... within Telegram's limits
+  wakey animate --gif dog.gif --text Hi --preset whatsapp -o hi.webp # also telegram-video, discord";
+
+/// `wakey render --help` examples.
+const RENDER_EXAMPLES: &str = "\
+Examples:
+  wakey render hello.json -o hello.gif
+  wakey render hello.json -o hello.svg --color navy
+  wakey render hello.json -o hello.mp4 --speed 0.5
+  wakey render hello.json --gif dog.gif --compose behind -o behind.webm
+  wakey render hello.json --loop 1 --format svg-css -o once.svg
+  wakey render hello.json --interpolate -o smooth.lottie.json
+  wakey render hello.json --preset discord -o hello.apng";
 
 const SERVE_EXAMPLES: &str = "\
 Examples:

@@ -14,38 +14,6 @@ use wakey::{Format, OutputSettings, ParamError, Project};
 use crate::inputs::{format_for, is_std};
 use crate::limits::Usage;
 
-/// `wakey animate --help` examples.
-pub const ANIMATE_EXAMPLES: &str = "\
-Examples:
-  wakey animate --gif dog.gif --text Hello -o hello.gif
-  wakey animate --gif dog.gif --text Hello --alpha 0 --e 3 -o raw.svg
-  wakey animate --gif dog.gif --text Hi --background transparent --color '#0a84ff' -o hi.gif
-  wakey animate --gif puppy.gif --text UIST --keypoints-file puppy.fomm.json -o uist.gif
-  wakey animate --gif dog.gif --text Hi -o hi.mp4                      # H.264 (needs ffmpeg)
-  wakey animate --gif dog.gif --text Hi --background transparent -o hi.webm   # VP9 with alpha
-  wakey animate --gif dog.gif --text Hi --quality 80 -o hi.webp        # lossy WebP
-  wakey animate --gif dog.gif --text Hi --compose left -o vlog.gif     # the GIF beside the text
-  wakey animate --gif dog.gif --text Hi --speed 1.5 --ping-pong --loop 3 -o hi.gif
-  wakey animate --gif dog.gif --text Hi --trim 4..16 --fps 30 -o hi.apng
-  wakey animate --gif dog.gif --text Hi --gif-palette global --dither ordered -o hi.gif
-  wakey animate --gif dog.gif --text Hi --background transparent --matte '#202124' -o dark.gif
-  wakey animate --gif dog.gif --text Hi --format webm -o hi.video    # --format beats the extension
-  wakey animate --gif dog.gif --text Hi --interpolate -o smooth.svg  # vector paths move between frames
-  wakey animate --gif dog.gif --text Hi -o hi.tgs                    # Telegram sticker (gzipped Lottie)
-  wakey animate --gif dog.gif --text Hi --preset telegram -o hi.tgs  # ... within Telegram's limits
-  wakey animate --gif dog.gif --text Hi --preset whatsapp -o hi.webp # also telegram-video, discord";
-
-/// `wakey render --help` examples.
-pub const RENDER_EXAMPLES: &str = "\
-Examples:
-  wakey render hello.json -o hello.gif
-  wakey render hello.json -o hello.svg --color navy
-  wakey render hello.json -o hello.mp4 --speed 0.5
-  wakey render hello.json --gif dog.gif --compose behind -o behind.webm
-  wakey render hello.json --loop 1 --format svg-css -o once.svg
-  wakey render hello.json --interpolate -o smooth.lottie.json
-  wakey render hello.json --preset discord -o hello.apng";
-
 /// A schema error as the command line says it: the flag, the value and what it takes.
 fn usage(e: ParamError) -> Usage {
     let flag = wakey::settings::param(&e.name).map_or_else(|| e.name.clone(), crate::args::flag_of);
