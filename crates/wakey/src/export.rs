@@ -248,8 +248,7 @@ pub struct Composition<'a> {
     pub gap: u32,
 }
 
-/// The default gap between the GIF and the text, in pixels.
-pub const COMPOSE_GAP: u32 = 8;
+pub use crate::settings::COMPOSE_GAP;
 
 /// The matte of a style: its background colour, or white when transparent.
 fn default_matte(style: &Style) -> [u8; 4] {
@@ -1014,5 +1013,25 @@ mod tests {
             });
             println!("| {name} | {:.1} | | {t:.1} |", bytes.len() as f64 / 1024.0);
         }
+    }
+
+    #[test]
+    fn output_settings_name_what_a_format_lacks() {
+        use wakey_render::preset::Preset;
+        use wakey_render::Side;
+
+        let q = OutputSettings { quality: Some(80.0), ..OutputSettings::default() };
+        let e = q.check_for(Format::Gif).unwrap_err();
+        assert!(matches!(&e, crate::Error::Param(p) if p.name == "quality"), "{e}");
+        assert!(q.check_for(Format::Webp).is_ok());
+        let i = OutputSettings { interpolate: true, ..OutputSettings::default() };
+        assert!(matches!(i.check_for(Format::Apng), Err(crate::Error::Param(p)) if p.name == "interpolate"));
+        let c = OutputSettings { compose: Some(Side::Left), ..OutputSettings::default() };
+        assert!(matches!(c.check_for(Format::Svg), Err(crate::Error::Param(p)) if p.name == "compose"));
+        let p = OutputSettings { preset: Some(Preset::Telegram), ..OutputSettings::default() };
+        assert_eq!(p.format(Format::Tgs).unwrap(), Format::Tgs);
+        assert_eq!(p.format(Format::Gif).unwrap_err().name, "preset");
+        let pq = OutputSettings { preset: Some(Preset::WhatsApp), quality: Some(50.0), ..OutputSettings::default() };
+        assert!(matches!(pq.check_for(Format::Webp), Err(crate::Error::Param(p)) if p.name == "quality"));
     }
 }

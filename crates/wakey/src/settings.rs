@@ -183,7 +183,7 @@ impl Default for OutputSettings {
     fn default() -> Self {
         OutputSettings {
             compose: None,
-            compose_gap: crate::export::COMPOSE_GAP,
+            compose_gap: COMPOSE_GAP,
             speed: 1.0,
             fps: None,
             loops: 0,
@@ -231,6 +231,9 @@ pub fn parse_trim(s: &str) -> Option<(usize, usize)> {
     };
     (start < end).then_some((start, end))
 }
+
+/// The default gap between the GIF and the text with `compose` beside, in pixels.
+pub const COMPOSE_GAP: u32 = 8;
 
 /// Which part of the pipeline a parameter belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -875,20 +878,5 @@ mod tests {
         assert!(param("fps").unwrap().expected().ends_with("or none"), "{}", param("fps").unwrap().expected());
         // Every output value round-trips through the flat JSON.
         assert_eq!(Settings::from_json(&s.to_json()).unwrap(), s);
-
-        use crate::export::Format;
-        let q = OutputSettings { quality: Some(80.0), ..OutputSettings::default() };
-        let e = q.check_for(Format::Gif).unwrap_err();
-        assert!(matches!(&e, crate::Error::Param(p) if p.name == "quality"), "{e}");
-        assert!(q.check_for(Format::Webp).is_ok());
-        let i = OutputSettings { interpolate: true, ..OutputSettings::default() };
-        assert!(matches!(i.check_for(Format::Apng), Err(crate::Error::Param(p)) if p.name == "interpolate"));
-        let c = OutputSettings { compose: Some(Side::Left), ..OutputSettings::default() };
-        assert!(matches!(c.check_for(Format::Svg), Err(crate::Error::Param(p)) if p.name == "compose"));
-        let p = OutputSettings { preset: Some(Preset::Telegram), ..OutputSettings::default() };
-        assert_eq!(p.format(Format::Tgs).unwrap(), Format::Tgs);
-        assert_eq!(p.format(Format::Gif).unwrap_err().name, "preset");
-        let pq = OutputSettings { preset: Some(Preset::WhatsApp), quality: Some(50.0), ..OutputSettings::default() };
-        assert!(matches!(pq.check_for(Format::Webp), Err(crate::Error::Param(p)) if p.name == "quality"));
     }
 }
