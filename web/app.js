@@ -55,7 +55,7 @@ function clientOf(canvas, t, x, y) {
 }
 window.wakey = {
   state, stats, autosaveMs: 2000,
-  previewing: () => !!inflight || pending || !!localRun,
+  previewing: () => !!inflight || pending || !!localRun || (engine.status === 'loading' && !!state.preview),
   engine: () => ({ status: engine.status, reason: engine.reason, ready: !!engineUsable() }),
   // The server's full preview for the current settings, to compare with the browser's.
   serverPreview: () => postJson('/api/preview', requestBody(false)),
@@ -364,6 +364,9 @@ async function loadEngine() {
     engineOff(e);
   }
   showLatency();
+  // A preview that came back while the engine was still loading carried no outline for it
+  // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
+  if (engine.status === 'ready' && state.preview && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
 }
 
 function engineOff(e) {
@@ -528,6 +531,8 @@ async function previewNow() {
     p.computed = 'server';
     await adoptEngine(p, key);
     showPreview(p, started, draft);
+    // Asked while the engine was loading, so it carried no outline: ask again for one.
+    if (!q && engine.status === 'ready' && !engine.ready) pending = true;
   } finally {
     if (inflight === ctrl) inflight = null;
     if (pending) { pending = false; schedulePreview(wantDraft); }

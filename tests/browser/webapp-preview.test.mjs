@@ -106,6 +106,30 @@ test('an α drag is previewed in the browser, and its full preview is the server
   await page.close();
 });
 
+test('an engine that finishes loading after the first preview still takes over', async () => {
+  // A slow machine: the module arrives only once the server's first preview is on screen,
+  // which was therefore asked without the outline the engine needs.
+  const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  let release;
+  const held = new Promise((ok) => { release = ok; });
+  await ctx.route('**/engine/wakey_wasm_bg.wasm', async (route) => { await held; await route.continue(); });
+  const page = await ctx.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(s.url);
+  await page.setInputFiles('#gif-file', s.gif);
+  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  await page.fill('#text', 'Hi');
+  await page.click('#generate');
+  await page.waitForFunction(() => window.wakey.state.preview, null, { timeout: 60_000 });
+  const early = await page.evaluate(() => window.wakey.engine());
+  assert.equal(early.status, 'loading', `the module was held back (${JSON.stringify(early)})`);
+  release();
+  await page.waitForFunction(() => window.wakey.engine().ready, null, { timeout: 60_000 });
+  assert.deepEqual(errors, []);
+  await ctx.close();
+});
+
 test('without the engine, the app previews through the server and says so', async () => {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   const errors = [];
