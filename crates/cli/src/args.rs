@@ -47,7 +47,7 @@ impl Cli {
 }
 
 // Parsed once per run; boxing the big argument structs would buy nothing.
-#[allow(clippy::large_enum_variant)]
+#[allow(clippy::large_enum_variant, reason = "parsed once per run; boxing buys nothing")]
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Animate "Wakey" on the bundled sample GIF with the bundled font; no arguments needed.

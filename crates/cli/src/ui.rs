@@ -69,7 +69,7 @@ impl Reporter<'_> {
             Progress::Tracking if done < total => self.spinner = Some(self.ui.spinner("tracking")),
             Progress::Tracking => {
                 if let Some(s) = self.spinner.take() {
-                    s.finish_and_clear()
+                    s.finish_and_clear();
                 }
             }
             Progress::Deforming => {

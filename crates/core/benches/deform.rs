@@ -116,31 +116,31 @@ fn bench(c: &mut Criterion) {
         let mut out = Vec::new();
 
         group.bench_with_input(BenchmarkId::new("align", m), &m, |b, _| {
-            b.iter(|| aligner.apply(black_box(&rest), black_box(&frame)).unwrap())
+            b.iter(|| aligner.apply(black_box(&rest), black_box(&frame)).unwrap());
         });
         group.bench_with_input(BenchmarkId::new("laplacian_e2", m), &m, |b, _| {
-            b.iter(|| solver.solve_frame_into(black_box(&aligned), &mut out).unwrap())
+            b.iter(|| solver.solve_frame_into(black_box(&aligned), &mut out).unwrap());
         });
         group.bench_with_input(BenchmarkId::new("align+laplacian_e2", m), &m, |b, _| {
             b.iter(|| {
                 let aligned = aligner.apply(black_box(&rest), black_box(&frame)).unwrap();
                 solver.solve_frame_into(&aligned, &mut out).unwrap();
-            })
+            });
         });
         let mut irls =
             LaplacianSolver::new(&rest, LaplacianParams { exponent: 1.5, ..LaplacianParams::default() }).unwrap();
         group.bench_with_input(BenchmarkId::new("laplacian_e1.5", m), &m, |b, _| {
-            b.iter(|| irls.solve_frame_into(black_box(&aligned), &mut out).unwrap())
+            b.iter(|| irls.solve_frame_into(black_box(&aligned), &mut out).unwrap());
         });
         group.bench_with_input(BenchmarkId::new("solver_new", m), &m, |b, _| {
-            b.iter(|| LaplacianSolver::new(black_box(&rest), LaplacianParams::default()).unwrap())
+            b.iter(|| LaplacianSolver::new(black_box(&rest), LaplacianParams::default()).unwrap());
         });
     }
     let (outline, tracks) = (word(), word_tracks(20));
     let delays = vec![100; 20];
     for (name, params) in [("word_paper", DeformParams::paper()), ("word_default", DeformParams::default())] {
         group.bench_function(name, |b| {
-            b.iter(|| deform(black_box(&outline), &tracks, &delays, &params, None, &mut |_, _| {}).unwrap())
+            b.iter(|| deform(black_box(&outline), &tracks, &delays, &params, None, &mut |_, _| {}).unwrap());
         });
     }
     group.finish();

@@ -75,7 +75,7 @@ fn case(c: &mut Criterion, name: &str, outline: &Outline, tracks: &KeypointTrack
     g.sampling_mode(SamplingMode::Flat);
     eprintln!("{name}: {} control points, {} frames", outline.len(), tracks.frame_count());
     g.bench_function(name, |b| {
-        b.iter(|| deform(black_box(outline), tracks, &delays, &params, None, &mut |_, _| {}).unwrap())
+        b.iter(|| deform(black_box(outline), tracks, &delays, &params, None, &mut |_, _| {}).unwrap());
     });
     g.finish();
 }

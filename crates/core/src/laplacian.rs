@@ -595,7 +595,7 @@ impl LaplacianSolver {
     /// Fills `values` (the per-frame pattern of [`NormalSystem`]) with
     /// `α Wᵀ S G W + M` and `rhs` (n × 2, x then y) with `α Wᵀ S G L⁰ + M C^f`, for
     /// frame weights `frame_w` (W), stiffness S, glyph weights G and motion weights M.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, reason = "the terms of the system, each named in the doc above")]
     fn assemble(
         &self,
         frame_w: &[f64],

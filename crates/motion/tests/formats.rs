@@ -351,7 +351,7 @@ fn hostile_pngs_are_refused_with_clear_errors() {
     match decode_animation(&zero, &limits()) {
         Ok(g) => assert_eq!((g.frames.len(), px(&g, 0, 3, 3)), (1, RED)),
         Err(e) => {
-            assert!(matches!(e, MotionError::CorruptInput { .. } | MotionError::NoFramesIn(Format::Png)), "{e:?}")
+            assert!(matches!(e, MotionError::CorruptInput { .. } | MotionError::NoFramesIn(Format::Png)), "{e:?}");
         }
     }
     // A million frames promised: the frame limit, before decoding them.

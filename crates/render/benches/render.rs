@@ -18,19 +18,19 @@ fn bench(c: &mut Criterion) {
         let frames = render_all(&anim, &style, &canvas).unwrap();
         let opts = GifOptions::for_style(&style);
         c.bench_function(&format!("render_frame_512x256/{name}"), |b| {
-            b.iter(|| render_frame(black_box(&anim), 3, &style, &canvas).unwrap())
+            b.iter(|| render_frame(black_box(&anim), 3, &style, &canvas).unwrap());
         });
         // Per frame = this / 24.
         c.bench_function(&format!("encode_gif_24_frames/{name}"), |b| {
-            b.iter(|| encode_gif(black_box(&frames), &anim.delays_ms, &opts).unwrap())
+            b.iter(|| encode_gif(black_box(&frames), &anim.delays_ms, &opts).unwrap());
         });
         let one = &frames[..1];
         c.bench_function(&format!("encode_gif_1_full_frame/{name}"), |b| {
-            b.iter(|| encode_gif(black_box(one), &[80], &opts).unwrap())
+            b.iter(|| encode_gif(black_box(one), &[80], &opts).unwrap());
         });
         let no_opt = GifOptions { optimize: false, ..opts };
         c.bench_function(&format!("encode_gif_24_frames_unoptimized/{name}"), |b| {
-            b.iter(|| encode_gif(black_box(&frames), &anim.delays_ms, &no_opt).unwrap())
+            b.iter(|| encode_gif(black_box(&frames), &anim.delays_ms, &no_opt).unwrap());
         });
     }
 }

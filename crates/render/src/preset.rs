@@ -274,10 +274,10 @@ impl Rules {
         }
         match self.size {
             SideRule::Exact { width, height } if (m.width, m.height) != (width, height) => {
-                v.push(format!("the size is {}×{}, not {width}×{height}", m.width, m.height))
+                v.push(format!("the size is {}×{}, not {width}×{height}", m.width, m.height));
             }
             SideRule::OneSide { side } if m.width.max(m.height) != side || m.width.min(m.height) > side => {
-                v.push(format!("the size is {}×{}: one side must be {side} px, the other at most", m.width, m.height))
+                v.push(format!("the size is {}×{}: one side must be {side} px, the other at most", m.width, m.height));
             }
             _ => {}
         }

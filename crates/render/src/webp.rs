@@ -31,7 +31,7 @@ pub fn encode_webp_custom(
     frames: &[Rgba],
     delays_ms: &[u32],
     loops: u32,
-    still: StillEncoder,
+    still: StillEncoder<'_>,
 ) -> Result<Vec<u8>, RenderError> {
     let (w, h) = check_frames(frames, delays_ms)?;
     let has_alpha = frames.iter().any(|f| f.data.chunks_exact(4).any(|p| p[3] < 255));

@@ -33,7 +33,7 @@ pub use on::Fomm;
 mod off {
     use std::path::Path;
 
-    use super::*;
+    use super::{ApiError, ApiResult};
     use wakey::core::{KeypointTracks, Outline, Point};
     use wakey::motion::DecodedGif;
 

@@ -166,7 +166,7 @@ async fn key_points_towards_the_rim_are_tracked_apart_and_checked() {
     let app = app();
     let id = gif_id(&app).await;
     // Frame 1's key points, and how far they spread about their own centre.
-    let spread = |v: &serde_json::Value| {
+    let spread = |v: &Value| {
         let pts: Vec<(f64, f64)> = v["keypoints"]["keypoints"][0]
             .as_array()
             .unwrap()

@@ -154,7 +154,7 @@ impl Builder {
                 usvg::Node::Path(p) => self.path(p, opacity)?,
                 usvg::Node::Image(_) => self.warnings.image = true,
                 // Only with usvg's text feature, which is off.
-                #[allow(unreachable_patterns)]
+                #[allow(unreachable_patterns, reason = "text nodes exist only with usvg's text feature")]
                 _ => self.warnings.text = true,
             }
         }

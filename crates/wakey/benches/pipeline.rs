@@ -41,7 +41,7 @@ fn stages(c: &mut Criterion) {
         "bench input: {name}, {} frames, {} control points, canvas {:?}",
         gif.frames.len(),
         outline.len(),
-        wakey::export::canvas_of(&project.animation, &project.style).map(|c| (c.width, c.height)).ok()
+        export::canvas_of(&project.animation, &project.style).map(|c| (c.width, c.height)).ok()
     );
 
     let mut g = c.benchmark_group(format!("pipeline/{name}-UIST-{}frames", gif.frames.len()));
@@ -50,10 +50,10 @@ fn stages(c: &mut Criterion) {
     g.bench_function("track", |b| b.iter(|| job.track(&gif, &free).unwrap()));
     g.bench_function("shape", |b| b.iter(|| job.shape(&fonts, &free).unwrap()));
     g.bench_function("align+optimise", |b| {
-        b.iter(|| job.deform(&outline, &tracks, &delays, None, &free, &mut |_, _, _| {}).unwrap())
+        b.iter(|| job.deform(&outline, &tracks, &delays, None, &free, &mut |_, _, _| {}).unwrap());
     });
     g.bench_function("render", |b| {
-        b.iter(|| wakey::export::render_frames(&project.animation, &project.style).unwrap())
+        b.iter(|| export::render_frames(&project.animation, &project.style).unwrap());
     });
     g.bench_function("render+gif", |b| b.iter(|| export(&project, Format::Gif).unwrap()));
     g.bench_function("svg", |b| b.iter(|| export(&project, Format::Svg).unwrap()));
@@ -62,7 +62,7 @@ fn stages(c: &mut Criterion) {
             let gif = decode_gif(&bytes, &DecodeLimits::default()).unwrap();
             let p = generate(&source, Motion::Tracker, &settings, &gif, RunOptions::default()).unwrap().project;
             export(&p, Format::Gif).unwrap()
-        })
+        });
     });
     g.finish();
 }

@@ -125,7 +125,7 @@ impl fmt::Display for LimitExceeded {
                 return Ok(());
             }
             Limit::TextChars => {
-                write!(f, "the text has {}, more than the limit of {}", l.amount(self.value), self.max)?
+                write!(f, "the text has {}, more than the limit of {}", l.amount(self.value), self.max)?;
             }
             Limit::Frames => write!(f, "the GIF has more than the limit of {}", l.amount(self.max))?,
             Limit::Width | Limit::Height => write!(

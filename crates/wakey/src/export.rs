@@ -259,7 +259,12 @@ fn default_matte(style: &Style) -> [u8; 4] {
 }
 
 /// Every frame as pixels, retimed and composed as the options say.
-fn raster_frames(anim: &Animation, s: &StyleSettings, steps: &[Step], o: &ExportOptions) -> Result<Vec<Rgba>, Error> {
+fn raster_frames(
+    anim: &Animation,
+    s: &StyleSettings,
+    steps: &[Step],
+    o: &ExportOptions<'_>,
+) -> Result<Vec<Rgba>, Error> {
     let Some(c) = &o.compose else {
         return render_frames(anim, s);
     };
@@ -277,7 +282,7 @@ fn raster_frames(anim: &Animation, s: &StyleSettings, steps: &[Step], o: &Export
 }
 
 /// Encodes a project in a format with [`ExportOptions`].
-pub fn export_with(project: &Project, format: Format, o: &ExportOptions) -> Result<Vec<u8>, Error> {
+pub fn export_with(project: &Project, format: Format, o: &ExportOptions<'_>) -> Result<Vec<u8>, Error> {
     let s = &project.style;
     let steps = o.timing.schedule(&project.animation.delays_ms)?;
     let retimed;
@@ -552,7 +557,7 @@ pub fn preset_format(preset: Preset) -> Format {
 /// ffprobe). `o` gives the timing (applied before the preset's), `interpolate` (`.tgs`) and
 /// the video encoder (needed for [`Preset::TelegramVideo`]). When nothing fits the byte budget,
 /// the error ([`RenderError::OverBudget`]) says by how much the smallest try was over.
-pub fn export_preset(project: &Project, preset: Preset, o: &ExportOptions) -> Result<Sticker, Error> {
+pub fn export_preset(project: &Project, preset: Preset, o: &ExportOptions<'_>) -> Result<Sticker, Error> {
     let rules = preset.rules();
     let plan = preset.plan();
     if o.compose.is_some() {
@@ -988,7 +993,7 @@ mod tests {
         // Options that need export_with: video through ffmpeg (5 runs: each spawns ffmpeg),
         // lossy WebP, and GIF with a global palette and dithering.
         let ff = crate::ffmpeg::Ffmpeg::default();
-        let runs: Vec<(&str, Format, ExportOptions)> = vec![
+        let runs: Vec<(&str, Format, ExportOptions<'_>)> = vec![
             ("mp4 (H.264, ffmpeg)", Format::Mp4, ExportOptions { video: Some(&ff), ..Default::default() }),
             ("webm (VP9, ffmpeg)", Format::Webm, ExportOptions { video: Some(&ff), ..Default::default() }),
             ("webp --quality 80", Format::Webp, ExportOptions { webp_quality: Some(80.0), ..Default::default() }),
@@ -1022,16 +1027,16 @@ mod tests {
 
         let q = OutputSettings { quality: Some(80.0), ..OutputSettings::default() };
         let e = q.check_for(Format::Gif).unwrap_err();
-        assert!(matches!(&e, crate::Error::Param(p) if p.name == "quality"), "{e}");
+        assert!(matches!(&e, Error::Param(p) if p.name == "quality"), "{e}");
         assert!(q.check_for(Format::Webp).is_ok());
         let i = OutputSettings { interpolate: true, ..OutputSettings::default() };
-        assert!(matches!(i.check_for(Format::Apng), Err(crate::Error::Param(p)) if p.name == "interpolate"));
+        assert!(matches!(i.check_for(Format::Apng), Err(Error::Param(p)) if p.name == "interpolate"));
         let c = OutputSettings { compose: Some(Side::Left), ..OutputSettings::default() };
-        assert!(matches!(c.check_for(Format::Svg), Err(crate::Error::Param(p)) if p.name == "compose"));
+        assert!(matches!(c.check_for(Format::Svg), Err(Error::Param(p)) if p.name == "compose"));
         let p = OutputSettings { preset: Some(Preset::Telegram), ..OutputSettings::default() };
         assert_eq!(p.format(Format::Tgs).unwrap(), Format::Tgs);
         assert_eq!(p.format(Format::Gif).unwrap_err().name, "preset");
         let pq = OutputSettings { preset: Some(Preset::WhatsApp), quality: Some(50.0), ..OutputSettings::default() };
-        assert!(matches!(pq.check_for(Format::Webp), Err(crate::Error::Param(p)) if p.name == "quality"));
+        assert!(matches!(pq.check_for(Format::Webp), Err(Error::Param(p)) if p.name == "quality"));
     }
 }

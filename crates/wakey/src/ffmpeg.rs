@@ -29,10 +29,10 @@ impl Ffmpeg {
     /// Whether the program runs here (`ffmpeg -version` succeeds): what a server asks before
     /// it offers MP4 and WebM.
     pub fn available(&self) -> bool {
-        std::process::Command::new(&self.program)
+        Command::new(&self.program)
             .arg("-version")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
             .status()
             .is_ok_and(|s| s.success())
     }

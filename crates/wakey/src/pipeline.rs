@@ -178,7 +178,7 @@ pub fn generate(
     budget.limits.check_gif(gif)?;
     let mut progress = |s: Progress, d: usize, t: usize| {
         if let Some(p) = opts.progress.as_mut() {
-            p(s, d, t)
+            p(s, d, t);
         }
     };
     let mut job = Job { text: settings.text.clone(), params: settings.params.clone() };
@@ -235,7 +235,7 @@ pub fn generate(
 
 /// Tracks key points on a GIF with the built-in tracker, within a budget: the front ends'
 /// key point views (`wakey keypoints`, the web app's correction view) call this.
-pub fn track(gif: &DecodedGif, params: &Params, budget: &Budget) -> Result<(KeypointTracks, TrackReport), Error> {
+pub fn track(gif: &DecodedGif, params: &Params, budget: &Budget<'_>) -> Result<(KeypointTracks, TrackReport), Error> {
     Job { text: TextSettings::default(), params: params.clone() }.track(gif, budget)
 }
 
@@ -268,7 +268,7 @@ impl Job {
 
     /// Shapes the text with the fonts (primary first, then fallbacks) within a budget: the
     /// text's length is checked against [`crate::Limits::max_text_chars`] first.
-    pub fn shape(&self, fonts: &[Font], budget: &Budget) -> Result<Outline, Error> {
+    pub fn shape(&self, fonts: &[Font], budget: &Budget<'_>) -> Result<Outline, Error> {
         self.validate()?;
         budget.limits.check_text(&self.text.text)?;
         budget.check_time_during("shaping the text")?;
@@ -277,7 +277,7 @@ impl Job {
 
     /// Tracks key points on the GIF with the built-in tracker; the GIF is checked against
     /// the size limits and the time limit before every frame.
-    pub fn track(&self, gif: &DecodedGif, budget: &Budget) -> Result<(KeypointTracks, TrackReport), Error> {
+    pub fn track(&self, gif: &DecodedGif, budget: &Budget<'_>) -> Result<(KeypointTracks, TrackReport), Error> {
         self.validate()?;
         budget.limits.check_gif(gif)?;
         budget.check_time_during("tracking")?;
@@ -300,7 +300,7 @@ impl Job {
         tracks: &KeypointTracks,
         delays_ms: &[u32],
         text_anchors: Option<&[Point]>,
-        budget: &Budget,
+        budget: &Budget<'_>,
         progress: &mut dyn FnMut(Progress, usize, usize),
     ) -> Result<Deformed, Error> {
         self.validate()?;

@@ -350,7 +350,7 @@ macro_rules! field {
 
 /// The accessor pair for an `Option<f64>` field whose `None` is the flat name's "off" value 0
 /// (for parameters that the core crate turns off with `None`).
-#[allow(unused_macros)]
+#[allow(unused_macros, reason = "kept for the next parameter the core crate turns off with `None`")]
 macro_rules! zero_is_none {
     ($($f:ident).+) => {
         (

@@ -219,7 +219,7 @@ fn gif_palettes_dithering_and_matte() {
     let (t, _) = project(true);
     let dark = ExportOptions { matte: Some([0, 0, 0, 255]), ..Default::default() };
     let light = ExportOptions { matte: Some([255, 255, 255, 255]), ..Default::default() };
-    let lum = |o: &ExportOptions| {
+    let lum = |o: &ExportOptions<'_>| {
         let back = decode_gif(&export_with(t, Format::Gif, o).unwrap(), &DecodeLimits::default()).unwrap();
         let f = &back.frames[0].rgba;
         assert!(f.chunks(4).any(|p| p[3] == 0), "the background stays transparent");

@@ -138,7 +138,7 @@ fn time_is_checked_between_deformation_frames() {
 fn generate_checks_gif_text_and_time_together() {
     let gif = Limits::none().decode_gif(&bad::small_gif(12)).unwrap();
     let source = wakey::Source::bundled_text("inter").unwrap();
-    let run = |text: &str, budget: Budget| {
+    let run = |text: &str, budget: Budget<'_>| {
         let mut s = wakey::Settings::default();
         s.text.text = text.into();
         let opts = wakey::RunOptions { budget, ..wakey::RunOptions::default() };

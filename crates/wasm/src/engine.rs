@@ -166,15 +166,15 @@ pub fn render_frame(project: &Project, frame: usize) -> Result<(u32, u32, Vec<u8
     if frame >= anim.frames.len() {
         return Err(format!("frame {frame} does not exist: the animation has {} frames", anim.frames.len()));
     }
-    let style = wakey::export::style_of(&project.style).map_err(msg)?;
-    let canvas = wakey::export::canvas_of(anim, &project.style).map_err(msg)?;
+    let style = export::style_of(&project.style).map_err(msg)?;
+    let canvas = export::canvas_of(anim, &project.style).map_err(msg)?;
     let img = wakey::render::render_frame(anim, frame, &style, &canvas).map_err(msg)?;
     Ok((img.width, img.height, img.data))
 }
 
 /// The size of the canvas every frame shares.
 pub fn canvas_size(project: &Project) -> (u32, u32) {
-    wakey::export::canvas_of(&project.animation, &project.style).map(|c| (c.width, c.height)).unwrap_or((0, 0))
+    export::canvas_of(&project.animation, &project.style).map(|c| (c.width, c.height)).unwrap_or((0, 0))
 }
 
 /// GIF bytes in, encoded animation out: the whole pipeline in one call.

@@ -32,7 +32,7 @@ pub fn run(ui: &Ui, a: RenderArgs) -> Result<()> {
     match output::sticker_note(&exported) {
         Some(n) => ui.note(&n),
         None => {
-            ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), exported.bytes.len().div_ceil(1024)))
+            ui.note(&format!("{} frames, {} KB", project.animation.frame_count(), exported.bytes.len().div_ceil(1024)));
         }
     }
     Ok(())

@@ -43,7 +43,7 @@ impl Blocks {
     /// Splits the nodes into blocks by `node_parts` (`None`: one block), with the
     /// neighbourhoods `neighbours` (global node indices, none across parts when split).
     /// Rest sizes are the whole shape's, so that the solve's floors do not change.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, reason = "one block's inputs, named at the one call site")]
     pub(super) fn new(
         node_rest: &[Point],
         node_parts: Option<&[u32]>,

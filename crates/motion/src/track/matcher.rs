@@ -3,7 +3,10 @@
 
 use crate::mask::Mask;
 
-use super::tuning::*;
+use super::tuning::{
+    Refine, FINE_RADIUS, LEVELS, MASK_WEIGHT, MAX_SAMPLES, OUTSIDE_PENALTY, REFINE_GAIN, REFINE_MIN_STEP,
+    REFINE_RADIUS, START_MARGIN, TRUNC, UNSEEN_Q,
+};
 
 /// One pyramid level of a frame: 4 features per pixel (R, G, B, 255·foreground).
 /// They are stored × 16 as integers: level 0 holds integers 0..=255 and each level
@@ -278,7 +281,7 @@ impl Search<'_> {
     }
 
     /// [`Search::shifts`] with the pull per squared level pixel given.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, reason = "the search window and its pull, as in `shifts`")]
     pub(super) fn shifts_pulled(
         &self,
         pyr: &[Level],

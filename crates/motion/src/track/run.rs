@@ -8,7 +8,10 @@ use wakey_core::{KeypointTracks, Point, Rect};
 use super::fit::SilhouetteFit;
 use super::matcher::{lin_apply, pyramid, templates, Found, Level, Lin, Search, Template, IDENTITY};
 use super::place::{part_regions, place_keypoints};
-use super::tuning::*;
+use super::tuning::{
+    CONFIDENCE_SCALE, CORE, CORE_IN_VIEW, CORE_MARGIN, CORE_RADIUS_MAX, CORE_RADIUS_MIN, CORE_RADIUS_SHARE, CORE_RIM,
+    CORE_TURNS, JUMP_MIN_PX, JUMP_SHARE, LOW_CONFIDENCE, PART, WHOLE,
+};
 use super::{check_rim, TrackReport, TrackerParams};
 use crate::mask::{estimate_background, foreground_mask_rgba, Mask};
 use crate::{DecodedGif, MotionError};

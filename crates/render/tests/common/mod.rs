@@ -1,5 +1,5 @@
 //! Hand-built outlines that look like text, shared by the tests and the benchmark.
-#![allow(dead_code)]
+#![allow(dead_code, reason = "each test file and the benchmark use their own subset")]
 
 use wakey_core::{Animation, Contour, Outline, Part, Point, Rect, Verb};
 

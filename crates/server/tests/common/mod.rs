@@ -1,6 +1,6 @@
 //! Helpers shared by the API tests: a router on a temporary data folder, requests
 //! through `oneshot`, and the bundled sample GIF.
-#![allow(dead_code)] // each test file uses its own subset
+#![allow(dead_code, reason = "each test file uses its own subset")]
 
 use std::sync::Arc;
 
