@@ -46,10 +46,14 @@ if [ ! -d "$players/node_modules" ] || [ "$players/package-lock.json" -nt "$play
   (cd "$players" && npm ci --no-audit --no-fund --loglevel=error)
 fi
 
-# --- rustfmt, for the format check at the start of scripts/test.sh --------------------------
+# --- rustfmt and clippy, for the format check and the lints of scripts/test.sh ---------------
 if ! cargo fmt --version >/dev/null 2>&1; then
   echo "setup: rustup component add rustfmt"
   rustup component add rustfmt
+fi
+if ! cargo clippy --version >/dev/null 2>&1; then
+  echo "setup: rustup component add clippy"
+  rustup component add clippy
 fi
 
 echo "setup: ok"

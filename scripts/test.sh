@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The project's test command: installs what the tests need, then runs every test: the
-# formatting check, the Rust workspace (and its FOMM tests), the Python module (a wheel in a
-# fresh venv), the Node, Chromium and Firefox tests in tests/browser (web app, wasm, npm
-# package, extension zips, playback), and the Lottie players in tests/players.
+# formatting check, clippy (in the same build), the Rust workspace (and its FOMM tests), the
+# Python module (a wheel in a fresh venv), the Node, Chromium and Firefox tests in
+# tests/browser (web app, wasm, npm package, extension zips, playback), and the Lottie players
+# in tests/players.
 # 14 min 52 s on this project's 2-core machine with the dependencies built, at load 2-4
 # (2026-12-22); a fresh machine took 48 min that day at load 5-7 with three other builds
 # running, 12.5 of them compiling wasm-bindgen-cli, which tools/bindgen has replaced since.
@@ -13,6 +14,16 @@ cd "$(dirname "$0")/.."
 cargo fmt --all --check
 # One full run gains nothing from incremental caches, and they cost gigabytes of disk.
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
+# Clippy without a second build: the workspace's own crates are compiled by clippy-driver,
+# as `cargo clippy` runs them but with code generation, so every build below (the tests,
+# the FOMM run, the Python wheel, the wasm module) also lints them with [workspace.lints] of
+# Cargo.toml, and any warning fails the run. Dependencies are compiled by plain rustc as
+# always. CLIPPY_ARGS is clippy-driver's own argument list (`-D warnings`, split on its
+# separator). WAKEY_NO_CLIPPY=1 builds with rustc alone.
+if [ -z "${WAKEY_NO_CLIPPY:-}" ]; then
+  export RUSTC_WORKSPACE_WRAPPER=${RUSTC_WORKSPACE_WRAPPER:-$(rustup which clippy-driver 2>/dev/null || command -v clippy-driver)}
+  export CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
+fi
 # crates/python is built by maturin below: PyO3 cannot link a test binary without libpython.
 cargo test --workspace --exclude wakey-python --locked "$@"
 # The optional FOMM detector in the CLI and the server. The same workspace-wide feature set

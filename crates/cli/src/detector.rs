@@ -94,7 +94,7 @@ pub fn tracks_json(f: &imp::Fomm, _gif: &wakey::motion::DecodedGif) -> Result<(w
 pub mod imp {
     use anyhow::{bail, Context};
 
-    use super::*;
+    use super::{DetectorArgs, Result, SourceKeypoints};
     use crate::inputs::read_input;
 
     pub use wakey::fomm::Fomm;

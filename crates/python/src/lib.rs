@@ -416,7 +416,7 @@ fn run(
 /// unless `format` is given) and `None` returned, or returned as bytes (GIF by default).
 #[pyfunction]
 #[pyo3(signature = (gif, text, output = None, *, format = None, font = None, tracks = None, **params))]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, reason = "the Python signature: keyword arguments, as the docs show them")]
 fn animate<'py>(
     py: Python<'py>,
     gif: &Bound<'py, PyAny>,

@@ -1,4 +1,4 @@
-//! Quality measures that need pixels (DESIGN.md §4); the geometric ones live in
+//! Quality measures that need pixels (docs/method.md §4); the geometric ones live in
 //! `wakey_core::metrics` and `wakey_core::geometry`.
 
 use kurbo::{Affine, BezPath, PathEl, Shape};

@@ -70,7 +70,7 @@ mod off {
 mod on {
     use std::path::Path;
 
-    use super::*;
+    use super::{ApiError, ApiResult};
     pub use wakey::fomm::Fomm;
 
     /// Loads the weights; the text's own key points are detected (the CLI's

@@ -2,7 +2,6 @@
 
 use axum::http::{header, Method, StatusCode};
 use serde_json::{json, Value};
-use wakey_server::{AppState, Config};
 
 mod common;
 use common::*;
@@ -182,6 +181,7 @@ async fn fomm_without_weights_is_refused_clearly() {
 #[cfg(not(feature = "fomm"))]
 #[test]
 fn fomm_weights_need_the_feature() {
+    use wakey_server::{AppState, Config};
     let dir = tempfile::tempdir().unwrap();
     let config = Config {
         data_dir: dir.path().to_path_buf(),

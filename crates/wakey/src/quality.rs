@@ -1,4 +1,4 @@
-//! The quality report of an animation (DESIGN.md §4), assembled from the measures in
+//! The quality report of an animation (docs/method.md §4), assembled from the measures in
 //! `wakey_core::metrics`, `wakey_core::geometry` and `wakey_render::quality`. OCR is a
 //! subprocess, so it stays with the caller: this module renders the frames to read and
 //! scores what was read ([`char_accuracy`]).

@@ -1,4 +1,4 @@
-//! `wakey eval`: the quality table of an animation (DESIGN.md §4), with legibility read
+//! `wakey eval`: the quality table of an animation (docs/method.md §4), with legibility read
 //! by Tesseract OCR.
 
 use std::path::Path;
