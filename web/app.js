@@ -1,6 +1,6 @@
 // Wakey's authoring app: Input → Correction → Refinement. Plain ES modules, no build step.
 // Every text that came from a user or a file is shown with textContent, never as HTML.
-import { drawKeypoints, drawOutput, eventPos, falloff, frameBounds, offCurve, sizeCanvas, suspicious } from './views.js';
+import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious } from './views.js';
 
 const $ = (sel) => document.querySelector(sel);
 const $$ = (sel) => [...document.querySelectorAll(sel)];
@@ -44,6 +44,8 @@ const state = {
   dirty: false,
   undo: [],
   redo: [],
+  zoom: { z: 1, px: 0, py: 0 }, // the Refinement canvas's zoom and pan (canvas px)
+  pointer: null, // the pointer over the Refinement canvas, canvas px
 };
 // For the end-to-end tests and for curious users: timings of every preview.
 const stats = { previews: [] };
@@ -62,6 +64,9 @@ window.wakey = {
   loops: () => loops(),
   keypointAt: (k) => { const p = state.kp.file.keypoints[state.frame][k]; return clientOf($('#kp-canvas'), drawT.kp, p[0], p[1]); },
   controlPointAt: (j) => { const p = framePoints(state.frame); return clientOf($('#out-canvas'), drawT.out, p[2 * j], p[2 * j + 1]); },
+  // What the last Refinement drawing showed: control points drawn (on-/off-curve), the
+  // zoom, and each shown point's index.
+  pointsDrawn: () => ({ ...(drawT.out?.drawn || { on: 0, off: 0 }), zoom: state.zoom.z, shown: drawT.out?.shown ? [...drawT.out.shown.keys()].filter((j) => drawT.out.shown[j]) : [] }),
 };
 
 // ---------- API ----------
@@ -279,6 +284,7 @@ async function generate() {
   if (state.mode === 'svg' && !state.svg) return toast('Choose an SVG first.');
   generating = true;
   $('#generate').disabled = true;
+  resetZoom();
   try {
     await busy('Tracking the GIF…', async () => {
       const n = Math.round(Number($('#nkeypoints').value) || 10);
@@ -640,9 +646,12 @@ function redraw() {
     });
     drawOutput($('#out-canvas-c'), state.preview, pts, drawStyle());
   } else if (state.view === 'refine') {
+    const t0 = performance.now();
     drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
-      points: $('#show-points').checked, off: state.off, active: drag?.j,
+      points: $('#show-points').checked, off: state.off, active: drag?.j, zoom: state.zoom, pointer: state.pointer,
     });
+    $('#zoom-label').textContent = `${Math.round(state.zoom.z * 100)}%`;
+    stats.draws?.push(performance.now() - t0);
   }
   $$('.undo-btn').forEach((b) => (b.disabled = !state.undo.length));
   $$('.redo-btn').forEach((b) => (b.disabled = !state.redo.length));
@@ -776,18 +785,57 @@ function kpPointerMove(ev) {
   schedulePreview(true);
 }
 
+// Refinement canvas: zoom (wheel, +/−, Fit) and pan (drag on empty canvas, or Space+drag).
+let spaceHeld = false, spacePanned = false, hoverFrame = 0;
+
+function zoomAt(factor, cx, cy) {
+  const c = $('#out-canvas'), zm = state.zoom;
+  cx ??= c.width / 2; cy ??= c.height / 2;
+  const z = Math.min(MAX_ZOOM, Math.max(1, zm.z * factor));
+  if (z === 1) { state.zoom = { z: 1, px: 0, py: 0 }; } else {
+    // The data point under (cx, cy) stays there.
+    state.zoom = { z, px: cx - (cx - zm.px) * (z / zm.z), py: cy - (cy - zm.py) * (z / zm.z) };
+  }
+  redraw();
+}
+function resetZoom() { state.zoom = { z: 1, px: 0, py: 0 }; }
+
+/** Redraws once per animation frame at most (pointer moves reveal nearby points). */
+function redrawSoon() {
+  if (hoverFrame) return;
+  hoverFrame = requestAnimationFrame(() => { hoverFrame = 0; redraw(); });
+}
+
 function outPointerDown(ev) {
-  if (!state.preview || !drawT.out || !$('#show-points').checked) return;
+  if (!state.preview || !drawT.out) return;
   const c = ev.currentTarget;
   const [cx, cy] = eventPos(c, ev);
-  const pts = framePoints(state.frame);
-  let best = -1, bestD = 10 * (window.devicePixelRatio || 1);
-  for (let j = 0; j < state.preview.outline.points; j++) {
-    const [x, y] = drawT.out.to(pts[2 * j], pts[2 * j + 1]);
-    const d = Math.hypot(x - cx, y - cy);
-    if (d < bestD) { bestD = d; best = j; }
+  state.pointer = [cx, cy];
+  let best = -1;
+  if ($('#show-points').checked && !spaceHeld) {
+    // Only the points on show can be grabbed, the nearest within the grab radius.
+    const t = drawT.out;
+    const pts = framePoints(state.frame);
+    const shown = t.shown || new Uint8Array(0);
+    let bestD = grabRadius(t);
+    // A press reveals the off-curve points near it: those count too.
+    const near = drawOutputShown(pts, [cx, cy]);
+    for (let j = 0; j < state.preview.outline.points; j++) {
+      if (!shown[j] && !near[j]) continue;
+      const [x, y] = t.to(pts[2 * j], pts[2 * j + 1]);
+      const d = Math.hypot(x - cx, y - cy);
+      if (d < bestD) { bestD = d; best = j; }
+    }
   }
-  if (best < 0) return;
+  if (best < 0) {
+    // Empty canvas (or Space held): pan.
+    drag = { kind: 'pan', start: [cx, cy], px: state.zoom.px, py: state.zoom.py };
+    if (spaceHeld) spacePanned = true;
+    c.classList.add('panning');
+    c.setPointerCapture(ev.pointerId);
+    return;
+  }
+  const pts = framePoints(state.frame);
   togglePlay(false);
   pushUndo();
   // Points that coincide with the grabbed one (a contour's closing point) move with it.
@@ -799,9 +847,24 @@ function outPointerDown(ev) {
   c.setPointerCapture(ev.pointerId);
 }
 
+/** The points a pointer at `p` would show (without drawing). */
+function drawOutputShown(pts, p) {
+  return shownPoints($('#out-canvas'), state.preview.outline, pts, drawT.out, state.off, p);
+}
+
 function outPointerMove(ev) {
-  if (drag?.kind !== 'cp') return;
   const [cx, cy] = eventPos(ev.currentTarget, ev);
+  state.pointer = [cx, cy];
+  if (drag?.kind === 'pan') {
+    state.zoom = { ...state.zoom, px: drag.px + cx - drag.start[0], py: drag.py + cy - drag.start[1] };
+    if (spaceHeld) spacePanned = true;
+    redrawSoon();
+    return;
+  }
+  if (drag?.kind !== 'cp') {
+    if ($('#show-points').checked && state.zoom.z < ALL_POINTS_ZOOM && !state.playing) redrawSoon();
+    return;
+  }
   const [x, y] = drawT.out.from(cx, cy);
   const dx = x - drag.start[0], dy = y - drag.start[1];
   const n = state.preview.frames.length, m = state.preview.outline.points, r = spread();
@@ -817,9 +880,25 @@ function outPointerMove(ev) {
   redraw();
 }
 
-function pointerUp() {
+function outPointerLeave() {
+  if (drag) return;
+  state.pointer = null;
+  if ($('#show-points').checked) redrawSoon();
+}
+
+function outWheel(ev) {
+  if (!state.preview) return;
+  ev.preventDefault();
+  const [cx, cy] = eventPos(ev.currentTarget, ev);
+  // A wheel notch (100 px) zooms by about 1.25×; trackpads send smaller steps.
+  const dy = ev.deltaMode === 1 ? ev.deltaY * 33 : ev.deltaY;
+  zoomAt(Math.exp(-dy * 0.00223), cx, cy);
+}
+
+function pointerUp(ev) {
   if (!drag) return;
   const wasKp = drag.kind === 'kp';
+  if (drag.kind === 'pan') ev?.currentTarget?.classList.remove('panning');
   drag = null;
   if (wasKp) schedulePreview(false);
   redraw();
@@ -917,6 +996,7 @@ async function openProject(id) {
   const p = await busy('Opening…', () => api(`/api/projects/${encodeURIComponent(id)}`));
   const pr = p.project;
   state.projectId = p.id;
+  resetZoom();
   $('#title').value = p.title;
   $('#text').value = pr.text.text;
   $('#size').value = pr.text.size;
@@ -1101,6 +1181,11 @@ function wire() {
   oc.addEventListener('pointermove', outPointerMove);
   oc.addEventListener('pointerup', pointerUp);
   oc.addEventListener('pointercancel', pointerUp);
+  oc.addEventListener('pointerleave', outPointerLeave);
+  oc.addEventListener('wheel', outWheel, { passive: false });
+  $('#zoom-in').addEventListener('click', () => zoomAt(1.5));
+  $('#zoom-out').addEventListener('click', () => zoomAt(1 / 1.5));
+  $('#zoom-fit').addEventListener('click', () => { resetZoom(); redraw(); });
 
   for (const id of SLIDERS) {
     $(`#${id}`).addEventListener('input', (e) => {
@@ -1140,7 +1225,19 @@ function wire() {
     if (state.view === 'input') return;
     if (e.key === 'ArrowLeft') { e.preventDefault(); step(-1); }
     else if (e.key === 'ArrowRight') { e.preventDefault(); step(1); }
-    else if (e.key === ' ') { e.preventDefault(); togglePlay(); }
+    else if (e.key === ' ') {
+      // Space plays or pauses when it is let go, unless it was held to pan (Space+drag).
+      e.preventDefault();
+      if (!e.repeat) { spaceHeld = true; spacePanned = false; $('#out-canvas').classList.add('pan-ready'); }
+    } else if (state.view === 'refine' && !mod && (e.key === '+' || e.key === '=')) { e.preventDefault(); zoomAt(1.5); }
+    else if (state.view === 'refine' && !mod && e.key === '-') { e.preventDefault(); zoomAt(1 / 1.5); }
+    else if (state.view === 'refine' && !mod && e.key === '0') { e.preventDefault(); resetZoom(); redraw(); }
+  });
+  document.addEventListener('keyup', (e) => {
+    if (e.key !== ' ' || !spaceHeld) return;
+    spaceHeld = false;
+    $('#out-canvas').classList.remove('pan-ready');
+    if (!spacePanned && state.view !== 'input' && !/^(INPUT|TEXTAREA|SELECT)$/.test(document.activeElement?.tagName)) togglePlay();
   });
 }
 

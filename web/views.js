@@ -80,24 +80,106 @@ export function frameBounds(preview) {
   return [x0 - stroke / 2, y0 - stroke / 2, x1 + stroke / 2, y1 + stroke / 2];
 }
 
-/** Draws frame points `pts` of the preview into `canvas`. */
+// Control points, level of detail. Within NEAR_POINTER CSS px of the pointer every point is
+// drawn. Elsewhere on-curve points (where the outline passes) come first, thinned along each
+// contour so that shown points are at least SPACING CSS px apart on screen; the off-curve
+// points (Bézier handles) join them, thinned the same way, once the view is zoomed in
+// ALL_POINTS_ZOOM times or more. Zooming in spreads the points, so more of them show.
+export const NEAR_POINTER = 56;
+export const SPACING = 12;
+export const ALL_POINTS_ZOOM = 2;
+export const MAX_ZOOM = 32;
+
+/** The outline's fit into the canvas, then the user's zoom `z` about the canvas origin and
+ * pan (`px`, `py` canvas px): what the Refinement canvas shows. */
+export function viewTransform(canvas, box, zoom = { z: 1, px: 0, py: 0 }) {
+  const b = fit(canvas, box, 16 * (window.devicePixelRatio || 1));
+  const s = b.s * zoom.z, ox = b.ox * zoom.z + zoom.px, oy = b.oy * zoom.z + zoom.py;
+  return {
+    s, ox, oy, z: zoom.z,
+    to: (x, y) => [ox + s * x, oy + s * y],
+    from: (cx, cy) => [(cx - ox) / s, (cy - oy) / s],
+  };
+}
+
+/** Which control points are shown (and can be grabbed): 1 for each point drawn. `pointer`:
+ * canvas px of the pointer over the canvas, or null. Points off the canvas are not. */
+export function shownPoints(canvas, outline, pts, t, off, pointer) {
+  const m = off.length, shown = new Uint8Array(m);
+  const dpr = window.devicePixelRatio || 1;
+  const near = NEAR_POINTER * dpr, gap = SPACING * dpr, all = t.z >= ALL_POINTS_ZOOM;
+  const pad = 8 * dpr, w = canvas.width + pad, hgt = canvas.height + pad;
+  const firsts = outline.contours.map((c) => c.first).sort((a, b) => a - b);
+  for (let c = 0; c < firsts.length; c++) {
+    const end = c + 1 < firsts.length ? firsts[c + 1] : m;
+    let lx = Infinity, ly = Infinity;
+    for (let j = firsts[c]; j < end; j++) {
+      const x = t.ox + t.s * pts[2 * j], y = t.oy + t.s * pts[2 * j + 1];
+      if (x < -pad || y < -pad || x > w || y > hgt) continue;
+      if (pointer && Math.abs(x - pointer[0]) < near && Math.abs(y - pointer[1]) < near
+        && Math.hypot(x - pointer[0], y - pointer[1]) < near) { shown[j] = 1; continue; }
+      if (off[j] && !all) continue;
+      if (Math.abs(x - lx) < gap && Math.abs(y - ly) < gap && Math.hypot(x - lx, y - ly) < gap) continue;
+      shown[j] = 1; lx = x; ly = y;
+    }
+  }
+  return shown;
+}
+
+/** How far (canvas px) from a control point a press still grabs it: 10 CSS px at fit, up
+ * to 16 zoomed in (the nearest shown point wins). */
+export function grabRadius(t) {
+  const dpr = window.devicePixelRatio || 1;
+  return Math.min(16, 10 * Math.sqrt(t.z)) * dpr;
+}
+
+/** Marker radius (canvas px): smaller where many points are shown, larger zoomed in. */
+function markerRadius(t, count) {
+  const dpr = window.devicePixelRatio || 1;
+  const base = count > 6000 ? 1.5 : 2;
+  return dpr * Math.min(3, base * (t.z >= ALL_POINTS_ZOOM ? 1.25 : 1));
+}
+
+/** Draws frame points `pts` of the preview into `canvas`. With `opts.points`, the control
+ * points that `shownPoints` picks, in two batched paths (on-curve filled, off-curve rings);
+ * `opts.zoom` is the view's zoom and pan, `opts.pointer` the pointer's canvas px. Returns the
+ * transform, with `shown` (the flags) and `drawn` (counts) when points are drawn. */
 export function drawOutput(canvas, preview, pts, style, opts = {}) {
   const ctx = canvas.getContext('2d');
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   if (!style.transparent) { ctx.fillStyle = style.background; ctx.fillRect(0, 0, canvas.width, canvas.height); }
-  const t = fit(canvas, preview.view || preview.bounds, 16 * (window.devicePixelRatio || 1));
+  const t = opts.zoom ? viewTransform(canvas, preview.view || preview.bounds, opts.zoom) : fit(canvas, preview.view || preview.bounds, 16 * (window.devicePixelRatio || 1));
+  t.z ??= 1;
   drawParts(ctx, preview.outline, pts, t, style.color);
   if (opts.points) {
     const off = opts.off || offCurve(preview.outline);
-    const r = Math.max(2, 2.2 * (window.devicePixelRatio || 1));
-    for (let j = 0; j < preview.outline.points; j++) {
-      const [x, y] = t.to(pts[2 * j], pts[2 * j + 1]);
-      ctx.beginPath();
-      ctx.arc(x, y, j === opts.active ? r * 2 : r, 0, Math.PI * 2);
-      if (off[j]) { ctx.fillStyle = '#fff'; ctx.fill(); ctx.strokeStyle = '#e8590c'; ctx.lineWidth = 1.2; ctx.stroke(); }
-      else { ctx.fillStyle = '#e8590c'; ctx.fill(); }
+    const shown = shownPoints(canvas, preview.outline, pts, t, off, opts.pointer || null);
+    let on = 0, offN = 0;
+    for (let j = 0; j < shown.length; j++) if (shown[j]) { if (off[j]) offN++; else on++; }
+    const r = markerRadius(t, on + offN);
+    const onPath = new Path2D(), offPath = new Path2D();
+    for (let j = 0; j < shown.length; j++) {
+      if (!shown[j]) continue;
+      const x = t.ox + t.s * pts[2 * j], y = t.oy + t.s * pts[2 * j + 1];
+      const p = off[j] ? offPath : onPath;
+      p.moveTo(x + r, y);
+      p.arc(x, y, r, 0, Math.PI * 2);
     }
+    ctx.fillStyle = '#e8590c';
+    ctx.fill(onPath);
+    if (offN) {
+      ctx.fillStyle = '#fff'; ctx.fill(offPath);
+      ctx.strokeStyle = '#e8590c'; ctx.lineWidth = Math.max(1, 0.55 * r); ctx.stroke(offPath);
+    }
+    if (opts.active != null && opts.active >= 0) {
+      const [x, y] = t.to(pts[2 * opts.active], pts[2 * opts.active + 1]);
+      ctx.beginPath(); ctx.arc(x, y, 2 * Math.max(r, 2), 0, Math.PI * 2);
+      ctx.fillStyle = off[opts.active] ? '#fff' : '#e8590c'; ctx.fill();
+      ctx.strokeStyle = '#e8590c'; ctx.lineWidth = 1.5; ctx.stroke();
+    }
+    t.shown = shown;
+    t.drawn = { on, off: offN, radius: r };
   }
   return t;
 }
