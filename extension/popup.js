@@ -2,7 +2,7 @@
 // WebAssembly: decode, track, deform, render and encode. No network, no server.
 // The engine (pkg/, the wasm package) is imported dynamically so that a copy of the
 // extension without it says so instead of staying at "Loading…".
-let Gif, track, animate, extension, mime;
+let Gif, track, animate, extension, mime, params;
 const ENGINE = './pkg/wakey_wasm.js';
 
 const $ = (id) => document.getElementById(id);
@@ -180,35 +180,67 @@ function restyle() {
   }
 }
 
+// Sticker presets (the engine's `preset` output option): each writes its platform's format
+// within all its rules, searching frame rate and quality to fit the bytes. Telegram's video
+// stickers need ffmpeg, which the browser build has not.
+const PRESET_FORMAT = { telegram: 'tgs', whatsapp: 'webp', discord: 'apng' };
+const PRESET_NAMES = { telegram: 'Telegram sticker', whatsapp: 'WhatsApp sticker', discord: 'Discord sticker' };
+
+/** Each sticker button's tooltip: the platform's rules, from the preset parameter's help
+ * ("telegram (.tgs, 512×512, ≤ 3 s, ≤ 64 KB)"). */
+function describePresets() {
+  let p = null;
+  try { p = JSON.parse(params()).params.find((q) => q.name === 'preset'); } catch { /* no rules shown */ }
+  for (const label of document.querySelectorAll('.stickers label[data-preset]')) {
+    const name = label.dataset.preset;
+    const i = p?.help?.indexOf(`${name} (`) ?? -1;
+    const rules = i >= 0 ? p.help.slice(i + name.length + 2, p.help.indexOf(')', i)) : '';
+    label.title = `${PRESET_NAMES[name]}${rules ? `: ${rules}` : ''}. The text alone on transparency, cut to the length; frame rate and quality are searched to fit the bytes.`;
+  }
+}
+
+const kb = (b) => `${(b / 1e3).toFixed(1)} KB`;
+/** An encoding error as a person reads it: a sticker over its budget says by how much. */
+function readable(e) {
+  const msg = e?.message || String(e);
+  const m = /the (\S+) sticker cannot be made small enough: the smallest try was (\d+) bytes, (\d+) bytes over the budget of (\d+)/.exec(msg);
+  if (!m) return msg;
+  const [smallest, over, budget] = m.slice(2).map(Number);
+  return `The ${PRESET_NAMES[m[1]] || m[1]} does not fit: its limit is ${kb(budget)}, and the smallest file the settings could make is ${kb(smallest)}, `
+    + `${kb(over)} (${Math.ceil((100 * over) / budget)} %) over. Use shorter text or pick another format.`;
+}
+
 function encoded() {
   if (!state.output || state.output.format !== format()) {
     const f = format();
+    const preset = f.startsWith('preset:') ? f.slice(7) : null;
+    const real = preset ? PRESET_FORMAT[preset] : f;
     const t0 = performance.now();
-    const bytes = state.anim.encode(f);
-    state.output = { format: f, bytes, ms: performance.now() - t0 };
+    const bytes = preset ? state.anim.encode(real, { preset }) : state.anim.encode(f);
+    state.output = { format: f, real, preset, bytes, ms: performance.now() - t0 };
   }
   return state.output;
 }
 
-function fileName(f) {
+function fileName(f, preset = null) {
   const slug = ui.text.value.trim().toLowerCase().replace(/[^\p{L}\p{N}]+/gu, '-').replace(/^-|-$/g, '').slice(0, 40);
-  return `wakey-${slug || 'text'}.${extension(f)}`;
+  return `wakey-${slug || 'text'}${preset ? `-${preset}` : ''}.${extension(f)}`;
 }
 
 function download() {
   try {
     const out = encoded();
-    const url = URL.createObjectURL(new Blob([out.bytes], { type: mime(out.format) }));
+    const url = URL.createObjectURL(new Blob([out.bytes], { type: mime(out.real) }));
     const a = document.createElement('a');
     a.href = url;
-    a.download = fileName(out.format);
+    a.download = fileName(out.real, out.preset);
     document.body.append(a);
     a.click();
     a.remove();
     setTimeout(() => URL.revokeObjectURL(url), 10_000);
-    setStatus(`Saved ${a.download} (${Math.ceil(out.bytes.length / 1024)} KB)`);
+    setStatus(`Saved ${a.download} (${Math.ceil(out.bytes.length / 1024)} KB${out.preset ? `, within the ${PRESET_NAMES[out.preset]} rules` : ''})`);
   } catch (e) {
-    setStatus(e.message, 'error');
+    setStatus(readable(e), 'error');
   }
 }
 
@@ -217,6 +249,10 @@ function download() {
 async function copy() {
   try {
     const f = format();
+    if (f.startsWith('preset:')) {
+      setStatus('Stickers are files: use Download, then send the file');
+      return;
+    }
     if (f === 'gif') {
       const a = state.anim;
       const c = new OffscreenCanvas(a.width, a.height);
@@ -249,7 +285,8 @@ async function main() {
   try {
     const engine = await import(ENGINE);
     await engine.default();
-    ({ Gif, track, animate, extension, mime } = engine);
+    ({ Gif, track, animate, extension, mime, params } = engine);
+    describePresets();
   } catch (e) {
     // Generate stays disabled; the message says what is missing and how to get it.
     document.body.dataset.engine = 'failed';

@@ -90,7 +90,7 @@ async function api(path, opts = {}) {
     const msg = body.message || `The server answered ${res.status}.`;
     throw new ApiError(res.status, body.error || 'error', res.status === 503 ? `Busy: ${msg}` : msg);
   }
-  return type.includes('json') ? res.json() : res;
+  return type.includes('json') && !opts.raw ? res.json() : res;
 }
 const postJson = (path, body, opts = {}) =>
   api(path, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body), ...opts });
@@ -1080,10 +1080,55 @@ async function listProjects() {
 async function download() {
   try {
     if (state.dirty || !state.projectId) await busy('Saving…', () => save(true));
-    const fmt = $('#format').value;
-    const a = h('a', { href: `/api/projects/${state.projectId}/export?format=${encodeURIComponent(fmt)}`, download: '' });
+    const v = $('#format').value;
+    const preset = v.startsWith('preset:') ? v.slice(7) : null;
+    const q = preset ? `preset=${encodeURIComponent(preset)}` : `format=${encodeURIComponent(v)}`;
+    // Fetched rather than followed, so that a refusal (a sticker over its byte budget, no
+    // ffmpeg) is shown here instead of as a failed download.
+    const res = await busy(preset ? `Making the ${PRESET_NAMES[preset] || preset}… (searching the settings that fit)` : 'Exporting…',
+      () => api(`/api/projects/${state.projectId}/export?${q}`, { raw: true }));
+    const blob = await res.blob();
+    const a = h('a', { href: URL.createObjectURL(blob), download: fileNameOf(res) || `wakey.${v}` });
     document.body.append(a); a.click(); a.remove();
-  } catch (e) { fail(e); }
+    setTimeout(() => URL.revokeObjectURL(a.href), 60_000);
+  } catch (e) {
+    if (e?.name === 'AbortError') return;
+    console.error(e);
+    toast(exportError(e));
+  }
+}
+
+/** The file name of a download: the UTF-8 name (RFC 5987) if given, else the plain one. */
+function fileNameOf(res) {
+  const cd = res.headers.get('content-disposition') || '';
+  const star = /filename\*=UTF-8''([^;]+)/i.exec(cd);
+  if (star) { try { return decodeURIComponent(star[1]); } catch { /* the plain name */ } }
+  return /filename="([^"]+)"/i.exec(cd)?.[1] || null;
+}
+
+const kb = (b) => (b >= 1e6 ? `${(b / 1e6).toFixed(2)} MB` : `${(b / 1e3).toFixed(1)} KB`);
+/** An export error as a person reads it: a sticker over its budget says by how much. */
+function exportError(e) {
+  const m = /the (\S+) sticker cannot be made small enough: the smallest try was (\d+) bytes, (\d+) bytes over the budget of (\d+)/.exec(e?.message || '');
+  if (!m) return e?.message || String(e);
+  const name = m[1], [smallest, over, budget] = m.slice(2).map(Number);
+  return `The ${PRESET_NAMES[name] || name} does not fit: its limit is ${kb(budget)}, and the smallest file the settings could make is ${kb(smallest)}, `
+    + `${kb(over)} (${Math.ceil((100 * over) / budget)} %) over. Use shorter text, fewer words or a shorter animation, or pick another format.`;
+}
+
+/** The sticker presets (the schema's `preset` parameter): a name and the platform's rules,
+ * read from the parameter's description ("telegram (.tgs, 512×512, ≤ 3 s, ≤ 64 KB)"). */
+const PRESET_NAMES = {
+  telegram: 'Telegram sticker', 'telegram-video': 'Telegram video sticker', whatsapp: 'WhatsApp sticker', discord: 'Discord sticker',
+};
+function presetRules() {
+  const p = SCHEMA.find((q) => q.name === 'preset');
+  if (!p) return [];
+  return (p.choices || []).map((name) => {
+    const i = p.help.indexOf(`${name} (`);
+    const rules = i >= 0 ? p.help.slice(i + name.length + 2, p.help.indexOf(')', i)) : '';
+    return { name, rules };
+  });
 }
 
 /** What the format menu shows: a name people use and the file name's ending. */
@@ -1251,7 +1296,19 @@ async function init() {
   try {
     const health = await api('/api/health');
     const sel = $('#format');
-    for (const f of health.formats) sel.append(h('option', { value: f.name, title: f.mime }, formatLabel(f)));
+    const files = h('optgroup', { label: 'Files' });
+    for (const f of health.formats) files.append(h('option', { value: f.name, title: f.mime }, formatLabel(f)));
+    sel.append(files);
+    // Stickers: each preset with its platform's rules. Telegram's video stickers need the
+    // WebM encoder (ffmpeg), which the server lists as the webm format where it has it.
+    const hasWebm = health.formats.some((f) => f.name === 'webm');
+    const stickers = h('optgroup', { label: 'Stickers' });
+    for (const p of presetRules()) {
+      if (p.name === 'telegram-video' && !hasWebm) continue;
+      stickers.append(h('option', { value: `preset:${p.name}`, title: `${PRESET_NAMES[p.name] || p.name}: ${p.rules}. The text alone on transparency, cut to the length; frame rate and quality are searched to fit the bytes.` },
+        `${PRESET_NAMES[p.name] || p.name} (${p.rules})`));
+    }
+    if (stickers.children.length) sel.append(stickers);
     $('#text').maxLength = health.limits.max_text_chars;
     // FOMM is offered only when the server has its weights.
     $('#detector-row').hidden = !(health.detectors || []).includes('fomm');

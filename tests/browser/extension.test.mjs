@@ -5,6 +5,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
+import { gunzipSync } from 'node:zlib';
 import { launchPersistent } from './chromium.mjs';
 import { EXTENSION, makeGif, readGif } from './wasm-helpers.mjs';
 
@@ -71,6 +72,35 @@ test('popup: choose a GIF, generate, download a GIF with every frame; settings p
   assert.equal(await again.page.inputValue('#font'), 'akronim');
   assert.ok(await again.page.isChecked('input[name=format][value=svg]'));
   await again.page.close();
+});
+
+test('popup: sticker presets show their rules and write files within them', async () => {
+  const { page, errors } = await popup();
+  const title = await page.getAttribute('.stickers label[data-preset=telegram]', 'title');
+  assert.match(title, /^Telegram sticker: \.tgs, 512×512, ≤ 3 s, ≤ 64 KB\./);
+  assert.match(await page.getAttribute('.stickers label[data-preset=discord]', 'title'), /320×320, ≤ 512 KB/);
+  await page.fill('#text', 'Hi');
+  await page.setInputFiles('#file', { name: 'blob.gif', mimeType: 'image/gif', buffer: Buffer.from(gifBytes) });
+  await page.waitForSelector(`body[data-frames="${FRAMES}"][data-state=ready]`, { timeout: 20_000 });
+  await page.click('.stickers label:has(input[value="preset:telegram"])');
+  const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 60_000 }), page.click('#download')]);
+  assert.equal(dl.suggestedFilename(), 'wakey-hi-telegram.tgs');
+  const tgs = readFileSync(await dl.path());
+  assert.ok(tgs.length <= 64_000, `${tgs.length} bytes`);
+  const lottie = JSON.parse(gunzipSync(tgs).toString('utf8'));
+  assert.deepEqual([lottie.w, lottie.h], [512, 512]);
+  assert.ok((lottie.op - lottie.ip) / lottie.fr <= 3 + 1e-9);
+  assert.match(await page.textContent('#status'), /within the Telegram sticker rules/);
+  await page.click('.stickers label:has(input[value="preset:discord"])');
+  const [png] = await Promise.all([page.waitForEvent('download', { timeout: 60_000 }), page.click('#download')]);
+  const apng = readFileSync(await png.path());
+  assert.equal(png.suggestedFilename(), 'wakey-hi-discord.apng');
+  assert.deepEqual([apng.readUInt32BE(16), apng.readUInt32BE(20)], [320, 320]);
+  assert.ok(apng.length <= 512 * 1024);
+  // Set back, so the next popup starts on GIF.
+  await page.click('.formats label:has(input[value=gif])');
+  assert.deepEqual(errors, []);
+  await page.close();
 });
 
 test('popup: a file that is not a GIF gives a readable error', async () => {
