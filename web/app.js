@@ -987,6 +987,7 @@ async function saveNow(quiet) {
   state.projectId = p.id;
   $('#title').value = p.title;
   history.replaceState(null, '', `#project=${p.id}`);
+  storeThumb(p.id);
   setDirty(false);
   if (!quiet) toast('Saved.', 'info');
   return p;
@@ -1064,16 +1065,118 @@ async function switchProject(id) {
 
 function toHex(c, fallback) { return /^#[0-9a-f]{6}$/i.test(c) ? c : fallback; }
 
+// Thumbnails: the server's project store takes no image (its request has no such field and
+// drops unknown ones), so each browser keeps a small picture of the projects it saved, in
+// localStorage under wakey.thumb.<id>: the middle frame, 96×64, as a WebP data URL.
+const THUMB_W = 96, THUMB_H = 64;
+function thumbKey(id) { return `wakey.thumb.${id}`; }
+function thumbnail() {
+  if (!state.preview) return null;
+  const c = document.createElement('canvas');
+  c.width = THUMB_W; c.height = THUMB_H;
+  const f = Math.floor(state.preview.frames.length / 2);
+  drawOutput(c, state.preview, framePoints(f), { ...drawStyle(), transparent: false, background: drawStyle().transparent ? '#ffffff' : drawStyle().background }, { margin: 4 });
+  const url = c.toDataURL('image/webp', 0.8);
+  return url.startsWith('data:image/webp') ? url : c.toDataURL('image/png');
+}
+function storeThumb(id, url = thumbnail()) {
+  if (!url) return;
+  try { localStorage.setItem(thumbKey(id), url); } catch { /* storage full or off: no thumbnail */ }
+}
+function thumbOf(id) { try { return localStorage.getItem(thumbKey(id)); } catch { return null; } }
+
+/** A stored project as the request that saves it again: what it was made from, with its
+ * key points and point edits, so the server rebuilds the same animation. */
+function requestOf(p) {
+  const pr = p.project;
+  return {
+    gif: p.gif, text: pr.text, font: p.font, params: pr.params, style: pr.style,
+    keypoints: pr.keypoints, point_offsets: pr.point_offsets || [], source: pr.source || { kind: 'text' }, title: p.title,
+  };
+}
+
+async function renameProject(id, title) {
+  title = title.trim();
+  if (!title) return;
+  if (String(id) === String(state.projectId)) {
+    // The open project: its title field is what saving sends.
+    $('#title').value = title;
+    await busy('Renaming…', () => save(true));
+  } else {
+    const p = await api(`/api/projects/${encodeURIComponent(id)}`);
+    await busy('Renaming…', () => api(`/api/projects/${encodeURIComponent(id)}`, {
+      method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ ...requestOf(p), title }),
+    }));
+  }
+  toast(`Renamed to "${title}".`, 'info');
+}
+
+async function duplicateProject(id) {
+  const open = String(id) === String(state.projectId);
+  if (open && state.dirty) await busy('Saving…', () => save(true));
+  const p = await api(`/api/projects/${encodeURIComponent(id)}`);
+  const copy = await busy('Duplicating…', () => postJson('/api/projects', { ...requestOf(p), title: `${p.title} (copy)`.slice(0, 80) }));
+  const t = thumbOf(id);
+  if (t) storeThumb(copy.id, t);
+  toast(`Saved a copy: "${copy.title}".`, 'info');
+  return copy;
+}
+
+async function deleteProject(id, title) {
+  if (!confirm(`Delete "${title}"? This cannot be undone.`)) return false;
+  await api(`/api/projects/${encodeURIComponent(id)}`, { method: 'DELETE' });
+  try { localStorage.removeItem(thumbKey(id)); } catch { /* nothing stored */ }
+  if (String(id) === String(state.projectId)) {
+    // What is on screen stays, as an unsaved new project: Save makes it again.
+    state.projectId = null;
+    history.replaceState(null, '', location.pathname);
+    setDirty(true);
+  }
+  toast(`Deleted "${title}".`, 'info');
+  return true;
+}
+
+/** One row of the list: thumbnail, title and date (opens it), and rename, duplicate, delete. */
+function projectRow(p) {
+  const thumb = thumbOf(p.id);
+  const pic = thumb ? h('img', { class: 'thumb', src: thumb, alt: '' }) : h('span', { class: 'thumb none' }, (p.title || '?').slice(0, 1));
+  const name = h('span', { class: 'name' }, p.title);
+  const openBtn = h('button', {
+    class: 'open', title: `Open "${p.title}"`,
+    onclick: () => { $('#projects-panel').classList.add('hidden'); switchProject(p.id).catch(fail); },
+  }, pic, h('span', { class: 'text' }, name, h('span', { class: 'when' }, new Date(p.updated_at).toLocaleString())));
+  const li = h('li', {}, openBtn);
+  li.dataset.id = p.id;
+  const act = (label, title, fn) => h('button', { class: 'act', title, 'aria-label': title, onclick: (e) => { e.stopPropagation(); fn().catch(fail); } }, label);
+  li.append(h('span', { class: 'acts' },
+    act('Rename', 'Rename', async () => {
+      const input = h('input', { class: 'rename', value: p.title, maxlength: '80', 'aria-label': 'New title' });
+      openBtn.replaceWith(input);
+      input.focus(); input.select();
+      const done = async (ok) => {
+        if (!input.isConnected) return;
+        input.replaceWith(openBtn);
+        if (ok && input.value.trim() && input.value.trim() !== p.title) { await renameProject(p.id, input.value); await listProjects(); }
+      };
+      input.addEventListener('keydown', (e) => {
+        e.stopPropagation();
+        if (e.key === 'Enter') done(true).catch(fail);
+        else if (e.key === 'Escape') done(false);
+      });
+      input.addEventListener('blur', () => done(true).catch(fail));
+    }),
+    act('Duplicate', 'Duplicate', async () => { await duplicateProject(p.id); await listProjects(); }),
+    act('Delete', 'Delete', async () => { if (await deleteProject(p.id, p.title)) await listProjects(); }),
+  ));
+  return li;
+}
+
 async function listProjects() {
   const { projects } = await api('/api/projects');
   const ul = $('#project-list');
   ul.replaceChildren();
   if (!projects.length) ul.append(h('li', { class: 'hint' }, 'No saved projects yet.'));
-  for (const p of projects) {
-    ul.append(h('li', {}, h('button', {
-      onclick: () => { $('#projects-panel').classList.add('hidden'); switchProject(p.id).catch(fail); },
-    }, p.title, h('span', { class: 'when' }, new Date(p.updated_at).toLocaleString()))));
-  }
+  for (const p of projects) ul.append(projectRow(p));
   $('#projects-panel').classList.remove('hidden');
 }
 

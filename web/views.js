@@ -149,7 +149,7 @@ export function drawOutput(canvas, preview, pts, style, opts = {}) {
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   if (!style.transparent) { ctx.fillStyle = style.background; ctx.fillRect(0, 0, canvas.width, canvas.height); }
-  const t = opts.zoom ? viewTransform(canvas, preview.view || preview.bounds, opts.zoom) : fit(canvas, preview.view || preview.bounds, 16 * (window.devicePixelRatio || 1));
+  const t = opts.zoom ? viewTransform(canvas, preview.view || preview.bounds, opts.zoom) : fit(canvas, preview.view || preview.bounds, opts.margin ?? 16 * (window.devicePixelRatio || 1));
   t.z ??= 1;
   drawParts(ctx, preview.outline, pts, t, style.color);
   if (opts.points) {

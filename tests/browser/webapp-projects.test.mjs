@@ -1,0 +1,153 @@
+// Project management in the web app, in Chromium at 1280×800: the Projects list shows a
+// thumbnail of each project this browser saved, and renames, duplicates and deletes projects
+// (the open one and others) through the project endpoints; a duplicate keeps the key point
+// and control point edits. WAKEY_SCREENSHOTS=dir saves the list.
+// Needs target/debug/wakey (cargo build).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { launch } from './chromium.mjs';
+import { WAKEY, startServer } from './server.mjs';
+
+const SHOTS = process.env.WAKEY_SCREENSHOTS;
+let server, url, browser, page, tmp;
+const pageErrors = [];
+const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+const projects = async () => (await (await fetch(new URL('/api/projects', url))).json()).projects;
+const project = async (id) => (await fetch(new URL(`/api/projects/${id}`, url))).json();
+const row = (id) => `#project-list li[data-id="${id}"]`;
+
+async function generate(text) {
+  await page.click('#tab-input');
+  await page.fill('#text', text);
+  // Each Generate from the Input view after a project is open saves over it; a new project
+  // needs the kind switched (or a fresh page), so the page is reloaded for each.
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active', { timeout: 90_000 });
+  await idle();
+  return page.evaluate(() => window.wakey.state.projectId);
+}
+
+async function openList() {
+  await page.click('#open-projects');
+  await page.waitForSelector('#projects-panel:not(.hidden) #project-list li[data-id]');
+}
+
+before(async () => {
+  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
+  tmp = mkdtempSync(join(tmpdir(), 'wakey-projects-'));
+  const gif = join(tmp, 'sample.gif');
+  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
+  const s = await startServer(join(tmp, 'data'));
+  server = s.proc;
+  url = s.url;
+  browser = await launch();
+  page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('dialog', (d) => d.accept());
+  await page.goto(url);
+  await page.setInputFiles('#gif-file', gif);
+  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+});
+
+after(async () => {
+  await browser?.close();
+  server?.kill();
+  if (tmp) rmSync(tmp, { recursive: true, force: true });
+});
+
+let first, second;
+
+test('each saved project has a thumbnail in the list', { timeout: 120_000 }, async () => {
+  first = await generate('First');
+  await page.goto(url); // a new page: Generate makes a second project
+  await page.waitForSelector('#recent button');
+  await page.click('#recent button');
+  second = await generate('Second');
+  assert.notEqual(first, second);
+  await openList();
+  for (const id of [first, second]) {
+    const src = await page.getAttribute(`${row(id)} img.thumb`, 'src');
+    assert.match(src, /^data:image\/(webp|png);base64,/, `project ${id} has a thumbnail`);
+  }
+  // The thumbnail shows the text: ink on a white ground.
+  const ink = await page.evaluate(async (sel) => {
+    const img = document.querySelector(sel);
+    await img.decode();
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let dark = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 128) dark++;
+    return { dark, size: [c.width, c.height] };
+  }, `${row(second)} img.thumb`);
+  assert.deepEqual(ink.size, [96, 64]);
+  assert.ok(ink.dark > 30, `the thumbnail has the text's ink (${ink.dark} dark pixels)`);
+  if (SHOTS) { mkdirSync(SHOTS, { recursive: true }); await page.screenshot({ path: join(SHOTS, 'webapp-projects.png') }); }
+});
+
+test('rename another project and the open one from the list', { timeout: 120_000 }, async () => {
+  await page.click(`${row(first)} button[title="Rename"]`);
+  await page.fill(`#project-list input.rename`, 'The first one');
+  await page.press(`#project-list input.rename`, 'Enter');
+  await page.waitForFunction((id) => [...document.querySelectorAll(`#project-list li[data-id="${id}"] .name`)].some((n) => n.textContent === 'The first one'), first, { timeout: 60_000 });
+  assert.equal((await project(first)).title, 'The first one');
+  assert.equal((await project(second)).title, 'Second', 'the other project keeps its title');
+  assert.equal(await page.inputValue('#title'), 'Second', 'the open project is not the renamed one');
+
+  await page.click(`${row(second)} button[title="Rename"]`);
+  await page.fill(`#project-list input.rename`, 'Second, renamed');
+  await page.press(`#project-list input.rename`, 'Enter');
+  await page.waitForFunction(() => document.querySelector('#title').value === 'Second, renamed', null, { timeout: 60_000 });
+  await idle();
+  assert.equal((await project(second)).title, 'Second, renamed');
+  assert.equal(await page.evaluate(() => window.wakey.state.dirty), false);
+});
+
+test('duplicate keeps the edits; delete removes the copy', { timeout: 180_000 }, async () => {
+  // An edit to a key point on the open project, saved, so the copy has something to keep.
+  await page.click('#projects-panel #close-projects');
+  await page.click('#tab-correct');
+  await page.waitForSelector('#view-correct.active');
+  const p = await page.evaluate(() => window.wakey.keypointAt(0));
+  await page.mouse.move(p.x, p.y);
+  await page.mouse.down();
+  await page.mouse.move(p.x + 15, p.y + 10, { steps: 4 });
+  await page.mouse.up();
+  await idle();
+  const before = (await projects()).length;
+  await openList();
+  await page.click(`${row(second)} button[title="Duplicate"]`);
+  await page.waitForFunction((n) => document.querySelectorAll('#project-list li[data-id]').length === n, before + 1, { timeout: 60_000 });
+  const list = await projects();
+  assert.equal(list.length, before + 1);
+  const copy = list.find((q) => q.title === 'Second, renamed (copy)');
+  assert.ok(copy, `a copy titled "… (copy)": ${list.map((q) => q.title)}`);
+  const [orig, dup] = [await project(second), await project(copy.id)];
+  assert.deepEqual(dup.project.keypoints, orig.project.keypoints, 'the copy has the edited key points');
+  assert.equal(dup.project.text.text, 'Second');
+  const shown = await page.evaluate(() => window.wakey.state.kp.file.keypoints);
+  // The server keeps three decimals.
+  const worst = Math.max(...shown.flatMap((fr, f) => fr.flatMap((q, k) => q.map((v, i) => Math.abs(v - orig.project.keypoints.keypoints[f][k][i])))));
+  assert.ok(worst < 1e-3, `the edit was saved before copying (off by ${worst})`);
+  assert.ok(await page.getAttribute(`${row(copy.id)} img.thumb`, 'src'), 'the copy has the thumbnail too');
+  assert.equal(await page.evaluate(() => window.wakey.state.projectId), second, 'the original stays open');
+
+  await page.click(`${row(copy.id)} button[title="Delete"]`);
+  await page.waitForFunction((id) => !document.querySelector(`#project-list li[data-id="${id}"]`), copy.id, { timeout: 30_000 });
+  assert.ok(!(await projects()).some((q) => q.id === copy.id), 'deleted on the server');
+  assert.equal((await fetch(new URL(`/api/projects/${copy.id}`, url))).status, 404);
+  assert.equal(await page.evaluate((id) => localStorage.getItem(`wakey.thumb.${id}`), copy.id), null, 'its thumbnail is gone');
+
+  // Deleting the open project keeps the work on screen as an unsaved new project.
+  await page.click(`${row(second)} button[title="Delete"]`);
+  await page.waitForFunction((id) => !document.querySelector(`#project-list li[data-id="${id}"]`), second, { timeout: 30_000 });
+  assert.equal(await page.evaluate(() => window.wakey.state.projectId), null);
+  assert.equal(await page.evaluate(() => window.wakey.state.dirty), true, 'the work is kept, unsaved');
+  assert.deepEqual(pageErrors, []);
+});
