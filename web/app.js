@@ -274,6 +274,92 @@ function drawStyle() {
   return { color: $('#color').value, background: $('#background').value, transparent: $('#transparent').checked };
 }
 
+// ---------- font and colour sample (Input view, before Generate) ----------
+
+// The text as it will be shaped, in the chosen font and colours. The engine draws it (the
+// pipeline's own shaping and rendering, bundled or uploaded fonts, see engine-worker.js);
+// a system font, or no engine, is drawn by the browser's canvas, which says so.
+const CSS_FAMILY = { 'bundled:inter': 'Inter, sans-serif', 'bundled:akronim': 'Akronim, cursive', 'bundled:noto-sans': '"Noto Sans", sans-serif' };
+const fontBytes = new Map();
+let sampleTimer = 0, sampleSeq = 0;
+const sampleStats = (stats.sample = { drawn: 0 }); // how many samples were drawn (tests)
+function scheduleSample(ms = 120) {
+  clearTimeout(sampleTimer);
+  sampleTimer = setTimeout(() => drawSample().catch((e) => {
+    $('#font-sample').dataset.source = 'error';
+    $('#font-sample-note').textContent = `No sample: ${e.message || e}`;
+  }), ms);
+}
+
+function sampleText() {
+  if (state.mode === 'wordcloud') {
+    const words = $('#cloud-words').value.split(/[\s,]+/).filter((w) => w && !/^\d/.test(w)).slice(0, 4);
+    return words.join(' ') || 'Word cloud';
+  }
+  const lines = ($('#text').value.trim() || 'Wakey').split('\n').slice(0, 3).map((l) => l.slice(0, 60));
+  return lines.join('\n');
+}
+
+async function drawSample() {
+  const box = $('#font-sample-box');
+  box.hidden = state.mode === 'svg';
+  if (box.hidden) return;
+  const seq = ++sampleSeq;
+  const spec = fontSpec(), text = sampleText();
+  const color = state.mode === 'text' ? $('#color').value : '#1d1d1f';
+  const bg = drawStyle();
+  const label = $('#font').selectedOptions[0]?.textContent || spec;
+  let img = null;
+  const w = engine.status === 'ready' ? engine.workers[0] : null;
+  if (w && !spec.startsWith('system:')) {
+    let fontData;
+    if (spec.startsWith('upload:')) {
+      const id = spec.slice(7);
+      if (!fontBytes.has(id)) fontBytes.set(id, await (await fetch(`/api/uploads/${encodeURIComponent(id)}`)).arrayBuffer());
+      fontData = fontBytes.get(id).slice(0);
+    }
+    const options = { text, size: 48, align: $('#align').value, color, background: 'transparent' };
+    if (spec.startsWith('bundled:')) options.font = spec.slice(8);
+    img = await engineCall(w, 'sample', { options, fontData }, fontData ? [fontData] : []);
+  }
+  if (seq !== sampleSeq) return; // a newer sample is on its way
+  const c = $('#font-sample');
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  const cw = Math.max(40, Math.round((c.clientWidth || 520) * dpr)), ch = Math.round(96 * dpr);
+  if (c.width !== cw || c.height !== ch) { c.width = cw; c.height = ch; }
+  const ctx = c.getContext('2d');
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.clearRect(0, 0, cw, ch);
+  c.classList.toggle('checker', bg.transparent);
+  if (!bg.transparent) { ctx.fillStyle = bg.background; ctx.fillRect(0, 0, cw, ch); }
+  const pad = 8 * dpr;
+  if (img) {
+    const src = new OffscreenCanvas(img.width, img.height);
+    src.getContext('2d').putImageData(new ImageData(new Uint8ClampedArray(img.rgba.buffer ?? img.rgba), img.width, img.height), 0, 0);
+    const k = Math.min((cw - 2 * pad) / img.width, (ch - 2 * pad) / img.height, 2 * dpr);
+    ctx.imageSmoothingQuality = 'high';
+    ctx.drawImage(src, (cw - k * img.width) / 2, (ch - k * img.height) / 2, k * img.width, k * img.height);
+  } else {
+    const family = spec.startsWith('system:') ? `"${spec.slice(7).replace(/"/g, '')}", sans-serif` : CSS_FAMILY[spec] || 'sans-serif';
+    const lines = text.split('\n');
+    let px = 40 * dpr;
+    ctx.font = `${px}px ${family}`;
+    const widest = Math.max(...lines.map((l) => ctx.measureText(l).width), 1);
+    px = Math.min(px, (px * (cw - 2 * pad)) / widest, (ch - 2 * pad) / (1.2 * lines.length));
+    ctx.font = `${px}px ${family}`;
+    ctx.fillStyle = color;
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'middle';
+    lines.forEach((l, i) => ctx.fillText(l, cw / 2, ch / 2 + (i - (lines.length - 1) / 2) * 1.2 * px));
+  }
+  c.dataset.source = img ? 'engine' : 'browser';
+  c.dataset.font = spec;
+  c.dataset.color = color;
+  sampleStats.drawn++;
+  const why = img ? '' : spec.startsWith('system:') ? ' · drawn by the browser with the system font' : ' · approximate: drawn by the browser (the preview engine is not loaded)';
+  $('#font-sample-note').textContent = `${label}${state.mode === 'text' ? `, ${color}` : ' (the palette colours apply)'}${bg.transparent ? ', transparent' : `, on ${bg.background}`}${why}`;
+}
+
 let generating = false;
 async function generate() {
   // One Generate at a time: a double click or Ctrl+Enter meanwhile makes no second project.
@@ -369,6 +455,7 @@ async function loadEngine() {
   } catch (e) {
     engineOff(e);
   }
+  scheduleSample(0);
   showLatency();
   // A preview that came back while the engine was still loading carried no outline for it
   // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
@@ -1045,6 +1132,7 @@ async function openProject(id) {
   }
   setDirty(false);
   $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
+  scheduleSample(0);
   show('correct');
 }
 
@@ -1267,6 +1355,7 @@ function wire() {
       if (u.kind !== 'font') throw new Error('That file is not a font.');
       await loadFonts();
       $('#font').value = `upload:${u.id}`;
+      scheduleSample(0);
       toast(`Font "${u.family}" added.`, 'info');
     } catch (err) { fail(err); }
   });
@@ -1277,10 +1366,16 @@ function wire() {
     $('#kprim').closest('label').hidden = fomm;
   });
   $('#font').addEventListener('change', () => { $('#system-font-row').hidden = $('#font').value !== 'system'; });
+  // The font and colour sample follows every setting it shows.
+  for (const id of ['text', 'size', 'align', 'font', 'system-font', 'color', 'background', 'transparent', 'cloud-words']) {
+    $(`#${id}`).addEventListener('input', () => scheduleSample());
+    $(`#${id}`).addEventListener('change', () => scheduleSample());
+  }
   $('#generate').addEventListener('click', generate);
   for (const b of $$('#input-mode .seg')) b.addEventListener('click', () => {
     if (b.dataset.mode === state.mode) return;
     setMode(b.dataset.mode);
+    scheduleSample(0);
     // Another kind of shape is another project: Generate saves it as a new one.
     state.projectId = null;
     $('#title').value = '';
@@ -1419,6 +1514,7 @@ async function init() {
     $('#drop-hint').append(h('p', { class: 'hint' },
       `Up to ${(health.limits.max_upload_bytes / 1048576).toFixed(0)} MB, ${health.limits.max_dimension}×${health.limits.max_dimension} px, ${health.limits.max_frames} frames.`));
     await Promise.all([loadFonts(), loadRecent()]);
+    scheduleSample(0);
     const m = /project=(\d+)/.exec(location.hash);
     if (m) await openProject(m[1]);
   } catch (e) { fail(e); }
