@@ -76,8 +76,45 @@ export function frameBounds(preview) {
       if (y < y0) y0 = y; else if (y > y1) y1 = y;
     }
   }
-  const stroke = Math.max(0, ...(preview.outline.parts || []).map((p) => p.stroke?.width || 0));
-  return [x0 - stroke / 2, y0 - stroke / 2, x1 + stroke / 2, y1 + stroke / 2];
+  const reach = Math.max(0, ...(preview.outline.parts || []).map((_, i) => strokeReach(preview, i)));
+  return [x0 - reach, y0 - reach, x1 + reach, y1 + reach];
+}
+
+/** How far part `i`'s stroke reaches beyond its path on any frame, as the exporters' canvas
+ * counts it (wakey_render's canvas.rs): half its width, times √2 with square caps, and at a
+ * miter join 1/sin(θ/2) half-widths on the sharpest corner within the miter limit. */
+export function strokeReach(preview, i) {
+  const st = preview.outline.parts?.[i]?.stroke;
+  if (!st || !(st.width > 0)) return 0;
+  let factor = st.cap === 'square' ? Math.SQRT2 : 1;
+  const join = st.join || 'miter', limit = st.miter_limit ?? 4;
+  if (join === 'miter' && limit > factor) {
+    for (const c of preview.outline.contours) {
+      if (c.part !== i) continue;
+      const on = [];
+      let k = 0, closed = false;
+      for (const v of c.verbs) {
+        if (v === 'M' || v === 'L') on.push(k++);
+        else if (v === 'Q') { k += 2; on.push(k - 1); } else if (v === 'C') { k += 3; on.push(k - 1); } else if (v === 'Z') closed = true;
+      }
+      for (const pts of preview.frames) {
+        let m = k;
+        const x = (j) => pts[2 * (c.first + j)], y = (j) => pts[2 * (c.first + j) + 1];
+        if (closed && m > 1 && Math.hypot(x(m - 1) - x(0), y(m - 1) - y(0)) < 1e-9) m--;
+        for (const j of on) {
+          if (j >= m || (!closed && (j === 0 || j + 1 >= m))) continue;
+          const p = (j + m - 1) % m, n = (j + 1) % m;
+          const ax = x(p) - x(j), ay = y(p) - y(j), bx = x(n) - x(j), by = y(n) - y(j);
+          const la = Math.hypot(ax, ay), lb = Math.hypot(bx, by);
+          if (la < 1e-9 || lb < 1e-9) continue;
+          const cos = Math.min(1, Math.max(-1, (ax * bx + ay * by) / (la * lb)));
+          const half = Math.sqrt((1 - cos) / 2);
+          if (half > 0 && 1 / half <= limit) factor = Math.max(factor, 1 / half);
+        }
+      }
+    }
+  }
+  return (st.width / 2) * factor;
 }
 
 // Control points, level of detail. Within NEAR_POINTER CSS px of the pointer every point is
@@ -205,6 +242,8 @@ export function drawParts(ctx, outline, pts, t, color) {
       ctx.strokeStyle = p.stroke.color || color;
       ctx.lineWidth = p.stroke.width * t.s;
       ctx.lineJoin = p.stroke.join || 'miter';
+      // SVG's default miter limit (the canvas's is 10), as the exporters draw it.
+      ctx.miterLimit = p.stroke.miter_limit ?? 4;
       ctx.lineCap = p.stroke.cap || 'butt';
       ctx.stroke(path);
     }

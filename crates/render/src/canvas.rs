@@ -135,16 +135,80 @@ impl Canvas {
     }
 }
 
+/// How far part `part`'s stroke reaches beyond its path, on any frame: half its width, times
+/// √2 with square caps (a cap's corner), and at a miter join the miter's length, `1/sin(θ/2)`
+/// half-widths for a corner of angle θ, on the sharpest corner of any frame whose miter is
+/// within the miter limit (past it the corner is bevelled, within half a width). Corners are
+/// taken at on-curve points, between their neighbours in the control polygon (a Bézier
+/// curve leaves its end point towards its control point). 0 without a stroke.
+fn stroke_reach(anim: &Animation, part: usize) -> f64 {
+    use wakey_core::{LineCap, LineJoin, Verb};
+    let Some(st) = anim.outline.parts.get(part).and_then(|p| p.stroke).filter(|s| s.width > 0.0) else {
+        return 0.0;
+    };
+    let mut factor: f64 = if st.cap == LineCap::Square { std::f64::consts::SQRT_2 } else { 1.0 };
+    if st.join == LineJoin::Miter && st.miter_limit > factor {
+        let limit = st.miter_limit;
+        for c in anim.outline.contours.iter().filter(|c| c.part as usize == part) {
+            // On-curve points (offsets in the contour) and whether it closes.
+            let mut on = Vec::new();
+            let mut i = 0usize;
+            let mut closed = false;
+            for v in &c.verbs {
+                match v {
+                    Verb::Move | Verb::Line => {
+                        on.push(i);
+                        i += 1;
+                    }
+                    Verb::Quad => {
+                        i += 2;
+                        on.push(i - 1);
+                    }
+                    Verb::Cubic => {
+                        i += 3;
+                        on.push(i - 1);
+                    }
+                    Verb::Close => closed = true,
+                }
+            }
+            let (first, n) = (c.first_point as usize, (c.point_count as usize).min(i));
+            for pts in std::iter::once(&anim.outline.points).chain(&anim.frames) {
+                let Some(cp) = pts.get(first..first + n) else { continue };
+                // A closed contour whose last point repeats the first: the corner is there once.
+                let m = if closed && n > 1 && (cp[n - 1] - cp[0]).hypot() < 1e-9 { n - 1 } else { n };
+                for &k in on.iter().filter(|&&k| k < m) {
+                    let (prev, next) = match (k, closed) {
+                        (0, false) => continue,
+                        (k, false) if k + 1 >= m => continue,
+                        (k, _) => (cp[(k + m - 1) % m], cp[(k + 1) % m]),
+                    };
+                    let (a, b) = (prev - cp[k], next - cp[k]);
+                    let (la, lb) = (a.hypot(), b.hypot());
+                    if la < 1e-9 || lb < 1e-9 {
+                        continue;
+                    }
+                    // sin(θ/2) from cos θ, θ the angle between the two edges at the corner.
+                    let cos = (a.dot(b) / (la * lb)).clamp(-1.0, 1.0);
+                    let half_sin = ((1.0 - cos) / 2.0).sqrt();
+                    if half_sin > 0.0 {
+                        let miter = 1.0 / half_sin;
+                        if miter <= limit {
+                            factor = factor.max(miter);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    st.width / 2.0 * factor
+}
+
 /// `Animation::bounds` made safe: non-finite boxes (from bad input) collapse to zero.
 fn content_bounds(anim: &Animation) -> Rect {
-    // Strokes reach half their width beyond the path.
-    let pad = anim
-        .outline
-        .parts
-        .iter()
-        .filter_map(|p| p.stroke.map(|s| s.width / 2.0))
-        .filter(|w| w.is_finite())
-        .fold(0.0, f64::max);
+    // Strokes reach beyond the path: half their width, and farther at miter joins and
+    // square caps (`stroke_reach`).
+    let pad =
+        (0..anim.outline.parts.len()).map(|i| stroke_reach(anim, i)).filter(|w| w.is_finite()).fold(0.0, f64::max);
     let b = anim.bounds().inflate(pad, pad);
     if [b.x0, b.y0, b.x1, b.y1].iter().all(|v| v.is_finite()) {
         b
