@@ -633,12 +633,16 @@ async function previewNow() {
 }
 
 function showPreview(p, started, draft) {
-  const prevPoints = state.preview?.outline.points;
+  const prev = state.preview, prevPoints = prev?.outline.points;
+  // A draft of the same outline (a slider or key point being dragged) keeps the view, the
+  // canvas size and the controls as they are: only the frame is drawn again. The full
+  // preview after the drag frames the animation anew.
+  const same = draft && prev?.view && prevPoints === p.outline.points && prev.frames.length === p.frames.length;
   state.preview = p;
   // What the canvases show: the server's bounds grown to every frame's points, so that no
   // frame of the animation (a second line that bobs down, say) is cut off at the edge.
-  p.view = frameBounds(p);
-  state.off = offCurve(p.outline);
+  p.view = same ? prev.view : frameBounds(p);
+  if (!same) state.off = offCurve(p.outline);
   if (prevPoints !== undefined && prevPoints !== p.outline.points && state.offsets.some(Boolean)) {
     state.offsets = [];
     toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
@@ -646,8 +650,7 @@ function showPreview(p, started, draft) {
   state.frame = Math.min(state.frame, p.frames.length - 1);
   clearToast('error');
   const t0 = performance.now();
-  setupSliders();
-  layout();
+  if (!same) { setupSliders(); layout(); }
   redraw();
   const drawn = performance.now();
   const entry = {
@@ -723,9 +726,12 @@ let drawT = { kp: null, out: null };
 function redraw() {
   if (!state.preview) return;
   const f = state.frame;
-  for (const s of $$('.frame-slider')) s.value = f;
-  for (const l of $$('.frame-label')) l.textContent = `${f + 1} / ${state.preview.frames.length}`;
-  for (const b of $$('.play-btn')) b.textContent = state.playing ? '❚❚' : '▶';
+  // Only what changed is written: the same text or value set again still costs a style and
+  // layout pass, on every frame of a drag.
+  const label = `${f + 1} / ${state.preview.frames.length}`, play = state.playing ? '❚❚' : '▶';
+  for (const s of $$('.frame-slider')) if (Number(s.value) !== f) s.value = f;
+  for (const l of $$('.frame-label')) if (l.textContent !== label) l.textContent = label;
+  for (const b of $$('.play-btn')) if (b.textContent !== play) b.textContent = play;
   const pts = framePoints(f);
   if (state.view === 'correct') {
     drawT.kp = drawKeypoints($('#kp-canvas'), state.gif, state.kp, f, {
@@ -737,11 +743,12 @@ function redraw() {
     drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
       points: $('#show-points').checked, off: state.off, active: drag?.j, zoom: state.zoom, pointer: state.pointer,
     });
-    $('#zoom-label').textContent = `${Math.round(state.zoom.z * 100)}%`;
+    const zl = $('#zoom-label'), zoom = `${Math.round(state.zoom.z * 100)}%`;
+    if (zl.textContent !== zoom) zl.textContent = zoom;
     stats.draws?.push(performance.now() - t0);
   }
-  $$('.undo-btn').forEach((b) => (b.disabled = !state.undo.length));
-  $$('.redo-btn').forEach((b) => (b.disabled = !state.redo.length));
+  $$('.undo-btn').forEach((b) => { if (b.disabled !== !state.undo.length) b.disabled = !state.undo.length; });
+  $$('.redo-btn').forEach((b) => { if (b.disabled !== !state.redo.length) b.disabled = !state.redo.length; });
 }
 
 function setupSliders() {

@@ -159,6 +159,7 @@ if (resolve(process.argv[1] || '') === fileURLToPath(import.meta.url)) {
         inputsPerSecondMedian: median(all.map((f) => f.inputsPerSecond)),
         inputToPaintMedianMs: median(all.map((f) => f.inputToPaintMedianMs)),
         draftComputeMedianMs: median(all.map((f) => f.draftComputeMedianMs)),
+        drawMedianMs: median(all.map((f) => f.drawMedianMs)),
         fullComputeMedianMs: median(all.map((f) => f.fullComputeMs)),
       };
     }
