@@ -309,7 +309,7 @@ async function drawSample() {
   const color = state.mode === 'text' ? $('#color').value : '#1d1d1f';
   const bg = drawStyle();
   const label = $('#font').selectedOptions[0]?.textContent || spec;
-  let img = null;
+  let img = null, failed = '';
   const w = engine.status === 'ready' ? engine.workers[0] : null;
   if (w && !spec.startsWith('system:')) {
     let fontData;
@@ -320,7 +320,8 @@ async function drawSample() {
     }
     const options = { text, size: 48, align: $('#align').value, color, background: 'transparent' };
     if (spec.startsWith('bundled:')) options.font = spec.slice(8);
-    img = await engineCall(w, 'sample', { options, fontData }, fontData ? [fontData] : []);
+    // A font the engine cannot read (or an engine gone) falls back to the browser's drawing.
+    try { img = await engineCall(w, 'sample', { options, fontData }, fontData ? [fontData] : []); } catch (e) { failed = e.message || String(e); }
   }
   if (seq !== sampleSeq) return; // a newer sample is on its way
   const c = $('#font-sample');
@@ -356,7 +357,8 @@ async function drawSample() {
   c.dataset.font = spec;
   c.dataset.color = color;
   sampleStats.drawn++;
-  const why = img ? '' : spec.startsWith('system:') ? ' · drawn by the browser with the system font' : ' · approximate: drawn by the browser (the preview engine is not loaded)';
+  const why = img ? '' : spec.startsWith('system:') ? ' · drawn by the browser with the system font'
+    : failed ? ` · approximate: drawn by the browser (the engine could not: ${failed})` : ' · approximate: drawn by the browser (the preview engine is not loaded)';
   $('#font-sample-note').textContent = `${label}${state.mode === 'text' ? `, ${color}` : ' (the palette colours apply)'}${bg.transparent ? ', transparent' : `, on ${bg.background}`}${why}`;
 }
 
