@@ -1,6 +1,6 @@
 // Wakey's authoring app: Input → Correction → Refinement. Plain ES modules, no build step.
 // Every text that came from a user or a file is shown with textContent, never as HTML.
-import { drawKeypoints, drawOutput, eventPos, falloff, frameBounds, offCurve, sizeCanvas, suspicious } from './views.js';
+import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious } from './views.js';
 
 const $ = (sel) => document.querySelector(sel);
 const $$ = (sel) => [...document.querySelectorAll(sel)];
@@ -44,6 +44,8 @@ const state = {
   dirty: false,
   undo: [],
   redo: [],
+  zoom: { z: 1, px: 0, py: 0 }, // the Refinement canvas's zoom and pan (canvas px)
+  pointer: null, // the pointer over the Refinement canvas, canvas px
 };
 // For the end-to-end tests and for curious users: timings of every preview.
 const stats = { previews: [] };
@@ -62,6 +64,9 @@ window.wakey = {
   loops: () => loops(),
   keypointAt: (k) => { const p = state.kp.file.keypoints[state.frame][k]; return clientOf($('#kp-canvas'), drawT.kp, p[0], p[1]); },
   controlPointAt: (j) => { const p = framePoints(state.frame); return clientOf($('#out-canvas'), drawT.out, p[2 * j], p[2 * j + 1]); },
+  // What the last Refinement drawing showed: control points drawn (on-/off-curve), the
+  // zoom, and each shown point's index.
+  pointsDrawn: () => ({ ...(drawT.out?.drawn || { on: 0, off: 0 }), zoom: state.zoom.z, shown: drawT.out?.shown ? [...drawT.out.shown.keys()].filter((j) => drawT.out.shown[j]) : [] }),
 };
 
 // ---------- API ----------
@@ -85,7 +90,7 @@ async function api(path, opts = {}) {
     const msg = body.message || `The server answered ${res.status}.`;
     throw new ApiError(res.status, body.error || 'error', res.status === 503 ? `Busy: ${msg}` : msg);
   }
-  return type.includes('json') ? res.json() : res;
+  return type.includes('json') && !opts.raw ? res.json() : res;
 }
 const postJson = (path, body, opts = {}) =>
   api(path, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body), ...opts });
@@ -269,6 +274,94 @@ function drawStyle() {
   return { color: $('#color').value, background: $('#background').value, transparent: $('#transparent').checked };
 }
 
+// ---------- font and colour sample (Input view, before Generate) ----------
+
+// The text as it will be shaped, in the chosen font and colours. The engine draws it (the
+// pipeline's own shaping and rendering, bundled or uploaded fonts, see engine-worker.js);
+// a system font, or no engine, is drawn by the browser's canvas, which says so.
+const CSS_FAMILY = { 'bundled:inter': 'Inter, sans-serif', 'bundled:akronim': 'Akronim, cursive', 'bundled:noto-sans': '"Noto Sans", sans-serif' };
+const fontBytes = new Map();
+let sampleTimer = 0, sampleSeq = 0;
+const sampleStats = (stats.sample = { drawn: 0 }); // how many samples were drawn (tests)
+function scheduleSample(ms = 120) {
+  clearTimeout(sampleTimer);
+  sampleTimer = setTimeout(() => drawSample().catch((e) => {
+    $('#font-sample').dataset.source = 'error';
+    $('#font-sample-note').textContent = `No sample: ${e.message || e}`;
+  }), ms);
+}
+
+function sampleText() {
+  if (state.mode === 'wordcloud') {
+    const words = $('#cloud-words').value.split(/[\s,]+/).filter((w) => w && !/^\d/.test(w)).slice(0, 4);
+    return words.join(' ') || 'Word cloud';
+  }
+  const lines = ($('#text').value.trim() || 'Wakey').split('\n').slice(0, 3).map((l) => l.slice(0, 60));
+  return lines.join('\n');
+}
+
+async function drawSample() {
+  const box = $('#font-sample-box');
+  box.hidden = state.mode === 'svg';
+  if (box.hidden) return;
+  const seq = ++sampleSeq;
+  const spec = fontSpec(), text = sampleText();
+  const color = state.mode === 'text' ? $('#color').value : '#1d1d1f';
+  const bg = drawStyle();
+  const label = $('#font').selectedOptions[0]?.textContent || spec;
+  let img = null, failed = '';
+  const w = engine.status === 'ready' ? engine.workers[0] : null;
+  if (w && !spec.startsWith('system:')) {
+    let fontData;
+    if (spec.startsWith('upload:')) {
+      const id = spec.slice(7);
+      if (!fontBytes.has(id)) fontBytes.set(id, await (await fetch(`/api/uploads/${encodeURIComponent(id)}`)).arrayBuffer());
+      fontData = fontBytes.get(id).slice(0);
+    }
+    const options = { text, size: 48, align: $('#align').value, color, background: 'transparent' };
+    if (spec.startsWith('bundled:')) options.font = spec.slice(8);
+    // A font the engine cannot read (or an engine gone) falls back to the browser's drawing.
+    try { img = await engineCall(w, 'sample', { options, fontData }, fontData ? [fontData] : []); } catch (e) { failed = e.message || String(e); }
+  }
+  if (seq !== sampleSeq) return; // a newer sample is on its way
+  const c = $('#font-sample');
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  const cw = Math.max(40, Math.round((c.clientWidth || 520) * dpr)), ch = Math.round(96 * dpr);
+  if (c.width !== cw || c.height !== ch) { c.width = cw; c.height = ch; }
+  const ctx = c.getContext('2d');
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.clearRect(0, 0, cw, ch);
+  c.classList.toggle('checker', bg.transparent);
+  if (!bg.transparent) { ctx.fillStyle = bg.background; ctx.fillRect(0, 0, cw, ch); }
+  const pad = 8 * dpr;
+  if (img) {
+    const src = new OffscreenCanvas(img.width, img.height);
+    src.getContext('2d').putImageData(new ImageData(new Uint8ClampedArray(img.rgba.buffer ?? img.rgba), img.width, img.height), 0, 0);
+    const k = Math.min((cw - 2 * pad) / img.width, (ch - 2 * pad) / img.height, 2 * dpr);
+    ctx.imageSmoothingQuality = 'high';
+    ctx.drawImage(src, (cw - k * img.width) / 2, (ch - k * img.height) / 2, k * img.width, k * img.height);
+  } else {
+    const family = spec.startsWith('system:') ? `"${spec.slice(7).replace(/"/g, '')}", sans-serif` : CSS_FAMILY[spec] || 'sans-serif';
+    const lines = text.split('\n');
+    let px = 40 * dpr;
+    ctx.font = `${px}px ${family}`;
+    const widest = Math.max(...lines.map((l) => ctx.measureText(l).width), 1);
+    px = Math.min(px, (px * (cw - 2 * pad)) / widest, (ch - 2 * pad) / (1.2 * lines.length));
+    ctx.font = `${px}px ${family}`;
+    ctx.fillStyle = color;
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'middle';
+    lines.forEach((l, i) => ctx.fillText(l, cw / 2, ch / 2 + (i - (lines.length - 1) / 2) * 1.2 * px));
+  }
+  c.dataset.source = img ? 'engine' : 'browser';
+  c.dataset.font = spec;
+  c.dataset.color = color;
+  sampleStats.drawn++;
+  const why = img ? '' : spec.startsWith('system:') ? ' · drawn by the browser with the system font'
+    : failed ? ` · approximate: drawn by the browser (the engine could not: ${failed})` : ' · approximate: drawn by the browser (the preview engine is not loaded)';
+  $('#font-sample-note').textContent = `${label}${state.mode === 'text' ? `, ${color}` : ' (the palette colours apply)'}${bg.transparent ? ', transparent' : `, on ${bg.background}`}${why}`;
+}
+
 let generating = false;
 async function generate() {
   // One Generate at a time: a double click or Ctrl+Enter meanwhile makes no second project.
@@ -279,6 +372,7 @@ async function generate() {
   if (state.mode === 'svg' && !state.svg) return toast('Choose an SVG first.');
   generating = true;
   $('#generate').disabled = true;
+  resetZoom();
   try {
     await busy('Tracking the GIF…', async () => {
       const n = Math.round(Number($('#nkeypoints').value) || 10);
@@ -363,6 +457,7 @@ async function loadEngine() {
   } catch (e) {
     engineOff(e);
   }
+  scheduleSample(0);
   showLatency();
   // A preview that came back while the engine was still loading carried no outline for it
   // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
@@ -540,12 +635,16 @@ async function previewNow() {
 }
 
 function showPreview(p, started, draft) {
-  const prevPoints = state.preview?.outline.points;
+  const prev = state.preview, prevPoints = prev?.outline.points;
+  // A draft of the same outline (a slider or key point being dragged) keeps the view, the
+  // canvas size and the controls as they are: only the frame is drawn again. The full
+  // preview after the drag frames the animation anew.
+  const same = draft && prev?.view && prevPoints === p.outline.points && prev.frames.length === p.frames.length;
   state.preview = p;
   // What the canvases show: the server's bounds grown to every frame's points, so that no
   // frame of the animation (a second line that bobs down, say) is cut off at the edge.
-  p.view = frameBounds(p);
-  state.off = offCurve(p.outline);
+  p.view = same ? prev.view : frameBounds(p);
+  if (!same) state.off = offCurve(p.outline);
   if (prevPoints !== undefined && prevPoints !== p.outline.points && state.offsets.some(Boolean)) {
     state.offsets = [];
     toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
@@ -553,8 +652,7 @@ function showPreview(p, started, draft) {
   state.frame = Math.min(state.frame, p.frames.length - 1);
   clearToast('error');
   const t0 = performance.now();
-  setupSliders();
-  layout();
+  if (!same) { setupSliders(); layout(); }
   redraw();
   const drawn = performance.now();
   const entry = {
@@ -630,9 +728,12 @@ let drawT = { kp: null, out: null };
 function redraw() {
   if (!state.preview) return;
   const f = state.frame;
-  for (const s of $$('.frame-slider')) s.value = f;
-  for (const l of $$('.frame-label')) l.textContent = `${f + 1} / ${state.preview.frames.length}`;
-  for (const b of $$('.play-btn')) b.textContent = state.playing ? '❚❚' : '▶';
+  // Only what changed is written: the same text or value set again still costs a style and
+  // layout pass, on every frame of a drag.
+  const label = `${f + 1} / ${state.preview.frames.length}`, play = state.playing ? '❚❚' : '▶';
+  for (const s of $$('.frame-slider')) if (Number(s.value) !== f) s.value = f;
+  for (const l of $$('.frame-label')) if (l.textContent !== label) l.textContent = label;
+  for (const b of $$('.play-btn')) if (b.textContent !== play) b.textContent = play;
   const pts = framePoints(f);
   if (state.view === 'correct') {
     drawT.kp = drawKeypoints($('#kp-canvas'), state.gif, state.kp, f, {
@@ -640,12 +741,16 @@ function redraw() {
     });
     drawOutput($('#out-canvas-c'), state.preview, pts, drawStyle());
   } else if (state.view === 'refine') {
+    const t0 = performance.now();
     drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
-      points: $('#show-points').checked, off: state.off, active: drag?.j,
+      points: $('#show-points').checked, off: state.off, active: drag?.j, zoom: state.zoom, pointer: state.pointer,
     });
+    const zl = $('#zoom-label'), zoom = `${Math.round(state.zoom.z * 100)}%`;
+    if (zl.textContent !== zoom) zl.textContent = zoom;
+    stats.draws?.push(performance.now() - t0);
   }
-  $$('.undo-btn').forEach((b) => (b.disabled = !state.undo.length));
-  $$('.redo-btn').forEach((b) => (b.disabled = !state.redo.length));
+  $$('.undo-btn').forEach((b) => { if (b.disabled !== !state.undo.length) b.disabled = !state.undo.length; });
+  $$('.redo-btn').forEach((b) => { if (b.disabled !== !state.redo.length) b.disabled = !state.redo.length; });
 }
 
 function setupSliders() {
@@ -776,18 +881,57 @@ function kpPointerMove(ev) {
   schedulePreview(true);
 }
 
+// Refinement canvas: zoom (wheel, +/−, Fit) and pan (drag on empty canvas, or Space+drag).
+let spaceHeld = false, spacePanned = false, hoverFrame = 0;
+
+function zoomAt(factor, cx, cy) {
+  const c = $('#out-canvas'), zm = state.zoom;
+  cx ??= c.width / 2; cy ??= c.height / 2;
+  const z = Math.min(MAX_ZOOM, Math.max(1, zm.z * factor));
+  if (z === 1) { state.zoom = { z: 1, px: 0, py: 0 }; } else {
+    // The data point under (cx, cy) stays there.
+    state.zoom = { z, px: cx - (cx - zm.px) * (z / zm.z), py: cy - (cy - zm.py) * (z / zm.z) };
+  }
+  redraw();
+}
+function resetZoom() { state.zoom = { z: 1, px: 0, py: 0 }; }
+
+/** Redraws once per animation frame at most (pointer moves reveal nearby points). */
+function redrawSoon() {
+  if (hoverFrame) return;
+  hoverFrame = requestAnimationFrame(() => { hoverFrame = 0; redraw(); });
+}
+
 function outPointerDown(ev) {
-  if (!state.preview || !drawT.out || !$('#show-points').checked) return;
+  if (!state.preview || !drawT.out) return;
   const c = ev.currentTarget;
   const [cx, cy] = eventPos(c, ev);
-  const pts = framePoints(state.frame);
-  let best = -1, bestD = 10 * (window.devicePixelRatio || 1);
-  for (let j = 0; j < state.preview.outline.points; j++) {
-    const [x, y] = drawT.out.to(pts[2 * j], pts[2 * j + 1]);
-    const d = Math.hypot(x - cx, y - cy);
-    if (d < bestD) { bestD = d; best = j; }
+  state.pointer = [cx, cy];
+  let best = -1;
+  if ($('#show-points').checked && !spaceHeld) {
+    // Only the points on show can be grabbed, the nearest within the grab radius.
+    const t = drawT.out;
+    const pts = framePoints(state.frame);
+    const shown = t.shown || new Uint8Array(0);
+    let bestD = grabRadius(t);
+    // A press reveals the off-curve points near it: those count too.
+    const near = drawOutputShown(pts, [cx, cy]);
+    for (let j = 0; j < state.preview.outline.points; j++) {
+      if (!shown[j] && !near[j]) continue;
+      const [x, y] = t.to(pts[2 * j], pts[2 * j + 1]);
+      const d = Math.hypot(x - cx, y - cy);
+      if (d < bestD) { bestD = d; best = j; }
+    }
   }
-  if (best < 0) return;
+  if (best < 0) {
+    // Empty canvas (or Space held): pan.
+    drag = { kind: 'pan', start: [cx, cy], px: state.zoom.px, py: state.zoom.py };
+    if (spaceHeld) spacePanned = true;
+    c.classList.add('panning');
+    c.setPointerCapture(ev.pointerId);
+    return;
+  }
+  const pts = framePoints(state.frame);
   togglePlay(false);
   pushUndo();
   // Points that coincide with the grabbed one (a contour's closing point) move with it.
@@ -799,9 +943,24 @@ function outPointerDown(ev) {
   c.setPointerCapture(ev.pointerId);
 }
 
+/** The points a pointer at `p` would show (without drawing). */
+function drawOutputShown(pts, p) {
+  return shownPoints($('#out-canvas'), state.preview.outline, pts, drawT.out, state.off, p);
+}
+
 function outPointerMove(ev) {
-  if (drag?.kind !== 'cp') return;
   const [cx, cy] = eventPos(ev.currentTarget, ev);
+  state.pointer = [cx, cy];
+  if (drag?.kind === 'pan') {
+    state.zoom = { ...state.zoom, px: drag.px + cx - drag.start[0], py: drag.py + cy - drag.start[1] };
+    if (spaceHeld) spacePanned = true;
+    redrawSoon();
+    return;
+  }
+  if (drag?.kind !== 'cp') {
+    if ($('#show-points').checked && state.zoom.z < ALL_POINTS_ZOOM && !state.playing) redrawSoon();
+    return;
+  }
   const [x, y] = drawT.out.from(cx, cy);
   const dx = x - drag.start[0], dy = y - drag.start[1];
   const n = state.preview.frames.length, m = state.preview.outline.points, r = spread();
@@ -817,9 +976,25 @@ function outPointerMove(ev) {
   redraw();
 }
 
-function pointerUp() {
+function outPointerLeave() {
+  if (drag) return;
+  state.pointer = null;
+  if ($('#show-points').checked) redrawSoon();
+}
+
+function outWheel(ev) {
+  if (!state.preview) return;
+  ev.preventDefault();
+  const [cx, cy] = eventPos(ev.currentTarget, ev);
+  // A wheel notch (100 px) zooms by about 1.25×; trackpads send smaller steps.
+  const dy = ev.deltaMode === 1 ? ev.deltaY * 33 : ev.deltaY;
+  zoomAt(Math.exp(-dy * 0.00223), cx, cy);
+}
+
+function pointerUp(ev) {
   if (!drag) return;
   const wasKp = drag.kind === 'kp';
+  if (drag.kind === 'pan') ev?.currentTarget?.classList.remove('panning');
   drag = null;
   if (wasKp) schedulePreview(false);
   redraw();
@@ -908,6 +1083,7 @@ async function saveNow(quiet) {
   state.projectId = p.id;
   $('#title').value = p.title;
   history.replaceState(null, '', `#project=${p.id}`);
+  storeThumb(p.id);
   setDirty(false);
   if (!quiet) toast('Saved.', 'info');
   return p;
@@ -917,6 +1093,7 @@ async function openProject(id) {
   const p = await busy('Opening…', () => api(`/api/projects/${encodeURIComponent(id)}`));
   const pr = p.project;
   state.projectId = p.id;
+  resetZoom();
   $('#title').value = p.title;
   $('#text').value = pr.text.text;
   $('#size').value = pr.text.size;
@@ -964,6 +1141,7 @@ async function openProject(id) {
   }
   setDirty(false);
   $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
+  scheduleSample(0);
   show('correct');
 }
 
@@ -984,26 +1162,173 @@ async function switchProject(id) {
 
 function toHex(c, fallback) { return /^#[0-9a-f]{6}$/i.test(c) ? c : fallback; }
 
+// Thumbnails: the server's project store takes no image (its request has no such field and
+// drops unknown ones), so each browser keeps a small picture of the projects it saved, in
+// localStorage under wakey.thumb.<id>: the middle frame, 96×64, as a WebP data URL.
+const THUMB_W = 96, THUMB_H = 64;
+function thumbKey(id) { return `wakey.thumb.${id}`; }
+function thumbnail() {
+  if (!state.preview) return null;
+  const c = document.createElement('canvas');
+  c.width = THUMB_W; c.height = THUMB_H;
+  const f = Math.floor(state.preview.frames.length / 2);
+  drawOutput(c, state.preview, framePoints(f), { ...drawStyle(), transparent: false, background: drawStyle().transparent ? '#ffffff' : drawStyle().background }, { margin: 4 });
+  const url = c.toDataURL('image/webp', 0.8);
+  return url.startsWith('data:image/webp') ? url : c.toDataURL('image/png');
+}
+function storeThumb(id, url = thumbnail()) {
+  if (!url) return;
+  try { localStorage.setItem(thumbKey(id), url); } catch { /* storage full or off: no thumbnail */ }
+}
+function thumbOf(id) { try { return localStorage.getItem(thumbKey(id)); } catch { return null; } }
+
+/** A stored project as the request that saves it again: what it was made from, with its
+ * key points and point edits, so the server rebuilds the same animation. */
+function requestOf(p) {
+  const pr = p.project;
+  return {
+    gif: p.gif, text: pr.text, font: p.font, params: pr.params, style: pr.style,
+    keypoints: pr.keypoints, point_offsets: pr.point_offsets || [], source: pr.source || { kind: 'text' }, title: p.title,
+  };
+}
+
+async function renameProject(id, title) {
+  title = title.trim();
+  if (!title) return;
+  if (String(id) === String(state.projectId)) {
+    // The open project: its title field is what saving sends.
+    $('#title').value = title;
+    await busy('Renaming…', () => save(true));
+  } else {
+    const p = await api(`/api/projects/${encodeURIComponent(id)}`);
+    await busy('Renaming…', () => api(`/api/projects/${encodeURIComponent(id)}`, {
+      method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ ...requestOf(p), title }),
+    }));
+  }
+  toast(`Renamed to "${title}".`, 'info');
+}
+
+async function duplicateProject(id) {
+  const open = String(id) === String(state.projectId);
+  if (open && state.dirty) await busy('Saving…', () => save(true));
+  const p = await api(`/api/projects/${encodeURIComponent(id)}`);
+  const copy = await busy('Duplicating…', () => postJson('/api/projects', { ...requestOf(p), title: `${p.title} (copy)`.slice(0, 80) }));
+  const t = thumbOf(id);
+  if (t) storeThumb(copy.id, t);
+  toast(`Saved a copy: "${copy.title}".`, 'info');
+  return copy;
+}
+
+async function deleteProject(id, title) {
+  if (!confirm(`Delete "${title}"? This cannot be undone.`)) return false;
+  await api(`/api/projects/${encodeURIComponent(id)}`, { method: 'DELETE' });
+  try { localStorage.removeItem(thumbKey(id)); } catch { /* nothing stored */ }
+  if (String(id) === String(state.projectId)) {
+    // What is on screen stays, as an unsaved new project: Save makes it again.
+    state.projectId = null;
+    history.replaceState(null, '', location.pathname);
+    setDirty(true);
+  }
+  toast(`Deleted "${title}".`, 'info');
+  return true;
+}
+
+/** One row of the list: thumbnail, title and date (opens it), and rename, duplicate, delete. */
+function projectRow(p) {
+  const thumb = thumbOf(p.id);
+  const pic = thumb ? h('img', { class: 'thumb', src: thumb, alt: '' }) : h('span', { class: 'thumb none' }, (p.title || '?').slice(0, 1));
+  const name = h('span', { class: 'name' }, p.title);
+  const openBtn = h('button', {
+    class: 'open', title: `Open "${p.title}"`,
+    onclick: () => { $('#projects-panel').classList.add('hidden'); switchProject(p.id).catch(fail); },
+  }, pic, h('span', { class: 'text' }, name, h('span', { class: 'when' }, new Date(p.updated_at).toLocaleString())));
+  const li = h('li', {}, openBtn);
+  li.dataset.id = p.id;
+  const act = (label, title, fn) => h('button', { class: 'act', title, 'aria-label': title, onclick: (e) => { e.stopPropagation(); fn().catch(fail); } }, label);
+  li.append(h('span', { class: 'acts' },
+    act('Rename', 'Rename', async () => {
+      const input = h('input', { class: 'rename', value: p.title, maxlength: '80', 'aria-label': 'New title' });
+      openBtn.replaceWith(input);
+      input.focus(); input.select();
+      const done = async (ok) => {
+        if (!input.isConnected) return;
+        input.replaceWith(openBtn);
+        if (ok && input.value.trim() && input.value.trim() !== p.title) { await renameProject(p.id, input.value); await listProjects(); }
+      };
+      input.addEventListener('keydown', (e) => {
+        e.stopPropagation();
+        if (e.key === 'Enter') done(true).catch(fail);
+        else if (e.key === 'Escape') done(false);
+      });
+      input.addEventListener('blur', () => done(true).catch(fail));
+    }),
+    act('Duplicate', 'Duplicate', async () => { await duplicateProject(p.id); await listProjects(); }),
+    act('Delete', 'Delete', async () => { if (await deleteProject(p.id, p.title)) await listProjects(); }),
+  ));
+  return li;
+}
+
 async function listProjects() {
   const { projects } = await api('/api/projects');
   const ul = $('#project-list');
   ul.replaceChildren();
   if (!projects.length) ul.append(h('li', { class: 'hint' }, 'No saved projects yet.'));
-  for (const p of projects) {
-    ul.append(h('li', {}, h('button', {
-      onclick: () => { $('#projects-panel').classList.add('hidden'); switchProject(p.id).catch(fail); },
-    }, p.title, h('span', { class: 'when' }, new Date(p.updated_at).toLocaleString()))));
-  }
+  for (const p of projects) ul.append(projectRow(p));
   $('#projects-panel').classList.remove('hidden');
 }
 
 async function download() {
   try {
     if (state.dirty || !state.projectId) await busy('Saving…', () => save(true));
-    const fmt = $('#format').value;
-    const a = h('a', { href: `/api/projects/${state.projectId}/export?format=${encodeURIComponent(fmt)}`, download: '' });
+    const v = $('#format').value;
+    const preset = v.startsWith('preset:') ? v.slice(7) : null;
+    const q = preset ? `preset=${encodeURIComponent(preset)}` : `format=${encodeURIComponent(v)}`;
+    // Fetched rather than followed, so that a refusal (a sticker over its byte budget, no
+    // ffmpeg) is shown here instead of as a failed download.
+    const res = await busy(preset ? `Making the ${PRESET_NAMES[preset] || preset}… (searching the settings that fit)` : 'Exporting…',
+      () => api(`/api/projects/${state.projectId}/export?${q}`, { raw: true }));
+    const blob = await res.blob();
+    const a = h('a', { href: URL.createObjectURL(blob), download: fileNameOf(res) || `wakey.${v}` });
     document.body.append(a); a.click(); a.remove();
-  } catch (e) { fail(e); }
+    setTimeout(() => URL.revokeObjectURL(a.href), 60_000);
+  } catch (e) {
+    if (e?.name === 'AbortError') return;
+    console.error(e);
+    toast(exportError(e));
+  }
+}
+
+/** The file name of a download: the UTF-8 name (RFC 5987) if given, else the plain one. */
+function fileNameOf(res) {
+  const cd = res.headers.get('content-disposition') || '';
+  const star = /filename\*=UTF-8''([^;]+)/i.exec(cd);
+  if (star) { try { return decodeURIComponent(star[1]); } catch { /* the plain name */ } }
+  return /filename="([^"]+)"/i.exec(cd)?.[1] || null;
+}
+
+const kb = (b) => (b >= 1e6 ? `${(b / 1e6).toFixed(2)} MB` : `${(b / 1e3).toFixed(1)} KB`);
+/** An export error as a person reads it: a sticker over its budget says by how much. */
+function exportError(e) {
+  const m = /the (\S+) sticker cannot be made small enough: the smallest try was (\d+) bytes, (\d+) bytes over the budget of (\d+)/.exec(e?.message || '');
+  if (!m) return e?.message || String(e);
+  const name = m[1], [smallest, over, budget] = m.slice(2).map(Number);
+  return `The ${PRESET_NAMES[name] || name} does not fit: its limit is ${kb(budget)}, and the smallest file the settings could make is ${kb(smallest)}, `
+    + `${kb(over)} (${Math.ceil((100 * over) / budget)} %) over. Use shorter text, fewer words or a shorter animation, or pick another format.`;
+}
+
+/** The sticker presets (the schema's `preset` parameter): a name and the platform's rules,
+ * read from the parameter's description ("telegram (.tgs, 512×512, ≤ 3 s, ≤ 64 KB)"). */
+const PRESET_NAMES = {
+  telegram: 'Telegram sticker', 'telegram-video': 'Telegram video sticker', whatsapp: 'WhatsApp sticker', discord: 'Discord sticker',
+};
+function presetRules() {
+  const p = SCHEMA.find((q) => q.name === 'preset');
+  if (!p) return [];
+  return (p.choices || []).map((name) => {
+    const i = p.help.indexOf(`${name} (`);
+    const rules = i >= 0 ? p.help.slice(i + name.length + 2, p.help.indexOf(')', i)) : '';
+    return { name, rules };
+  });
 }
 
 /** What the format menu shows: a name people use and the file name's ending. */
@@ -1039,6 +1364,7 @@ function wire() {
       if (u.kind !== 'font') throw new Error('That file is not a font.');
       await loadFonts();
       $('#font').value = `upload:${u.id}`;
+      scheduleSample(0);
       toast(`Font "${u.family}" added.`, 'info');
     } catch (err) { fail(err); }
   });
@@ -1049,10 +1375,16 @@ function wire() {
     $('#kprim').closest('label').hidden = fomm;
   });
   $('#font').addEventListener('change', () => { $('#system-font-row').hidden = $('#font').value !== 'system'; });
+  // The font and colour sample follows every setting it shows.
+  for (const id of ['text', 'size', 'align', 'font', 'system-font', 'color', 'background', 'transparent', 'cloud-words']) {
+    $(`#${id}`).addEventListener('input', () => scheduleSample());
+    $(`#${id}`).addEventListener('change', () => scheduleSample());
+  }
   $('#generate').addEventListener('click', generate);
   for (const b of $$('#input-mode .seg')) b.addEventListener('click', () => {
     if (b.dataset.mode === state.mode) return;
     setMode(b.dataset.mode);
+    scheduleSample(0);
     // Another kind of shape is another project: Generate saves it as a new one.
     state.projectId = null;
     $('#title').value = '';
@@ -1101,6 +1433,11 @@ function wire() {
   oc.addEventListener('pointermove', outPointerMove);
   oc.addEventListener('pointerup', pointerUp);
   oc.addEventListener('pointercancel', pointerUp);
+  oc.addEventListener('pointerleave', outPointerLeave);
+  oc.addEventListener('wheel', outWheel, { passive: false });
+  $('#zoom-in').addEventListener('click', () => zoomAt(1.5));
+  $('#zoom-out').addEventListener('click', () => zoomAt(1 / 1.5));
+  $('#zoom-fit').addEventListener('click', () => { resetZoom(); redraw(); });
 
   for (const id of SLIDERS) {
     $(`#${id}`).addEventListener('input', (e) => {
@@ -1140,7 +1477,19 @@ function wire() {
     if (state.view === 'input') return;
     if (e.key === 'ArrowLeft') { e.preventDefault(); step(-1); }
     else if (e.key === 'ArrowRight') { e.preventDefault(); step(1); }
-    else if (e.key === ' ') { e.preventDefault(); togglePlay(); }
+    else if (e.key === ' ') {
+      // Space plays or pauses when it is let go, unless it was held to pan (Space+drag).
+      e.preventDefault();
+      if (!e.repeat) { spaceHeld = true; spacePanned = false; $('#out-canvas').classList.add('pan-ready'); }
+    } else if (state.view === 'refine' && !mod && (e.key === '+' || e.key === '=')) { e.preventDefault(); zoomAt(1.5); }
+    else if (state.view === 'refine' && !mod && e.key === '-') { e.preventDefault(); zoomAt(1 / 1.5); }
+    else if (state.view === 'refine' && !mod && e.key === '0') { e.preventDefault(); resetZoom(); redraw(); }
+  });
+  document.addEventListener('keyup', (e) => {
+    if (e.key !== ' ' || !spaceHeld) return;
+    spaceHeld = false;
+    $('#out-canvas').classList.remove('pan-ready');
+    if (!spacePanned && state.view !== 'input' && !/^(INPUT|TEXTAREA|SELECT)$/.test(document.activeElement?.tagName)) togglePlay();
   });
 }
 
@@ -1154,7 +1503,19 @@ async function init() {
   try {
     const health = await api('/api/health');
     const sel = $('#format');
-    for (const f of health.formats) sel.append(h('option', { value: f.name, title: f.mime }, formatLabel(f)));
+    const files = h('optgroup', { label: 'Files' });
+    for (const f of health.formats) files.append(h('option', { value: f.name, title: f.mime }, formatLabel(f)));
+    sel.append(files);
+    // Stickers: each preset with its platform's rules. Telegram's video stickers need the
+    // WebM encoder (ffmpeg), which the server lists as the webm format where it has it.
+    const hasWebm = health.formats.some((f) => f.name === 'webm');
+    const stickers = h('optgroup', { label: 'Stickers' });
+    for (const p of presetRules()) {
+      if (p.name === 'telegram-video' && !hasWebm) continue;
+      stickers.append(h('option', { value: `preset:${p.name}`, title: `${PRESET_NAMES[p.name] || p.name}: ${p.rules}. The text alone on transparency, cut to the length; frame rate and quality are searched to fit the bytes.` },
+        `${PRESET_NAMES[p.name] || p.name} (${p.rules})`));
+    }
+    if (stickers.children.length) sel.append(stickers);
     $('#text').maxLength = health.limits.max_text_chars;
     // FOMM is offered only when the server has its weights.
     $('#detector-row').hidden = !(health.detectors || []).includes('fomm');
@@ -1162,6 +1523,7 @@ async function init() {
     $('#drop-hint').append(h('p', { class: 'hint' },
       `Up to ${(health.limits.max_upload_bytes / 1048576).toFixed(0)} MB, ${health.limits.max_dimension}×${health.limits.max_dimension} px, ${health.limits.max_frames} frames.`));
     await Promise.all([loadFonts(), loadRecent()]);
+    scheduleSample(0);
     const m = /project=(\d+)/.exec(location.hash);
     if (m) await openProject(m[1]);
   } catch (e) { fail(e); }
