@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 # firefox-esr: the SVG playback test in Firefox.
 # tesseract-ocr: `wakey eval` legibility by OCR and its tests.
 # ffmpeg: MP4/WebM output (`-o x.mp4`) and its ffprobe tests.
-apt_packages=(chromium firefox-esr tesseract-ocr tesseract-ocr-eng ffmpeg "$@")
+# postgresql-15: the throw-away cluster of the scale-out tests (scripts/services.sh, docs/scale.md).
+apt_packages=(chromium firefox-esr tesseract-ocr tesseract-ocr-eng ffmpeg postgresql-15 "$@")
 need_apt=()
 for pkg in "${apt_packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
@@ -22,6 +23,9 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need_apt[@]}"
 fi
+
+# --- The S3-compatible server of the scale-out tests (moto, in a venv under target/) ---
+scripts/services.sh install
 
 # --- npm packages for the browser tests -----------------------------------
 if [ ! -d tests/browser/node_modules ] || [ tests/browser/package-lock.json -nt tests/browser/node_modules/.package-lock.json ]; then

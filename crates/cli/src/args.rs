@@ -444,6 +444,20 @@ pub struct ServeArgs {
     /// points. Needs a build with `--features fomm` (see docs/fomm.md).
     #[arg(long, value_name = "kp.safetensors")]
     pub fomm_weights: Option<PathBuf>,
+    /// PostgreSQL for projects and uploads' metadata, shared by any number of servers:
+    /// postgres://USER@HOST:PORT/DB, never with a password (that goes in
+    /// WAKEY_DATABASE_URL, a --database-file or PGPASSWORD) [default: WAKEY_DATABASE_URL,
+    /// else SQLite in the data folder]. See docs/scale.md.
+    #[arg(long, value_name = "URL")]
+    pub database: Option<String>,
+    /// A file that holds the database URL, password and all (e.g. a mounted secret).
+    #[arg(long, value_name = "FILE", conflicts_with = "database")]
+    pub database_file: Option<PathBuf>,
+    /// Where uploaded files go: s3://BUCKET/PREFIX (credentials and endpoint from
+    /// AWS_ACCESS_KEY_ID, AWS_SECRET_ACCESS_KEY, AWS_REGION, AWS_ENDPOINT_URL) or file:///DIR
+    /// [default: WAKEY_STORAGE_URL, else the data folder's files/].
+    #[arg(long, value_name = "URL")]
+    pub storage: Option<String>,
 }
 
 const LIMITS: &str = "Limits (0 = no limit; a job past one gets HTTP 422 naming it)";

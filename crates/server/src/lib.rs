@@ -1,5 +1,6 @@
 //! Wakey's authoring web app: one process that serves the frontend (embedded from `web/`)
-//! and a JSON API over the [`wakey`] facade, with uploads and projects in SQLite.
+//! and a JSON API over the [`wakey`] facade, with uploads and projects in SQLite and a
+//! folder by default, or in PostgreSQL and an S3 store ([`store`], docs/scale.md).
 //!
 //! Pipeline work runs on blocking threads behind a bounded queue ([`Pool`]); when the
 //! queue is full, requests get HTTP 503 `{"error": "busy"}` at once instead of waiting.
@@ -100,8 +101,15 @@ pub struct Config {
     pub host: String,
     /// 0 picks a free port.
     pub port: u16,
-    /// Where the database and uploaded files live.
+    /// Where the database and uploaded files live (those of them that `database` and
+    /// `storage` do not put elsewhere).
     pub data_dir: PathBuf,
+    /// PostgreSQL for uploads' metadata and projects; `None`: SQLite in `data_dir`.
+    /// Needs the `scale` feature. Its `Debug` hides the password.
+    pub database: Option<store::DatabaseUrl>,
+    /// S3 or a folder for uploaded files; `None`: `data_dir/files`. S3 needs the `scale`
+    /// feature.
+    pub storage: Option<store::StorageUrl>,
     /// Pipeline jobs that run at once.
     pub workers: usize,
     /// Pipeline jobs that may wait for a worker; more get "busy".
@@ -124,6 +132,8 @@ impl Default for Config {
             host: "127.0.0.1".into(),
             port: 8080,
             data_dir: PathBuf::from("wakey-data"),
+            database: None,
+            storage: None,
             workers: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(1, 8),
             queue: 16,
             limits: Limits::default(),
@@ -230,11 +240,12 @@ pub struct AppState {
 }
 
 impl AppState {
-    /// Opens (or creates) the store in `config.data_dir` and loads the FOMM weights when
-    /// configured; fails when either cannot be used.
+    /// Opens (or creates) the store (`config.database` and `config.storage`, by default
+    /// in `config.data_dir`) and loads the FOMM weights when configured; fails when either
+    /// cannot be used.
     pub fn new(config: Config) -> ApiResult<Arc<AppState>> {
         let fomm = config.fomm_weights.as_deref().map(detect::load).transpose()?;
-        let store = Store::open(&config.data_dir)?;
+        let store = Store::open_with(&config.data_dir, config.database.as_ref(), config.storage.as_ref())?;
         let pool = Pool::new(config.workers, config.queue);
         Ok(Arc::new(AppState {
             config,
@@ -268,7 +279,12 @@ pub fn serve(config: Config) -> std::io::Result<()> {
         let addr: SocketAddr = format!("{}:{}", bracket(&config.host), config.port)
             .parse()
             .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("bad --host: {e}")))?;
+        let shared = config.database.is_some() || config.storage.is_some();
         let state = AppState::new(config).map_err(|e| std::io::Error::other(e.message))?;
+        if shared {
+            // On stderr (stdout's first line is the address); passwords show as ***.
+            eprintln!("wakey: store: {}", state.store.describe());
+        }
         let listener = tokio::net::TcpListener::bind(addr).await?;
         let local = listener.local_addr()?;
         let mut out = std::io::stdout();

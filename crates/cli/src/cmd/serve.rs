@@ -44,10 +44,22 @@ pub fn serve(a: ServeArgs) -> Result<()> {
     let data_dir = a.data_dir.unwrap_or_else(default_data_dir);
     std::fs::create_dir_all(&data_dir)
         .with_context(|| format!("cannot create the data folder {}", data_dir.display()))?;
+    let env = |k: &str| std::env::var(k).ok();
+    let database = wakey_server::store::choose_database(
+        a.database.as_deref(),
+        a.database_file.as_deref(),
+        env(wakey_server::store::DATABASE_ENV).as_deref(),
+    )
+    .map_err(crate::limits::Usage)?;
+    let storage =
+        wakey_server::store::choose_storage(a.storage.as_deref(), env(wakey_server::store::STORAGE_ENV).as_deref())
+            .map_err(crate::limits::Usage)?;
     let config = wakey_server::Config {
         host: a.host,
         port: a.port,
         data_dir,
+        database,
+        storage,
         workers: a.workers.unwrap_or(defaults.workers).max(1),
         queue: a.queue,
         limits: wakey_server::Limits {
