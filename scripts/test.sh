@@ -20,6 +20,9 @@ trap './scripts/services.sh stop' EXIT
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
 # crates/python is built by maturin below: PyO3 cannot link a test binary without libpython.
 cargo test --workspace --exclude wakey-python --locked "$@"
+# The API tests once more, on PostgreSQL and S3: a fresh database and key prefix per test
+# (crates/server/tests/common). The binary is the one built above.
+WAKEY_TEST_SHARED=1 cargo test --workspace --exclude wakey-python --locked "$@" --test api
 # The optional FOMM detector in the CLI and the server. The same workspace-wide feature set
 # plus fomm, so little is rebuilt; it also leaves target/debug/wakey (used by the browser
 # tests) built with every feature.

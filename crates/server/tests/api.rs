@@ -56,12 +56,14 @@ async fn uploads_are_stored_by_hash_and_listed() {
     assert_eq!(u["name"], "evil.gif", "path and control characters are dropped from the display name");
     assert_eq!(u["kind"], "gif");
     assert!(u["frames"].as_u64().unwrap() > 1);
-    // On disk under the hash only.
-    let files: Vec<String> = std::fs::read_dir(app.state.config.data_dir.join("files"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert_eq!(files, vec![id.to_string()]);
+    // On disk under the hash only (in the data folder when the storage is the default).
+    if app.state.config.storage.is_none() {
+        let files: Vec<String> = std::fs::read_dir(app.state.config.data_dir.join("files"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(files, vec![id.to_string()]);
+    }
     // The same bytes again: one entry, moved to the top.
     upload(&app, "again.gif", bytes.clone()).await;
     let list = get(&app, "/api/uploads?kind=gif").await.json();

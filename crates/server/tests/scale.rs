@@ -9,62 +9,15 @@
 
 mod common;
 
-use std::io::Write;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use axum::body::Body;
 use axum::http::{Method, Request, StatusCode};
+use common::shared::{services, Services};
 use common::*;
 use serde_json::json;
 use wakey_server::store::{DatabaseUrl, StorageUrl, Store};
 use wakey_server::{AppState, Config};
-
-/// Both services, or `None` (after saying loudly that the test is skipped).
-struct Services {
-    database: DatabaseUrl,
-    storage: StorageUrl,
-}
-
-fn unique(tag: &str) -> String {
-    static N: AtomicU64 = AtomicU64::new(0);
-    let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_micros();
-    format!("{tag}_{}_{t}_{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed))
-}
-
-/// A fresh database on the test server and a fresh prefix in the test bucket.
-fn services(test: &str) -> Option<Services> {
-    let (Ok(db), Ok(st)) = (std::env::var("WAKEY_TEST_DATABASE_URL"), std::env::var("WAKEY_TEST_STORAGE_URL")) else {
-        // Straight to stderr, past the test harness's capture, so that it shows in every run.
-        let _ = writeln!(
-            std::io::stderr(),
-            "\n*** SKIPPED {test}: WAKEY_TEST_DATABASE_URL and WAKEY_TEST_STORAGE_URL are not set.\n\
-             *** Run `eval \"$(scripts/services.sh start)\"` first (scripts/test.sh does).\n"
-        );
-        return None;
-    };
-    let name = unique("wakey_t");
-    let (admin, created) = (db.clone(), name.clone());
-    // CREATE DATABASE from a thread of its own: some callers are inside a runtime already.
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-        rt.block_on(async {
-            let (client, conn) =
-                tokio_postgres::connect(&admin, tokio_postgres::NoTls).await.expect("the test database");
-            tokio::spawn(conn);
-            client.batch_execute(&format!("CREATE DATABASE {created}")).await.unwrap();
-        })
-    })
-    .join()
-    .unwrap();
-    let base = db.rsplit_once('/').expect("a database URL ends in /DATABASE").0;
-    let database = DatabaseUrl::parse(&format!("{base}/{name}")).unwrap();
-    let StorageUrl::S3 { bucket, prefix } = StorageUrl::parse(&st).unwrap() else {
-        panic!("WAKEY_TEST_STORAGE_URL is an s3:// URL")
-    };
-    let prefix = if prefix.is_empty() { unique("t") } else { format!("{prefix}/{}", unique("t")) };
-    Some(Services { database, storage: StorageUrl::S3 { bucket, prefix } })
-}
 
 /// A server (an `AppState` and its router) on the given services.
 fn replica(s: &Services) -> App {

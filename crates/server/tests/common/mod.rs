@@ -32,6 +32,13 @@ pub struct App {
 pub fn app_with(f: impl FnOnce(&mut Config)) -> App {
     let dir = tempfile::tempdir().unwrap();
     let mut config = Config { data_dir: dir.path().to_path_buf(), workers: 1, queue: 4, ..Default::default() };
+    // WAKEY_TEST_SHARED=1 (scripts/test.sh's second run of tests/api.rs): the same tests on
+    // PostgreSQL and S3, a fresh database and key prefix per app.
+    if std::env::var_os("WAKEY_TEST_SHARED").is_some_and(|v| v == "1") {
+        let s = shared::services("WAKEY_TEST_SHARED").expect("WAKEY_TEST_SHARED=1 needs the services");
+        config.database = Some(s.database);
+        config.storage = Some(s.storage);
+    }
     f(&mut config);
     let state = AppState::new(config).unwrap();
     App { router: wakey_server::router(state.clone()), _dir: dir, state }
@@ -91,4 +98,60 @@ pub async fn gif_id(app: &App) -> String {
     let r = upload(app, "blob.gif", sample_gif()).await;
     assert_eq!(r.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&r.body));
     r.json()["id"].as_str().unwrap().to_string()
+}
+
+/// The services of the scale-out tests (scripts/services.sh): a database of its own per
+/// call on the PostgreSQL server `WAKEY_TEST_DATABASE_URL` names, and a key prefix of its own
+/// in the bucket of `WAKEY_TEST_STORAGE_URL`.
+pub mod shared {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    use wakey_server::store::{DatabaseUrl, StorageUrl};
+
+    pub struct Services {
+        pub database: DatabaseUrl,
+        pub storage: StorageUrl,
+    }
+
+    pub fn unique(tag: &str) -> String {
+        static N: AtomicU64 = AtomicU64::new(0);
+        let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_micros();
+        format!("{tag}_{}_{t}_{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+    }
+
+    /// Fresh services, or `None` after saying loudly that `test` is skipped.
+    pub fn services(test: &str) -> Option<Services> {
+        let (Ok(db), Ok(st)) = (std::env::var("WAKEY_TEST_DATABASE_URL"), std::env::var("WAKEY_TEST_STORAGE_URL"))
+        else {
+            // Straight to stderr, past the test harness's capture, so that it shows in every run.
+            let _ = writeln!(
+                std::io::stderr(),
+                "\n*** SKIPPED {test}: WAKEY_TEST_DATABASE_URL and WAKEY_TEST_STORAGE_URL are not set.\n\
+                 *** Run `eval \"$(scripts/services.sh start)\"` first (scripts/test.sh does).\n"
+            );
+            return None;
+        };
+        let name = unique("wakey_t");
+        let (admin, created) = (db.clone(), name.clone());
+        // CREATE DATABASE from a thread of its own: callers may be inside a runtime already.
+        std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+            rt.block_on(async {
+                let (client, conn) =
+                    tokio_postgres::connect(&admin, tokio_postgres::NoTls).await.expect("the test database");
+                tokio::spawn(conn);
+                client.batch_execute(&format!("CREATE DATABASE {created}")).await.unwrap();
+            })
+        })
+        .join()
+        .unwrap();
+        let base = db.rsplit_once('/').expect("a database URL ends in /DATABASE").0;
+        let database = DatabaseUrl::parse(&format!("{base}/{name}")).unwrap();
+        let StorageUrl::S3 { bucket, prefix } = StorageUrl::parse(&st).unwrap() else {
+            panic!("WAKEY_TEST_STORAGE_URL is an s3:// URL")
+        };
+        let prefix = if prefix.is_empty() { unique("t") } else { format!("{prefix}/{}", unique("t")) };
+        Some(Services { database, storage: StorageUrl::S3 { bucket, prefix } })
+    }
 }
