@@ -61,10 +61,12 @@ wait_http() { # URL, tries
 }
 
 start() {
-  local pgbin dir pg_port s3_port password
+  local pgbin pg_port s3_port password
   pgbin=$(find_pg_bin)
   install_moto
   dir=$(mktemp -d /tmp/wakey-services.XXXXXX)
+  # A failure half way stops what did start.
+  trap 'WAKEY_SERVICES_DIR=$dir stop' EXIT
   chmod 755 "$dir"
   mkdir "$dir/pg"
   [ "$(id -u)" = 0 ] && chown postgres "$dir/pg"
@@ -99,6 +101,7 @@ import sys, urllib.request
 req = urllib.request.Request(f"http://127.0.0.1:{sys.argv[1]}/wakey-test", method="PUT")
 urllib.request.urlopen(req, timeout=10)
 PY
+  trap - EXIT
   cat <<ENV
 export WAKEY_SERVICES_DIR=$dir
 export WAKEY_TEST_DATABASE_URL=postgres://wakey:$password@127.0.0.1:$pg_port/wakey

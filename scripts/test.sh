@@ -14,7 +14,8 @@ cargo fmt --all --check
 # A throw-away PostgreSQL and an S3-compatible server on loopback for the server's scale-out
 # tests (crates/server/tests/scale.rs, docs/scale.md): they read WAKEY_TEST_DATABASE_URL and
 # WAKEY_TEST_STORAGE_URL, so here they never skip. Stopped and deleted when this script ends.
-eval "$(./scripts/services.sh start)"
+services_env=$(./scripts/services.sh start)   # an assignment, so that a failure stops this script
+eval "$services_env"
 trap './scripts/services.sh stop' EXIT
 # One full run gains nothing from incremental caches, and they cost gigabytes of disk.
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}

@@ -29,7 +29,19 @@ pub struct PgMeta {
 
 /// The database's error, with its detail (PostgreSQL's message) but never the URL.
 fn pg_err(shown: &str, e: tokio_postgres::Error) -> ApiError {
-    let detail = e.as_db_error().map(|d| d.message().to_string()).unwrap_or_else(|| e.to_string());
+    let detail = match e.as_db_error() {
+        Some(d) => d.message().to_string(),
+        // "error connecting to server" alone does not say why: add the causes.
+        None => {
+            let mut s = e.to_string();
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                s = format!("{s}: {c}");
+                cause = c.source();
+            }
+            s
+        }
+    };
     ApiError::internal(format!("database {shown}: {detail}"))
 }
 

@@ -122,6 +122,10 @@ pub mod shared {
 
     /// Fresh services, or `None` after saying loudly that `test` is skipped.
     pub fn services(test: &str) -> Option<Services> {
+        if cfg!(not(feature = "scale")) {
+            let _ = writeln!(std::io::stderr(), "\n*** SKIPPED {test}: wakey-server is built without `scale`.\n");
+            return None;
+        }
         let (Ok(db), Ok(st)) = (std::env::var("WAKEY_TEST_DATABASE_URL"), std::env::var("WAKEY_TEST_STORAGE_URL"))
         else {
             // Straight to stderr, past the test harness's capture, so that it shows in every run.
