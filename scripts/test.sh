@@ -14,6 +14,7 @@ cargo fmt --all --check
 # A throw-away PostgreSQL and an S3-compatible server on loopback for the server's scale-out
 # tests (crates/server/tests/scale.rs, docs/scale.md): they read WAKEY_TEST_DATABASE_URL and
 # WAKEY_TEST_STORAGE_URL, so here they never skip. Stopped and deleted when this script ends.
+# Starting both took 28 s on 2026-12-22 (load 3-10); setup.sh's first moto install, 3 min.
 services_env=$(./scripts/services.sh start)   # an assignment, so that a failure stops this script
 eval "$services_env"
 trap './scripts/services.sh stop' EXIT
