@@ -145,6 +145,47 @@ async fn two_servers_on_one_database_and_store_see_each_others_saves() {
     assert_eq!(get(&b, &format!("/api/projects/{pid}")).await.status, StatusCode::NOT_FOUND);
 }
 
+/// Runs `sql` on the test server's admin database, from a thread of its own.
+fn admin_sql(sql: String) {
+    let admin = std::env::var("WAKEY_TEST_DATABASE_URL").unwrap();
+    std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+        rt.block_on(async {
+            let (client, conn) = tokio_postgres::connect(&admin, tokio_postgres::NoTls).await.unwrap();
+            tokio::spawn(conn);
+            client.batch_execute(&sql).await.unwrap();
+        })
+    })
+    .join()
+    .unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lost_database_connection_is_made_again() {
+    let Some(s) = services("a_lost_database_connection_is_made_again") else { return };
+    let app = replica(&s);
+    let id = gif_id(&app).await;
+    let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": id, "text": {"text": "kept"}})).await;
+    let pid = r.json()["id"].as_i64().unwrap();
+    // What a database restart or a failover does to the server's connection.
+    let db = s.database.expose().rsplit('/').next().unwrap().to_string();
+    admin_sql(format!(
+        "SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE datname = '{db}' AND pid <> pg_backend_pid()"
+    ));
+    // The connection task sees the end at once (here the first request already succeeds);
+    // under load, give it a moment. Without a new connection every request would fail.
+    let mut got = get(&app, &format!("/api/projects/{pid}")).await;
+    for _ in 0..20 {
+        if got.status == StatusCode::OK {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        got = get(&app, &format!("/api/projects/{pid}")).await;
+    }
+    assert_eq!(got.status, StatusCode::OK, "{}", String::from_utf8_lossy(&got.body));
+    assert_eq!(got.json()["project"]["text"]["text"], "kept");
+}
+
 #[test]
 fn servers_starting_together_migrate_once() {
     let Some(s) = services("servers_starting_together_migrate_once") else { return };
