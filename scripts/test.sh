@@ -12,6 +12,13 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 # Formatting first (rustfmt.toml): a second, and no build.
 cargo fmt --all --check
+# A throw-away PostgreSQL and an S3-compatible server on loopback for the server's scale-out
+# tests (crates/server/tests/scale.rs, docs/scale.md): they read WAKEY_TEST_DATABASE_URL and
+# WAKEY_TEST_STORAGE_URL, so here they never skip. Stopped and deleted when this script ends.
+# Starting both took 28 s on 2026-12-22 (load 3-10); setup.sh's first moto install, 3 min.
+services_env=$(./scripts/services.sh start)   # an assignment, so that a failure stops this script
+eval "$services_env"
+trap './scripts/services.sh stop' EXIT
 # One full run gains nothing from incremental caches, and they cost gigabytes of disk.
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
 # Clippy without a second build: the workspace's own crates are compiled by clippy-driver,
@@ -26,6 +33,9 @@ if [ -z "${WAKEY_NO_CLIPPY:-}" ]; then
 fi
 # crates/python is built by maturin below: PyO3 cannot link a test binary without libpython.
 cargo test --workspace --exclude wakey-python --locked "$@"
+# The API tests once more, on PostgreSQL and S3: a fresh database and key prefix per test
+# (crates/server/tests/common). The binary is the one built above.
+WAKEY_TEST_SHARED=1 cargo test --workspace --exclude wakey-python --locked "$@" --test api
 # The optional FOMM detector in the CLI and the server. The same workspace-wide feature set
 # plus fomm, so little is rebuilt; it also leaves target/debug/wakey (used by the browser
 # tests) built with every feature.
