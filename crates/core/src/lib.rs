@@ -39,6 +39,7 @@ pub mod animation;
 pub mod deform;
 pub mod error;
 pub mod geometry;
+mod guard;
 pub mod keypoints;
 pub mod laplacian;
 pub mod metrics;

@@ -13,7 +13,7 @@ use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
 use crate::CoreError;
 
 /// The blocks of one deformation, with each block's per-frame stiffness.
-pub(super) struct Blocks {
+pub(crate) struct Blocks {
     blocks: Vec<Block>,
     /// Per node: its block and its index within it.
     block_of: Vec<(u32, u32)>,
@@ -44,7 +44,7 @@ impl Blocks {
     /// neighbourhoods `neighbours` (global node indices, none across parts when split).
     /// Rest sizes are the whole shape's, so that the solve's floors do not change.
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn new(
+    pub(crate) fn new(
         node_rest: &[Point],
         node_parts: Option<&[u32]>,
         part_count: usize,
@@ -112,7 +112,7 @@ impl Blocks {
     }
 
     /// Multiplies α at `node` on frame `f` by `factor` for the next [`resolve`](Self::resolve).
-    pub(super) fn stiffen(&mut self, f: usize, node: usize, factor: f64) {
+    pub(crate) fn stiffen(&mut self, f: usize, node: usize, factor: f64) {
         let (b, i) = self.block_of[node];
         let block = &mut self.blocks[b as usize];
         block.stiffness[f * block.nodes.len() + i as usize] *= factor;
@@ -122,7 +122,7 @@ impl Blocks {
     /// Solves every block: `aligned[f]` are the targets of frame f's nodes, `out[f]`
     /// receives the solution. `progress` is told of each frame solved one by one; `stop`
     /// is asked between blocks (and frames).
-    pub(super) fn solve(
+    pub(crate) fn solve(
         &mut self,
         aligned: &[Vec<Point>],
         out: &mut [Vec<Point>],
@@ -138,7 +138,7 @@ impl Blocks {
 
     /// Solves again the blocks stiffened since they were last solved; returns per frame
     /// the parts whose solution may have changed there.
-    pub(super) fn resolve(
+    pub(crate) fn resolve(
         &mut self,
         aligned: &[Vec<Point>],
         out: &mut [Vec<Point>],
@@ -213,5 +213,41 @@ impl Blocks {
             }
         }
         Ok(changed)
+    }
+}
+
+/// The position optimisation of one deformation: its blocks, the nodes' targets on every
+/// frame, and their last solution.
+pub(crate) struct Solution {
+    blocks: Blocks,
+    /// Per frame, the nodes' targets (the aligned frame, after the target guards).
+    targets: Vec<Vec<Point>>,
+    /// Per frame, the nodes' solved positions.
+    pub solved: Vec<Vec<Point>>,
+}
+
+impl Solution {
+    /// Solves every block once.
+    pub(crate) fn new(
+        blocks: Blocks,
+        targets: Vec<Vec<Point>>,
+        progress: &mut dyn FnMut(usize, usize),
+        stop: &dyn Fn(&str) -> Result<(), CoreError>,
+    ) -> Result<Self, CoreError> {
+        let nodes = targets.first().map_or(0, Vec::len);
+        let mut s = Solution { blocks, solved: vec![vec![Point::ZERO; nodes]; targets.len()], targets };
+        s.blocks.solve(&s.targets, &mut s.solved, progress, stop)?;
+        Ok(s)
+    }
+
+    /// Multiplies α at `node` on frame `f` by `factor` for the next [`resolve`](Self::resolve).
+    pub(crate) fn stiffen(&mut self, f: usize, node: usize, factor: f64) {
+        self.blocks.stiffen(f, node, factor);
+    }
+
+    /// Solves again the blocks stiffened since they were last solved; returns per frame
+    /// the parts whose solution may have changed there.
+    pub(crate) fn resolve(&mut self, stop: &dyn Fn(&str) -> Result<(), CoreError>) -> Result<Vec<Vec<u32>>, CoreError> {
+        self.blocks.resolve(&self.targets, &mut self.solved, stop)
     }
 }

@@ -1,0 +1,169 @@
+//! End-to-end tests of the deformation on small hand-made outlines.
+
+use kurbo::Point;
+
+use super::*;
+use crate::geometry::{Defect, GeometryCheck};
+use crate::{Contour, Outline, Part, Verb};
+
+#[test]
+fn old_params_load_with_the_new_defaults() {
+    let p: DeformParams = serde_json::from_str(r#"{"alpha": 3.0, "e": 2.0, "neighbors": 3}"#).unwrap();
+    assert_eq!(p, DeformParams { alpha: 3.0, ..DeformParams::default() });
+    let paper = DeformParams::paper();
+    assert_eq!((paper.densify, paper.couple_glyphs, paper.smoothness), (0.0, true, 0.0));
+    for bad in [
+        DeformParams { densify: 0.001, ..DeformParams::default() },
+        DeformParams { densify: f64::NAN, ..DeformParams::default() },
+        DeformParams { smoothness: -1.0, ..DeformParams::default() },
+    ] {
+        assert!(bad.validate().is_err(), "{bad:?}");
+    }
+}
+
+#[test]
+fn loop_detection() {
+    let f = |x: f64| vec![Point::new(x, 0.0)];
+    // Out and back: the last frame is one step from the first.
+    assert!(loops(&[f(0.0), f(1.0), f(2.0), f(1.0)]));
+    // A one-way drift ends far from where it began.
+    assert!(!loops(&[f(0.0), f(1.0), f(2.0), f(3.0), f(4.0)]));
+    assert!(!loops(&[f(0.0), f(1.0)]));
+}
+
+#[test]
+fn closed_contours_stay_closed() {
+    // A diamond whose last quadratic ends on its start point, as fonts write them.
+    let pts = vec![
+        Point::new(0.0, 10.0),
+        Point::new(0.0, 0.0),
+        Point::new(10.0, 0.0),
+        Point::new(20.0, 0.0),
+        Point::new(20.0, 10.0),
+        Point::new(20.0, 20.0),
+        Point::new(10.0, 20.0),
+        Point::new(0.0, 20.0),
+        Point::new(0.0, 10.0),
+    ];
+    let outline = Outline {
+        points: pts.clone(),
+        contours: vec![Contour {
+            part: 0,
+            verbs: vec![Verb::Move, Verb::Quad, Verb::Quad, Verb::Quad, Verb::Quad, Verb::Close],
+            first_point: 0,
+            point_count: 9,
+        }],
+        parts: vec![Part { text: "o".into(), ..Part::default() }],
+        layout_box: kurbo::Rect::new(0.0, 0.0, 20.0, 20.0),
+    };
+    let tracks = KeypointTracks {
+        width: 100,
+        height: 100,
+        frames: vec![
+            vec![Point::new(10.0, 10.0), Point::new(90.0, 90.0)],
+            vec![Point::new(30.0, 10.0), Point::new(90.0, 60.0)],
+        ],
+        confidence: None,
+        subject: Some(kurbo::Rect::new(0.0, 0.0, 100.0, 100.0)),
+    };
+    for params in [DeformParams::default(), DeformParams::paper()] {
+        let d = deform(&outline, &tracks, &[100, 100], &params, None, &mut |_, _| {}).unwrap();
+        let f = &d.animation.frames[1];
+        let last = d.animation.outline.len() - 1;
+        assert_eq!(d.animation.outline.points[last], pts[8]);
+        assert_eq!(f[0], f[last]);
+        assert!((f[0] - pts[0]).hypot() > 0.1, "the frame should move");
+        assert_eq!(d.flipped, vec![Vec::<u32>::new(); 2]);
+    }
+}
+
+/// An "o" whose counter is dragged out through its side by one key point.
+fn torn_ring() -> (Outline, KeypointTracks) {
+    let p = Point::new;
+    let square = |x: f64, s: f64, cw: bool| {
+        let mut c = vec![p(x, x), p(x + s, x), p(x + s, x + s), p(x, x + s)];
+        if !cw {
+            c.reverse();
+        }
+        c.push(c[0]);
+        c
+    };
+    let mut points = square(0.0, 20.0, true);
+    points.extend(square(7.0, 6.0, false));
+    let verbs = vec![Verb::Move, Verb::Line, Verb::Line, Verb::Line, Verb::Line, Verb::Close];
+    let outline = Outline {
+        points,
+        contours: vec![
+            Contour { part: 0, verbs: verbs.clone(), first_point: 0, point_count: 5 },
+            Contour { part: 0, verbs, first_point: 5, point_count: 5 },
+        ],
+        parts: vec![Part { text: "o".into(), ..Part::default() }],
+        layout_box: kurbo::Rect::new(0.0, 0.0, 20.0, 20.0),
+    };
+    let still = [p(0.0, 0.0), p(100.0, 0.0), p(0.0, 100.0), p(100.0, 100.0)];
+    let frame = |dx: f64| {
+        let mut f = still.to_vec();
+        f.push(p(50.0 + dx, 50.0));
+        f
+    };
+    let tracks = KeypointTracks {
+        width: 100,
+        height: 100,
+        frames: vec![frame(0.0), frame(40.0), frame(80.0), frame(40.0)],
+        confidence: None,
+        subject: Some(kurbo::Rect::new(0.0, 0.0, 100.0, 100.0)),
+    };
+    (outline, tracks)
+}
+
+#[test]
+fn the_guard_repairs_a_counter_torn_through_its_glyph() {
+    let (outline, tracks) = torn_ring();
+    let delays = [100; 4];
+    // Amplitude 2 drags the counter through the glyph's side; 3 pulls it right out.
+    for (amplitude, smoothness) in [(2.0, 0.0), (2.0, DEFAULT_SMOOTHNESS), (3.0, 0.0), (3.0, DEFAULT_SMOOTHNESS)] {
+        let off = DeformParams { guard: false, smoothness, amplitude, ..DeformParams::default() };
+        let d = deform(&outline, &tracks, &delays, &off, None, &mut |_, _| {}).unwrap();
+        let torn = |x: &Defect| {
+            matches!(x, Defect::Crossing { .. }) && amplitude == 2.0
+                || matches!(x, Defect::Escaped { contour: 1, of: 0 }) && amplitude == 3.0
+        };
+        assert!(d.defects[2].iter().any(torn), "{amplitude}: {:?}", d.defects);
+        assert_eq!(d.guard_rounds, 0);
+
+        let on = DeformParams { smoothness, amplitude, ..DeformParams::default() };
+        let d = deform(&outline, &tracks, &delays, &on, None, &mut |_, _| {}).unwrap();
+        assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
+        assert!(d.guard_rounds > 0);
+        let check = GeometryCheck::new(&outline);
+        assert!(d.animation.frames.iter().all(|f| check.check(f).is_empty()));
+        // Repaired, not frozen: the glyph still moves with the key point.
+        let moved = (d.animation.frames[2][5] - outline.points[5]).hypot();
+        assert!(moved > 1.0, "{moved}");
+    }
+}
+
+#[test]
+fn the_legibility_guard_caps_glyph_distortion() {
+    let (outline, tracks) = torn_ring();
+    let delays = [100; 4];
+    for smoothness in [0.0, DEFAULT_SMOOTHNESS] {
+        // Amplitude 1 squashes the "o" without tearing it: valid, but distorted.
+        let uncapped = DeformParams { smoothness, max_distortion: 0.0, ..DeformParams::default() };
+        let d = deform(&outline, &tracks, &delays, &uncapped, None, &mut |_, _| {}).unwrap();
+        let worst = d.distortion.iter().fold(0.0, |a: f64, &b| a.max(b));
+        assert!(worst > 0.15, "{:?}", d.distortion);
+
+        let capped = DeformParams { smoothness, max_distortion: 0.1, ..DeformParams::default() };
+        let d = deform(&outline, &tracks, &delays, &capped, None, &mut |_, _| {}).unwrap();
+        assert!(d.distortion.iter().all(|&r| r <= 0.1 + 1e-9), "{:?}", d.distortion);
+        assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
+        assert!(d.guard_rounds > 0);
+        let moved = (d.animation.frames[2][5] - outline.points[5]).hypot();
+        assert!(moved > 1.0, "{moved}");
+        for (f, &r) in d.distortion.iter().enumerate() {
+            let direct = crate::metrics::similarity_fit(&outline, 0, &d.animation.frames[f]).unwrap().residual;
+            assert!((direct - r).abs() < 1e-12);
+        }
+    }
+}

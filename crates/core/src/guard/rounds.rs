@@ -1,0 +1,215 @@
+//! The stiffening rounds of the checking guards, and the blend towards the rigid fit
+//! that mends what they leave.
+//!
+//! Each round multiplies α by [`GUARD_FACTOR`] on the contours the [`Findings`] name, on
+//! the frames they are found on, and solves those glyphs again; only the glyphs solved
+//! again are checked again. Rounds stop after [`GUARD_ROUNDS`], when a round removes no
+//! problem (or adds some, which it then gives back), or after [`DISTORTION_ROUNDS`] when
+//! only glyphs over a bound are left.
+
+use kurbo::Point;
+
+use super::geometry::{defect_order, part_is_valid};
+use super::{Finding, Guard, GuardCx};
+use crate::deform::nodes::Nodes;
+use crate::deform::solve::Solution;
+use crate::deform::{DISTORTION_ROUNDS, GUARD_FACTOR, GUARD_ROUNDS};
+use crate::geometry::Defect;
+use crate::CoreError;
+
+/// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
+/// enough; 1 is the rigid glyph itself, which is always valid.
+const GUARD_BLEND: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
+
+/// What the checking guards found, per frame.
+#[derive(Clone)]
+pub(crate) struct Findings {
+    /// Per frame, the geometry defects.
+    pub defects: Vec<Vec<Defect>>,
+    /// Per frame, the glyphs over a bound, ascending.
+    pub glyphs: Vec<Vec<u32>>,
+}
+
+impl Findings {
+    /// Checks every glyph of every frame.
+    pub(crate) fn of(cx: &GuardCx, checks: &[Box<dyn Guard>], frames: &[Vec<Point>]) -> Self {
+        let mut found = Findings { defects: vec![Vec::new(); frames.len()], glyphs: vec![Vec::new(); frames.len()] };
+        for (f, frame) in frames.iter().enumerate() {
+            found.add(cx, checks, f, frame, None);
+        }
+        found
+    }
+
+    /// Checks `parts` (all when `None`) of frame `f` and adds what is found.
+    fn add(&mut self, cx: &GuardCx, checks: &[Box<dyn Guard>], f: usize, frame: &[Point], parts: Option<&[u32]>) {
+        let mut out = Vec::new();
+        for g in checks {
+            g.check(cx, frame, parts, &mut out);
+        }
+        for x in out {
+            match x {
+                Finding::Defect(d) => self.defects[f].push(d),
+                Finding::Glyph(p) => self.glyphs[f].push(p),
+            }
+        }
+        self.glyphs[f].sort_unstable();
+        self.glyphs[f].dedup();
+    }
+
+    /// Forgets what was found on frame `f` for the parts `is_changed` marks.
+    fn forget(&mut self, cx: &GuardCx, f: usize, is_changed: &[bool]) {
+        self.defects[f].retain(|d| !d.contours().any(|c| is_changed[cx.part_of(c) as usize]));
+        self.glyphs[f].retain(|&p| !is_changed[p as usize]);
+    }
+
+    /// Whether anything is left on any frame.
+    pub(crate) fn any(&self) -> bool {
+        (0..self.defects.len()).any(|f| !self.is_clear(f))
+    }
+
+    /// Whether frame `f` is clear.
+    fn is_clear(&self, f: usize) -> bool {
+        self.defects[f].is_empty() && self.glyphs[f].is_empty()
+    }
+
+    /// How many problems there are in all.
+    fn count(&self) -> usize {
+        self.defects.iter().map(Vec::len).sum::<usize>() + self.glyphs.iter().map(Vec::len).sum::<usize>()
+    }
+
+    fn has_defects(&self) -> bool {
+        self.defects.iter().any(|d| !d.is_empty())
+    }
+
+    /// The contours to stiffen on frame `f`.
+    fn contours<'a>(&'a self, cx: &'a GuardCx, f: usize) -> impl Iterator<Item = u32> + 'a {
+        let by_defect = self.defects[f].iter().flat_map(Defect::contours);
+        let by_glyph = self.glyphs[f].iter().flat_map(|&p| cx.part_contours[p as usize].iter().copied());
+        by_defect.chain(by_glyph)
+    }
+
+    /// The parts with a problem on frame `f`, ascending.
+    fn parts(&self, cx: &GuardCx, f: usize) -> Vec<u32> {
+        let mut parts: Vec<u32> = self.defects[f]
+            .iter()
+            .flat_map(Defect::contours)
+            .map(|c| cx.part_of(c))
+            .chain(self.glyphs[f].iter().copied())
+            .collect();
+        parts.sort_unstable();
+        parts.dedup();
+        parts
+    }
+}
+
+/// Runs the stiffening rounds on `frames` (the control points of `solution`'s nodes),
+/// keeping `found` up to date; returns how many rounds ran. `stopped` is asked before
+/// each round (and by the solve between blocks).
+pub(crate) fn stiffen(
+    cx: &GuardCx,
+    checks: &[Box<dyn Guard>],
+    nodes: &Nodes,
+    solution: &mut Solution,
+    frames: &mut [Vec<Point>],
+    found: &mut Findings,
+    stopped: &dyn Fn(&str) -> Result<(), CoreError>,
+) -> Result<usize, CoreError> {
+    let contour_nodes = crate::deform::nodes::contour_nodes(cx.outline, &nodes.of_point);
+    let part_count = cx.outline.parts.len();
+    let total = frames.len();
+    let mut rounds = 0;
+    let mut best = found.count();
+    let mut touched = vec![false; nodes.len()];
+    let mut is_changed = vec![false; part_count];
+    while rounds < GUARD_ROUNDS && found.any() {
+        if rounds >= DISTORTION_ROUNDS && !found.has_defects() {
+            break; // only glyphs over a bound left: the blend is enough
+        }
+        // What the round may have to give back (see the end of the loop).
+        let before = found.clone();
+        // The frames' values the round overwrites: (frame, point, old value).
+        let mut undo: Vec<(u32, u32, Point)> = Vec::new();
+        rounds += 1;
+        stopped(&format!("geometry guard round {rounds}"))?;
+        for f in 0..total {
+            touched.fill(false);
+            for c in found.contours(cx, f) {
+                for &n in &contour_nodes[c as usize] {
+                    if !touched[n] {
+                        touched[n] = true;
+                        solution.stiffen(f, n, GUARD_FACTOR);
+                    }
+                }
+            }
+        }
+        let changed = solution.resolve(stopped)?;
+        // Only the glyphs solved again can have changed: update and check just them.
+        for (f, parts) in changed.iter().enumerate() {
+            if parts.is_empty() {
+                continue;
+            }
+            is_changed.fill(false);
+            for &p in parts {
+                is_changed[p as usize] = true;
+                for &j in cx.members.of_part(p as usize) {
+                    undo.push((f as u32, j as u32, frames[f][j]));
+                    frames[f][j] = solution.solved[f][nodes.of_point[j]];
+                }
+            }
+            found.forget(cx, f, &is_changed);
+            found.add(cx, checks, f, &frames[f], Some(parts));
+        }
+        // Stiffening helps only while it lowers the problems (defects, and glyphs over a
+        // bound): the Laplacian's weights follow the aligned frame, so a glyph that is all
+        // but rigid there can fold in new ways, and on a word cloud the defects grew every
+        // round (378 to 2,511 over six). A round that adds problems is undone; one that
+        // removes none ends the rounds; the blend does the rest.
+        let now = found.count();
+        if now > best {
+            for &(f, j, p) in undo.iter().rev() {
+                frames[f as usize][j as usize] = p;
+            }
+            *found = before;
+            break;
+        }
+        if now == best {
+            break;
+        }
+        best = now;
+    }
+    Ok(rounds)
+}
+
+/// Stiffness alone did not do it (the Laplacian's weights follow the aligned frame, so
+/// even a huge α keeps some of its squash). Blends the offending glyphs towards their
+/// best rigid fit — a similarity of a valid rest glyph, so valid — as little as makes
+/// the glyph valid and within every checking guard's bound
+/// ([`Guard::blend_floor`]); `found` keeps the defects left.
+pub(crate) fn blend(cx: &GuardCx, checks: &[Box<dyn Guard>], frames: &mut [Vec<Point>], found: &mut Findings) {
+    let rest = &cx.outline.points;
+    for (f, frame) in frames.iter_mut().enumerate() {
+        if found.is_clear(f) {
+            continue;
+        }
+        let parts = found.parts(cx, f);
+        for &part in &parts {
+            let Some(fit) = cx.fitter.fit(cx.outline, part as usize, frame) else { continue };
+            let floor = checks.iter().map(|g| g.blend_floor(&fit)).fold(0.0, f64::max);
+            let solved = frame.clone();
+            let steps = std::iter::once(floor).chain(GUARD_BLEND.into_iter().filter(|&t| t > floor));
+            for t in steps {
+                for &j in cx.members.of_part(part as usize) {
+                    frame[j] = solved[j].lerp(fit.transform * rest[j], t);
+                }
+                if part_is_valid(cx, frame, part) {
+                    break;
+                }
+            }
+        }
+        // Only the blended glyphs changed: check them again, keep the others' defects.
+        let defects = &mut found.defects[f];
+        defects.retain(|d| !d.contours().any(|c| parts.binary_search(&cx.part_of(c)).is_ok()));
+        defects.extend(cx.check.check_parts(frame, &parts));
+        defects.sort_unstable_by_key(defect_order);
+    }
+}
