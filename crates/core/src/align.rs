@@ -135,7 +135,7 @@ impl Aligner {
             return Err(CoreError::InvalidKeypoints("no key points to align to".into()));
         }
         if !(exponent.is_finite() && exponent > 0.0) {
-            return Err(CoreError::InvalidParameter(format!("e must be a positive number, got {exponent}")));
+            return Err(CoreError::OutOfRange { name: "e", range: "a positive number", value: exponent });
         }
         let n = anchors.len();
         let mut weights = vec![0.0; rest.len() * n];
@@ -169,7 +169,7 @@ impl Aligner {
     pub fn apply(&self, rest: &[Point], frame: &[Point]) -> Result<Vec<Point>, CoreError> {
         let n = self.anchors.len();
         if frame.len() != n {
-            return Err(CoreError::InvalidKeypoints(format!("{} key points on a frame, {n} expected", frame.len())));
+            return Err(CoreError::KeypointCount { got: frame.len(), expected: n });
         }
         if rest.len() * n != self.weights.len() {
             return Err(CoreError::InvalidOutline("rest shape does not match the aligner".into()));

@@ -212,10 +212,10 @@ impl NormalSystem {
 
 fn check_params(p: &LaplacianParams) -> Result<(), CoreError> {
     if !(p.alpha.is_finite() && p.alpha >= 0.0) {
-        return Err(CoreError::InvalidParameter(format!("α must be a finite number ≥ 0, got {}", p.alpha)));
+        return Err(CoreError::OutOfRange { name: "α", range: "a finite number ≥ 0", value: p.alpha });
     }
     if !(p.exponent.is_finite() && p.exponent > 0.0) {
-        return Err(CoreError::InvalidParameter(format!("e must be a finite number > 0, got {}", p.exponent)));
+        return Err(CoreError::OutOfRange { name: "e", range: "a finite number > 0", value: p.exponent });
     }
     if p.neighbors == 0 {
         return Err(CoreError::InvalidParameter("K must be at least 1".into()));
@@ -296,7 +296,7 @@ impl LaplacianSolver {
     ) -> Result<Self, CoreError> {
         check_params(&params)?;
         if !(scale.is_finite() && scale > 0.0) {
-            return Err(CoreError::InvalidParameter(format!("shape size must be finite and > 0, got {scale}")));
+            return Err(CoreError::OutOfRange { name: "shape size", range: "finite and > 0", value: scale });
         }
         if rest.iter().any(|p| !p.is_finite()) {
             return Err(CoreError::InvalidOutline("a rest control point is not finite".into()));
@@ -564,7 +564,7 @@ impl LaplacianSolver {
             self.irls(aligned, e, out)?;
         }
         if out.iter().any(|p| !p.is_finite()) {
-            return Err(CoreError::Solve("the solution is not finite (coordinates or α too large)".into()));
+            return Err(CoreError::NotFinite { cause: "coordinates or α too large" });
         }
         Ok(())
     }
@@ -945,7 +945,7 @@ mod tests {
             (2.0, 2.0, 0),
         ] {
             let r = LaplacianSolver::new(&rest, LaplacianParams { alpha, exponent: e, neighbors: k });
-            assert!(matches!(r, Err(CoreError::InvalidParameter(_))), "{alpha} {e} {k}");
+            assert!(matches!(r, Err(CoreError::InvalidParameter(_) | CoreError::OutOfRange { .. })), "{alpha} {e} {k}");
         }
         let mut bad = rest.clone();
         bad[2].x = f64::NAN;

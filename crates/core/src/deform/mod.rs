@@ -92,11 +92,7 @@ pub fn deform_until(
     outline.validate()?;
     tracks.validate()?;
     if delays_ms.len() != tracks.frame_count() {
-        return Err(CoreError::InvalidKeypoints(format!(
-            "the key points have {} frames but the GIF has {}",
-            tracks.frame_count(),
-            delays_ms.len()
-        )));
+        return Err(CoreError::FrameCount { keypoints: tracks.frame_count(), gif: delays_ms.len() });
     }
     // Densify before everything else, so that the new points are aligned and solved
     // like the font's own, and the animation carries the densified outline.

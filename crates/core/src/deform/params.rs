@@ -156,45 +156,43 @@ impl DeformParams {
 impl DeformParams {
     /// Checks every parameter's range and their combination; the error names the parameter.
     pub fn validate(&self) -> Result<(), CoreError> {
-        let bad = |m: String| Err(CoreError::InvalidParameter(m));
+        let out_of_range =
+            |name: &'static str, range: &'static str, value: f64| Err(CoreError::OutOfRange { name, range, value });
         if !(self.alpha.is_finite() && self.alpha >= 0.0) {
-            return bad(format!("alpha must be a number ≥ 0, got {}", self.alpha));
+            return out_of_range("alpha", "a number ≥ 0", self.alpha);
         }
         if !(self.e.is_finite() && self.e > 0.0 && self.e <= 16.0) {
-            return bad(format!("e must be a number in (0, 16], got {}", self.e));
+            return out_of_range("e", "a number in (0, 16]", self.e);
         }
         if !(1..=32).contains(&self.neighbors) {
-            return bad(format!("neighbors (K) must be from 1 to 32, got {}", self.neighbors));
+            return out_of_range("neighbors (K)", "from 1 to 32", self.neighbors as f64);
         }
         if !(self.amplitude.is_finite() && self.amplitude.abs() <= 10.0) {
-            return bad(format!("amplitude must be a number in [-10, 10], got {}", self.amplitude));
+            return out_of_range("amplitude", "a number in [-10, 10]", self.amplitude);
         }
         if !(self.densify == 0.0 || (self.densify.is_finite() && (0.005..=10.0).contains(&self.densify))) {
-            return bad(format!("densify must be 0 (off) or from 0.005 to 10 line heights, got {}", self.densify));
+            return out_of_range("densify", "0 (off) or from 0.005 to 10 line heights", self.densify);
         }
         if !(self.smoothness.is_finite() && (0.0..=1e6).contains(&self.smoothness)) {
-            return bad(format!("smoothness must be a number from 0 to 1e6, got {}", self.smoothness));
+            return out_of_range("smoothness", "a number from 0 to 1e6", self.smoothness);
         }
         if !(self.max_distortion.is_finite() && (0.0..=10.0).contains(&self.max_distortion)) {
-            return bad(format!("max_distortion must be 0 (off) or a number up to 10, got {}", self.max_distortion));
+            return out_of_range("max_distortion", "0 (off) or a number up to 10", self.max_distortion);
         }
         if !(self.max_glyph_offset.is_finite() && (0.0..=10.0).contains(&self.max_glyph_offset)) {
-            return bad(format!(
-                "max_glyph_offset must be 0 (off) or up to 10 line heights, got {}",
-                self.max_glyph_offset
-            ));
+            return out_of_range("max_glyph_offset", "0 (off) or up to 10 line heights", self.max_glyph_offset);
         }
         if !(self.max_glyph_turn.is_finite() && (0.0..=180.0).contains(&self.max_glyph_turn)) {
-            return bad(format!("max_glyph_turn must be 0 (off) or up to 180 degrees, got {}", self.max_glyph_turn));
+            return out_of_range("max_glyph_turn", "0 (off) or up to 180 degrees", self.max_glyph_turn);
         }
         if !(self.max_glyph_lean.is_finite() && (0.0..=89.0).contains(&self.max_glyph_lean)) {
-            return bad(format!("max_glyph_lean must be 0 (off) or up to 89 degrees, got {}", self.max_glyph_lean));
+            return out_of_range("max_glyph_lean", "0 (off) or up to 89 degrees", self.max_glyph_lean);
         }
         if !(self.min_glyph_gap.is_finite() && (0.0..=1.0).contains(&self.min_glyph_gap)) {
-            return bad(format!("min_glyph_gap must be 0 (off) or up to 1 line height, got {}", self.min_glyph_gap));
+            return out_of_range("min_glyph_gap", "0 (off) or up to 1 line height", self.min_glyph_gap);
         }
         if !(self.max_glyph_scale == 0.0 || (self.max_glyph_scale.is_finite() && self.max_glyph_scale >= 1.0)) {
-            return bad(format!("max_glyph_scale must be 0 (off) or a ratio ≥ 1, got {}", self.max_glyph_scale));
+            return out_of_range("max_glyph_scale", "0 (off) or a ratio ≥ 1", self.max_glyph_scale);
         }
         Ok(())
     }

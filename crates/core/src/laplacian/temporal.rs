@@ -517,7 +517,7 @@ impl LaplacianSolver {
         stiffness: Option<&[f64]>,
     ) -> Result<Vec<Vec<Point>>, CoreError> {
         if !(t.smoothness.is_finite() && t.smoothness >= 0.0) {
-            return Err(CoreError::InvalidParameter(format!("smoothness must be a number ≥ 0, got {}", t.smoothness)));
+            return Err(CoreError::OutOfRange { name: "smoothness", range: "a number ≥ 0", value: t.smoothness });
         }
         let frames = aligned.len();
         let n = self.len();
@@ -605,7 +605,7 @@ impl LaplacianSolver {
                 }
             }
             if out.iter().flatten().any(|p| !p.is_finite()) {
-                return Err(CoreError::Solve("the solution is not finite (coordinates, α or λ too large)".into()));
+                return Err(CoreError::NotFinite { cause: "coordinates, α or λ too large" });
             }
             return Ok(out);
         }
@@ -688,7 +688,7 @@ impl LaplacianSolver {
             }
         }
         if out.iter().flatten().any(|p| !p.is_finite()) {
-            return Err(CoreError::Solve("the solution is not finite (coordinates, α or λ too large)".into()));
+            return Err(CoreError::NotFinite { cause: "coordinates, α or λ too large" });
         }
         Ok(out)
     }
