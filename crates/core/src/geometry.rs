@@ -215,6 +215,18 @@ impl GeometryCheck {
             .collect()
     }
 
+    /// One part's flattened contours on `frame` (as [`glyph_shapes`](Self::glyph_shapes)
+    /// gives them), `None` for a part without contours or out of range.
+    pub fn glyph_shape(&self, frame: &[Point], part: usize) -> Option<GlyphShape> {
+        let members = self.by_part.get(part)?;
+        let lines: Vec<Vec<Point>> =
+            members.iter().map(|&c| self.polyline(&self.contours[c as usize], frame)).collect();
+        let mut pts = lines.iter().flatten();
+        let first = *pts.next()?;
+        let bounds = pts.fold(kurbo::Rect::from_points(first, first), |r, &p| r.union_pt(p));
+        Some(GlyphShape { lines, bounds })
+    }
+
     fn polylines(&self, points: &[Point]) -> Vec<Vec<Point>> {
         self.polylines_where(points, &|_| true)
     }

@@ -113,8 +113,8 @@ pub fn deform_until(
     if params.guard && found.any() {
         d.blend(&mut found);
     }
-    let fits = d.fix()?;
-    Ok(d.finish(found, fits, delays_ms, progress))
+    d.fix()?;
+    Ok(d.finish(found, delays_ms, progress))
 }
 
 /// One deformation on its way through the stages of [`deform_until`]: the inputs, what
@@ -134,6 +134,9 @@ struct Deformation<'a> {
     targets: Vec<Vec<Point>>,
     /// Per frame, the control points: solved, then guarded.
     frames: Vec<Vec<Point>>,
+    /// Per frame, every glyph's similarity fit on `frames`, kept up to date by the guards
+    /// (a similarity applied to a glyph maps its fit exactly).
+    fits: Vec<Vec<Option<SimilarityFit>>>,
     /// Guard rounds that ran.
     rounds: usize,
 }
@@ -153,6 +156,7 @@ impl<'a> Deformation<'a> {
             aligned: Vec::new(),
             targets: Vec::new(),
             frames: Vec::new(),
+            fits: Vec::new(),
             rounds: 0,
         }
     }
@@ -237,12 +241,14 @@ impl<'a> Deformation<'a> {
         let targets = std::mem::take(&mut self.targets);
         let solution = Solution::new(blocks, targets, progress, &|at: &str| self.stopped(at))?;
         self.frames = solution.solved.iter().map(|s| self.nodes.scatter(s)).collect();
+        let (cx, outline) = (&self.cx, self.outline);
+        self.fits = self.frames.iter().map(|f| cx.fitter.fit_all(outline, f)).collect();
         Ok(solution)
     }
 
     /// What the checking guards find on the solved frames.
     fn check(&self) -> Findings {
-        Findings::of(&self.cx, &self.guards.checks, &self.frames)
+        Findings::of(&self.cx, &self.guards.checks, &self.frames, &self.fits)
     }
 
     /// The stiffening rounds ([`rounds::stiffen`]).
@@ -250,43 +256,34 @@ impl<'a> Deformation<'a> {
         let stop = self.stop;
         let stopped = |at: &str| if stop() { Err(CoreError::Stopped(at.to_string())) } else { Ok(()) };
         let (cx, checks, nodes) = (&self.cx, &self.guards.checks, &self.nodes);
-        self.rounds = rounds::stiffen(cx, checks, nodes, solution, &mut self.frames, found, &stopped)?;
+        let (frames, fits) = (&mut self.frames, &mut self.fits);
+        self.rounds = rounds::stiffen(cx, checks, nodes, solution, frames, fits, found, &stopped)?;
         Ok(())
     }
 
     /// The blend towards the rigid fit of what the rounds left ([`rounds::blend`]).
     fn blend(&mut self, found: &mut Findings) {
-        rounds::blend(&self.cx, &self.guards.checks, &mut self.frames, found);
+        rounds::blend(&self.cx, &self.guards.checks, &mut self.frames, &mut self.fits, found);
     }
 
-    /// The guards that correct each frame, in turn; returns every glyph's fit on every
-    /// frame, which they keep up to date (a similarity applied to a glyph maps its fit
-    /// exactly).
-    fn fix(&mut self) -> Result<Vec<Vec<Option<SimilarityFit>>>, CoreError> {
-        let (cx, outline) = (&self.cx, self.outline);
-        let mut fits: Vec<Vec<Option<SimilarityFit>>> =
-            self.frames.iter().map(|f| cx.fitter.fit_all(outline, f)).collect();
+    /// The guards that correct each frame, in turn (the fits follow).
+    fn fix(&mut self) -> Result<(), CoreError> {
+        let cx = &self.cx;
         for g in &self.guards.fixes {
-            for (f, (frame, fits)) in self.frames.iter_mut().zip(fits.iter_mut()).enumerate() {
+            for (f, (frame, fits)) in self.frames.iter_mut().zip(self.fits.iter_mut()).enumerate() {
                 if (self.stop)() {
                     return Err(CoreError::Stopped(format!("{} on frame {}", g.name(), f + 1)));
                 }
                 g.fix(cx, frame, fits);
             }
         }
-        Ok(fits)
+        Ok(())
     }
 
     /// The result, with the defects left and each frame's largest glyph distortion.
-    fn finish(
-        self,
-        found: Findings,
-        fits: Vec<Vec<Option<SimilarityFit>>>,
-        delays_ms: &[u32],
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Deformed {
+    fn finish(self, found: Findings, delays_ms: &[u32], progress: &mut dyn FnMut(usize, usize)) -> Deformed {
         let distortion: Vec<f64> =
-            fits.iter().map(|f| f.iter().flatten().map(|s| s.residual).fold(0.0, f64::max)).collect();
+            self.fits.iter().map(|f| f.iter().flatten().map(|s| s.residual).fold(0.0, f64::max)).collect();
         if self.joint() {
             let total = self.frames.len();
             progress(total, total);

@@ -68,6 +68,11 @@ impl PartPoints {
         PartPoints(v)
     }
 
+    /// How many parts there are.
+    pub(crate) fn len(&self) -> usize {
+        self.0.len()
+    }
+
     /// The points of `part` (none for a part out of range).
     pub(crate) fn of_part(&self, part: usize) -> &[usize] {
         self.0.get(part).map_or(&[], |v| &v[..])

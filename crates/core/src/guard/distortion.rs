@@ -2,9 +2,7 @@
 //! a rotated, scaled and moved copy of itself than the cap is stiffened like a geometry
 //! defect, then blended towards its rigid fit just enough to meet the cap.
 
-use kurbo::Point;
-
-use super::{Finding, Guard, GuardCx, Phase};
+use super::{Finding, Frame, Guard, GuardCx, Phase};
 use crate::metrics::SimilarityFit;
 
 /// Glyphs whose similarity residual is over `cap`.
@@ -21,7 +19,7 @@ impl Guard for Distortion {
         Phase::Checked
     }
 
-    fn check(&self, cx: &GuardCx, frame: &[Point], parts: Option<&[u32]>, out: &mut Vec<Finding>) {
+    fn check(&self, cx: &GuardCx, frame: &Frame, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
         let all: Vec<u32>;
         let parts = match parts {
             Some(p) => p,
@@ -30,7 +28,7 @@ impl Guard for Distortion {
                 &all
             }
         };
-        let over = |&p: &u32| cx.fitter.fit(cx.outline, p as usize, frame).is_some_and(|s| s.residual > self.cap);
+        let over = |&p: &u32| frame.fits[p as usize].is_some_and(|s| s.residual > self.cap);
         out.extend(parts.iter().filter(|p| over(p)).map(|&p| Finding::Glyph(p)));
     }
 

@@ -3,7 +3,7 @@
 
 use kurbo::Point;
 
-use super::{Finding, Guard, GuardCx, Phase};
+use super::{Finding, Frame, Guard, GuardCx, Phase};
 use crate::geometry::Defect;
 
 /// Finds the geometry defects of a frame.
@@ -18,10 +18,10 @@ impl Guard for Geometry {
         Phase::Checked
     }
 
-    fn check(&self, cx: &GuardCx, frame: &[Point], parts: Option<&[u32]>, out: &mut Vec<Finding>) {
+    fn check(&self, cx: &GuardCx, frame: &Frame, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
         let found = match parts {
-            None => cx.check.check(frame),
-            Some(parts) => cx.check.check_parts(frame, parts),
+            None => cx.check.check(frame.points),
+            Some(parts) => cx.check.check_parts(frame.points, parts),
         };
         out.extend(found.into_iter().map(Finding::Defect));
     }

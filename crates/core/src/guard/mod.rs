@@ -73,6 +73,12 @@ impl<'a> GuardCx<'a> {
     }
 }
 
+/// A frame's control points with every glyph's similarity fit on them.
+pub(crate) struct Frame<'f> {
+    pub points: &'f [Point],
+    pub fits: &'f [Option<SimilarityFit>],
+}
+
 /// Where a guard acts (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Phase {
@@ -99,8 +105,8 @@ pub(crate) trait Guard {
     fn phase(&self) -> Phase;
 
     /// [`Phase::Checked`]: the problems on `parts` of `frame` (every part when `None`),
-    /// pushed onto `out`.
-    fn check(&self, _cx: &GuardCx, _frame: &[Point], _parts: Option<&[u32]>, _out: &mut Vec<Finding>) {}
+    /// pushed onto `out`; `fits` are every glyph's similarity fits on `frame`.
+    fn check(&self, _cx: &GuardCx, _frame: &Frame, _parts: Option<&[u32]>, _out: &mut Vec<Finding>) {}
 
     /// [`Phase::Checked`]: the least blend of a glyph with fit `fit` towards its rigid fit
     /// that meets this guard's bound (0: blending does not help by itself).

@@ -10,11 +10,12 @@
 use kurbo::Point;
 
 use super::geometry::{defect_order, part_is_valid};
-use super::{Finding, Guard, GuardCx};
+use super::{Finding, Frame, Guard, GuardCx};
 use crate::deform::nodes::Nodes;
 use crate::deform::solve::Solution;
 use crate::deform::{DISTORTION_ROUNDS, GUARD_FACTOR, GUARD_ROUNDS};
 use crate::geometry::Defect;
+use crate::metrics::SimilarityFit;
 use crate::CoreError;
 
 /// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
@@ -31,17 +32,22 @@ pub(crate) struct Findings {
 }
 
 impl Findings {
-    /// Checks every glyph of every frame.
-    pub(crate) fn of(cx: &GuardCx, checks: &[Box<dyn Guard>], frames: &[Vec<Point>]) -> Self {
+    /// Checks every glyph of every frame (`fits`: per frame, every glyph's fit).
+    pub(crate) fn of(
+        cx: &GuardCx,
+        checks: &[Box<dyn Guard>],
+        frames: &[Vec<Point>],
+        fits: &[Vec<Option<SimilarityFit>>],
+    ) -> Self {
         let mut found = Findings { defects: vec![Vec::new(); frames.len()], glyphs: vec![Vec::new(); frames.len()] };
-        for (f, frame) in frames.iter().enumerate() {
-            found.add(cx, checks, f, frame, None);
+        for (f, (points, fits)) in frames.iter().zip(fits).enumerate() {
+            found.add(cx, checks, f, &Frame { points, fits }, None);
         }
         found
     }
 
     /// Checks `parts` (all when `None`) of frame `f` and adds what is found.
-    fn add(&mut self, cx: &GuardCx, checks: &[Box<dyn Guard>], f: usize, frame: &[Point], parts: Option<&[u32]>) {
+    fn add(&mut self, cx: &GuardCx, checks: &[Box<dyn Guard>], f: usize, frame: &Frame, parts: Option<&[u32]>) {
         let mut out = Vec::new();
         for g in checks {
             g.check(cx, frame, parts, &mut out);
@@ -103,14 +109,16 @@ impl Findings {
 }
 
 /// Runs the stiffening rounds on `frames` (the control points of `solution`'s nodes),
-/// keeping `found` up to date; returns how many rounds ran. `stopped` is asked before
-/// each round (and by the solve between blocks).
+/// keeping `fits` (per frame, every glyph's) and `found` up to date; returns how many
+/// rounds ran. `stopped` is asked before each round (and by the solve between blocks).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn stiffen(
     cx: &GuardCx,
     checks: &[Box<dyn Guard>],
     nodes: &Nodes,
     solution: &mut Solution,
     frames: &mut [Vec<Point>],
+    fits: &mut [Vec<Option<SimilarityFit>>],
     found: &mut Findings,
     stopped: &dyn Fn(&str) -> Result<(), CoreError>,
 ) -> Result<usize, CoreError> {
@@ -127,8 +135,10 @@ pub(crate) fn stiffen(
         }
         // What the round may have to give back (see the end of the loop).
         let before = found.clone();
-        // The frames' values the round overwrites: (frame, point, old value).
+        // The frames' values the round overwrites: (frame, point, old value), and the
+        // glyphs' fits: (frame, part, old fit).
         let mut undo: Vec<(u32, u32, Point)> = Vec::new();
+        let mut undo_fits: Vec<(u32, u32, Option<SimilarityFit>)> = Vec::new();
         rounds += 1;
         stopped(&format!("geometry guard round {rounds}"))?;
         for f in 0..total {
@@ -156,8 +166,12 @@ pub(crate) fn stiffen(
                     frames[f][j] = solution.solved[f][nodes.of_point[j]];
                 }
             }
+            for &p in parts {
+                undo_fits.push((f as u32, p, fits[f][p as usize]));
+                fits[f][p as usize] = cx.fitter.fit(cx.outline, p as usize, &frames[f]);
+            }
             found.forget(cx, f, &is_changed);
-            found.add(cx, checks, f, &frames[f], Some(parts));
+            found.add(cx, checks, f, &Frame { points: &frames[f], fits: &fits[f] }, Some(parts));
         }
         // Stiffening helps only while it lowers the problems (defects, and glyphs over a
         // bound): the Laplacian's weights follow the aligned frame, so a glyph that is all
@@ -168,6 +182,9 @@ pub(crate) fn stiffen(
         if now > best {
             for &(f, j, p) in undo.iter().rev() {
                 frames[f as usize][j as usize] = p;
+            }
+            for &(f, p, fit) in undo_fits.iter().rev() {
+                fits[f as usize][p as usize] = fit;
             }
             *found = before;
             break;
@@ -184,16 +201,22 @@ pub(crate) fn stiffen(
 /// even a huge α keeps some of its squash). Blends the offending glyphs towards their
 /// best rigid fit — a similarity of a valid rest glyph, so valid — as little as makes
 /// the glyph valid and within every checking guard's bound
-/// ([`Guard::blend_floor`]); `found` keeps the defects left.
-pub(crate) fn blend(cx: &GuardCx, checks: &[Box<dyn Guard>], frames: &mut [Vec<Point>], found: &mut Findings) {
+/// ([`Guard::blend_floor`]); `fits` follow, and `found` keeps the defects left.
+pub(crate) fn blend(
+    cx: &GuardCx,
+    checks: &[Box<dyn Guard>],
+    frames: &mut [Vec<Point>],
+    fits: &mut [Vec<Option<SimilarityFit>>],
+    found: &mut Findings,
+) {
     let rest = &cx.outline.points;
-    for (f, frame) in frames.iter_mut().enumerate() {
+    for (f, (frame, fits)) in frames.iter_mut().zip(fits.iter_mut()).enumerate() {
         if found.is_clear(f) {
             continue;
         }
         let parts = found.parts(cx, f);
         for &part in &parts {
-            let Some(fit) = cx.fitter.fit(cx.outline, part as usize, frame) else { continue };
+            let Some(fit) = fits[part as usize] else { continue };
             let floor = checks.iter().map(|g| g.blend_floor(&fit)).fold(0.0, f64::max);
             let solved = frame.clone();
             let steps = std::iter::once(floor).chain(GUARD_BLEND.into_iter().filter(|&t| t > floor));
@@ -205,6 +228,7 @@ pub(crate) fn blend(cx: &GuardCx, checks: &[Box<dyn Guard>], frames: &mut [Vec<P
                     break;
                 }
             }
+            fits[part as usize] = cx.fitter.fit(cx.outline, part as usize, frame);
         }
         // Only the blended glyphs changed: check them again, keep the others' defects.
         let defects = &mut found.defects[f];

@@ -5,7 +5,7 @@ use kurbo::{Affine, Point};
 
 use super::{apply_to_part, Guard, GuardCx, Phase};
 use crate::deform::nodes::PartPoints;
-use crate::geometry::GeometryCheck;
+use crate::geometry::{GeometryCheck, GlyphShape};
 use crate::metrics::SimilarityFit;
 
 /// The spacing guard ([`crate::DeformParams::min_glyph_gap`]): per text line, the glyphs in
@@ -64,13 +64,28 @@ impl Spacing {
         fits: &mut [Option<SimilarityFit>],
     ) {
         use crate::geometry::clearance;
-        let mut shapes = check.glyph_shapes(frame);
+        // A glyph's flattened contours lie within the box of its control points (curves
+        // within their hulls), so a pair whose control boxes are `need` apart is as far
+        // apart: its shapes are flattened only when the boxes come closer.
+        let n = point_parts.len();
+        let mut boxes: Vec<Option<kurbo::Rect>> = (0..n).map(|p| control_box(point_parts, frame, p)).collect();
+        let mut shapes: Vec<Option<Option<GlyphShape>>> = vec![None; n];
         for (parts, keep) in &self.lines {
             for (i, &need) in keep.iter().enumerate() {
                 if need <= 0.0 {
                     continue;
                 }
-                let (Some(a), Some(b)) = (&shapes[parts[i]], &shapes[parts[i + 1]]) else { continue };
+                let (pa, pb) = (parts[i], parts[i + 1]);
+                let (Some(ba), Some(bb)) = (boxes[pa], boxes[pb]) else { continue };
+                if box_gap(ba, bb) >= need {
+                    continue;
+                }
+                for p in [pa, pb] {
+                    if shapes[p].is_none() {
+                        shapes[p] = Some(check.glyph_shape(frame, p));
+                    }
+                }
+                let (Some(Some(a)), Some(Some(b))) = (&shapes[pa], &shapes[pb]) else { continue };
                 if clearance(a, b, need) >= need {
                     continue;
                 }
@@ -95,8 +110,11 @@ impl Spacing {
                 for (k, &part) in parts.iter().enumerate() {
                     let t = if k <= i { -half } else { half };
                     apply_to_part(point_parts, frame, &mut fits[part], part, Affine::translate(t));
-                    if let Some(s) = &mut shapes[part] {
+                    if let Some(Some(s)) = &mut shapes[part] {
                         *s = s.translated(t);
+                    }
+                    if let Some(b) = &mut boxes[part] {
+                        *b = *b + t;
                     }
                 }
             }
@@ -119,4 +137,19 @@ impl Guard for Spacing {
     fn fix(&self, cx: &GuardCx, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         self.open(&cx.check, &cx.members, frame, fits);
     }
+}
+
+/// The box of a part's control points on `frame`.
+fn control_box(point_parts: &PartPoints, frame: &[Point], part: usize) -> Option<kurbo::Rect> {
+    let idx = point_parts.of_part(part);
+    let first = frame[*idx.first()?];
+    Some(idx.iter().fold(kurbo::Rect::from_points(first, first), |r, &j| r.union_pt(frame[j])))
+}
+
+/// The distance between two boxes (0 when they meet), as [`crate::geometry::clearance`]
+/// measures it for glyphs far apart.
+fn box_gap(a: kurbo::Rect, b: kurbo::Rect) -> f64 {
+    let gap_x = (b.x0 - a.x1).max(a.x0 - b.x1).max(0.0);
+    let gap_y = (b.y0 - a.y1).max(a.y0 - b.y1).max(0.0);
+    gap_x.hypot(gap_y)
 }
