@@ -317,6 +317,8 @@ struct Chains {
     open: Option<(usize, u32, f64)>,
     /// The index the next segment of the open chain must have.
     next_index: u32,
+    /// Chain indices, sorted by their boxes' left edge for the sweep.
+    order: Vec<u32>,
 }
 
 impl Chains {
@@ -366,8 +368,23 @@ impl Chains {
     /// meet (touching included): every pair that may cross properly.
     fn pairs(&mut self, mut f: impl FnMut(&Seg, &Seg)) {
         self.close();
-        for (k, (ra, ba)) in self.chains.iter().enumerate() {
-            for (rb, bb) in &self.chains[k + 1..] {
+        // The chains by their boxes' left edge, so that each chain meets only those that
+        // start before it ends (a rough outline is many short chains, and testing every
+        // pair of boxes grew with their square).
+        self.order.clear();
+        self.order.extend(0..self.chains.len() as u32);
+        let chains = &self.chains;
+        self.order
+            .sort_unstable_by(|&i, &j| chains[i as usize].1[0].total_cmp(&chains[j as usize].1[0]).then(i.cmp(&j)));
+        for (pos, &k) in self.order.iter().enumerate() {
+            let bk = chains[k as usize].1;
+            for &m in &self.order[pos + 1..] {
+                if chains[m as usize].1[0] > bk[2] {
+                    break;
+                }
+                // Each pair in the order the chains were made, as before the sweep.
+                let (k, m) = (k.min(m) as usize, k.max(m) as usize);
+                let ((ra, ba), (rb, bb)) = (&chains[k], &chains[m]);
                 if ba[0] > bb[2] || bb[0] > ba[2] || ba[1] > bb[3] || bb[1] > ba[3] {
                     continue;
                 }

@@ -168,6 +168,7 @@ impl Blocks {
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
                 let solved = block.solver.solve_sequence_stiffened(&targets, &self.temporal, stiff)?;
+                block.solver.release_frame_factors();
                 let parts = block.part.as_ref().map_or(&self.all_parts[..], std::slice::from_ref);
                 // A re-solve moves only the frames near those stiffened (the joint solve
                 // works on a window around them): the others keep their values exactly,

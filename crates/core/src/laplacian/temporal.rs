@@ -158,6 +158,20 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
 }
 
 impl LaplacianSolver {
+    /// Frees the per-frame factors the joint solve keeps for the next one (the bulk of a
+    /// solver's memory: a factor per frame), keeping what tells which frames change. The
+    /// next joint solve factorises every frame again and gives the same result; the
+    /// deformation releases each glyph's factors once solved, so that a long text holds
+    /// one glyph's factors at a time.
+    pub fn release_frame_factors(&mut self) {
+        if let Some(cache) = &mut self.frame_factors {
+            for block in &mut cache.blocks {
+                block.l_values = Vec::new();
+                block.values = None;
+            }
+        }
+    }
+
     /// The joint solve by conjugate gradients, preconditioned by the factorised
     /// per-frame blocks (block Jacobi over frames). The temporal coupling is weak next
     /// to a frame's own terms (at λ = 0.06 the preconditioned system's condition number
@@ -222,9 +236,14 @@ impl LaplacianSolver {
             let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
             let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
             let same_weights = block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-            if !block.l_values.is_empty() && same_stiffness && same_weights && block.aligned == aligned[f] {
+            let same = same_stiffness && same_weights && block.aligned == aligned[f];
+            if !block.l_values.is_empty() && same {
                 continue;
             }
+            // A frame whose inputs are the same but whose factor was released (see
+            // [`LaplacianSolver::release_frame_factors`]) gets the same factor again: it
+            // did not change.
+            rebuilt[f - first] = !same;
             self.weights_into(&aligned[f], &mut w);
             block.rhs.resize(2 * n, 0.0);
             self.assemble(&w, gw, mw, stiff, &aligned[f], &mut values, &mut block.rhs);
@@ -238,7 +257,6 @@ impl LaplacianSolver {
             block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
             block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
             block.values = keep_values.then(|| values.clone());
-            rebuilt[f - first] = true;
         }
         let blocks = &cache.blocks;
         let couplings = temporal_couplings(j);
