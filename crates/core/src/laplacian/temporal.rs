@@ -158,6 +158,41 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
 }
 
 impl LaplacianSolver {
+    /// Builds and factorises frame `f`'s block M_f of the joint system into `block`.
+    #[allow(clippy::too_many_arguments)]
+    fn build_block(
+        &self,
+        aligned: &[Vec<Point>],
+        j: &Joint<'_>,
+        f: usize,
+        diag: &[f64],
+        sys: &mut NormalSystem,
+        values: &mut Vec<f64>,
+        w: &mut Vec<f64>,
+        keep_values: bool,
+        block: &mut FrameBlock,
+    ) -> Result<(), CoreError> {
+        let n = self.len();
+        let ones = vec![1.0; n];
+        let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
+        let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
+        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        self.weights_into(&aligned[f], w);
+        block.rhs.resize(2 * n, 0.0);
+        self.assemble(w, gw, mw, stiff, &aligned[f], values, &mut block.rhs);
+        for (i, t) in j.time_w.iter().enumerate() {
+            values[self.diag_pos[i] as usize] += t * diag[f];
+        }
+        block.l_values.resize(sys.factor.len_val(), 0.0);
+        sys.factor_into(values, &mut block.l_values)
+            .map_err(|e| CoreError::Solve(format!("temporal system, frame {}: {e}", f + 1)))?;
+        block.aligned.clone_from(&aligned[f]);
+        block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
+        block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
+        block.values = keep_values.then(|| values.clone());
+        Ok(())
+    }
+
     /// Frees the per-frame factors the joint solve keeps for the next one (the bulk of a
     /// solver's memory: a factor per frame), keeping what tells which frames change. The
     /// next joint solve factorises every frame again and gives the same result; the
@@ -230,6 +265,12 @@ impl LaplacianSolver {
         let mut w = Vec::new();
         let mut values = vec![0.0; sys.values.len()];
         let mut rebuilt = vec![false; unknown];
+        let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
+        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.pinned == pinned;
+        // Frames whose factor was released (see [`LaplacianSolver::release_frame_factors`])
+        // but whose inputs are the same: a warm start factorises them again only when the
+        // window reaches them, and gets the same factor.
+        let mut missing = vec![false; unknown];
         for f in first..frames {
             let block = &mut cache.blocks[f - first];
             let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
@@ -237,35 +278,20 @@ impl LaplacianSolver {
             let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
             let same_weights = block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
             let same = same_stiffness && same_weights && block.aligned == aligned[f];
-            if !block.l_values.is_empty() && same {
+            if same && (!block.l_values.is_empty() || warm) {
+                missing[f - first] = block.l_values.is_empty();
                 continue;
             }
-            // A frame whose inputs are the same but whose factor was released (see
-            // [`LaplacianSolver::release_frame_factors`]) gets the same factor again: it
-            // did not change.
             rebuilt[f - first] = !same;
-            self.weights_into(&aligned[f], &mut w);
-            block.rhs.resize(2 * n, 0.0);
-            self.assemble(&w, gw, mw, stiff, &aligned[f], &mut values, &mut block.rhs);
-            for (i, t) in j.time_w.iter().enumerate() {
-                values[self.diag_pos[i] as usize] += t * diag[f];
-            }
-            block.l_values.resize(sys.factor.len_val(), 0.0);
-            sys.factor_into(&values, &mut block.l_values)
-                .map_err(|e| CoreError::Solve(format!("temporal system, frame {}: {e}", f + 1)))?;
-            block.aligned.clone_from(&aligned[f]);
-            block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
-            block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
-            block.values = keep_values.then(|| values.clone());
+            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
         }
-        let blocks = &cache.blocks;
         let couplings = temporal_couplings(j);
         let time_w = j.time_w;
         // Unknown index of frame f, point i, coordinate c.
         let at = |f: usize, c: usize, i: usize| (f - first) * 2 * n + c * n + i;
         // Right-hand side: each frame's own, less the pinned frame's share of the
         // differences it is in.
-        let mut b: Vec<f64> = blocks.iter().flat_map(|bl| bl.rhs.iter().copied()).collect();
+        let mut b: Vec<f64> = cache.blocks.iter().flat_map(|bl| bl.rhs.iter().copied()).collect();
         if first == 1 {
             for fs in j.centres {
                 for (q, &fq) in fs.iter().enumerate() {
@@ -293,7 +319,7 @@ impl LaplacianSolver {
             coupled[f].push((g, c));
         }
         // Row block k of A x: M_k x_k + Σ_g T_kg x_g, into `y` (2n values).
-        let row = |sys: &mut NormalSystem, k: usize, x: &[f64], y: &mut [f64]| {
+        let row = |sys: &mut NormalSystem, blocks: &[FrameBlock], k: usize, x: &[f64], y: &mut [f64]| {
             y.fill(0.0);
             let bl = &blocks[k];
             match &bl.values {
@@ -323,8 +349,6 @@ impl LaplacianSolver {
         // and the correction they need fades within a few frames of them, so the
         // iteration runs on a window around them, widened until the whole residual
         // (every frame's) meets the tolerance. A cold start is the window of all frames.
-        let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
-        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.pinned == pinned;
         // A cold start from the per-frame solutions (at e = 2 the alignment): they are
         // within the deformation of the answer, where 0 is a whole text's coordinates
         // away, so the iteration starts a few hundred times closer.
@@ -384,6 +408,13 @@ impl LaplacianSolver {
             }
             reach.sort_unstable();
             reach.dedup();
+            for &k in &reach {
+                if missing[k] {
+                    missing[k] = false;
+                    let block = &mut cache.blocks[k];
+                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                }
+            }
             let whole = window.len() == unknown;
             let mut starts = 0;
             // Conjugate gradients on the window's unknowns (the others held), restarted
@@ -393,7 +424,7 @@ impl LaplacianSolver {
             'restart: loop {
                 if x.iter().any(|&v| v != 0.0) {
                     for &k in &reach {
-                        row(sys, k, &x, &mut y);
+                        row(sys, &cache.blocks, k, &x, &mut y);
                         for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
                             *rv = bv - yv;
                         }
@@ -418,7 +449,7 @@ impl LaplacianSolver {
                 }
                 for &k in &window {
                     z[frame(k)].copy_from_slice(&r[frame(k)]);
-                    sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+                    sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
                     p[frame(k)].copy_from_slice(&z[frame(k)]);
                     mp[frame(k)].copy_from_slice(&r[frame(k)]);
                 }
@@ -478,7 +509,7 @@ impl LaplacianSolver {
                     }
                     for &k in &window {
                         z[frame(k)].copy_from_slice(&r[frame(k)]);
-                        sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+                        sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
                     }
                     for (c, rzc) in rz.iter_mut().enumerate() {
                         let rz_new = dot(&r, &z, c, &window);
