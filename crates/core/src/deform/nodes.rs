@@ -94,11 +94,6 @@ pub(crate) fn contour_nodes(outline: &Outline, node_of: &[usize]) -> Vec<Vec<usi
         .collect()
 }
 
-/// How far each glyph of `frame` sits from the line its word forms there, across the
-/// line, in line heights (the measure [`DeformParams::max_glyph_offset`] bounds): per
-/// text row of three glyphs or more, the robust line of its neighbours' similarity fits
-/// (as the line guard draws it), and the glyph's rest centre under its own fit against
-
 /// Node pairs that follow each other on a contour (wrapping at `Close`), skipping
 /// pairs that merged into one node.
 pub(crate) fn contour_edges(outline: &Outline, node_of: &[usize]) -> Vec<(u32, u32)> {

@@ -122,9 +122,6 @@ impl Spacing {
     }
 }
 
-/// The legibility guard's line clamp ([`DeformParams::max_glyph_offset`] and
-/// [`DeformParams::max_glyph_turn`]): per text line, the glyphs in order and where each
-
 impl Guard for Spacing {
     fn name(&self) -> &'static str {
         "the spacing guard"

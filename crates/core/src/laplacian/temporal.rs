@@ -167,7 +167,7 @@ impl LaplacianSolver {
         f: usize,
         diag: &[f64],
         sys: &mut NormalSystem,
-        values: &mut Vec<f64>,
+        values: &mut [f64],
         w: &mut Vec<f64>,
         keep_values: bool,
         block: &mut FrameBlock,
@@ -189,7 +189,7 @@ impl LaplacianSolver {
         block.aligned.clone_from(&aligned[f]);
         block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
         block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
-        block.values = keep_values.then(|| values.clone());
+        block.values = keep_values.then(|| values.to_vec());
         Ok(())
     }
 
