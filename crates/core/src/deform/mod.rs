@@ -108,6 +108,8 @@ pub fn deform_until(
     let mut solution = d.solve(progress)?;
     let mut found = d.check();
     if params.guard && params.alpha > 0.0 && found.any() {
+        // Glyphs with nothing found are never solved again: their factors can go.
+        solution.release_settled(&found.settled(&d.cx));
         d.stiffen(&mut solution, &mut found)?;
     }
     if params.guard && found.any() {

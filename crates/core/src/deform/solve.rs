@@ -168,7 +168,6 @@ impl Blocks {
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
                 let solved = block.solver.solve_sequence_stiffened(&targets, &self.temporal, stiff)?;
-                block.solver.release_frame_factors();
                 let parts = block.part.as_ref().map_or(&self.all_parts[..], std::slice::from_ref);
                 // A re-solve moves only the frames near those stiffened (the joint solve
                 // works on a window around them): the others keep their values exactly,
@@ -244,6 +243,16 @@ impl Solution {
     /// Multiplies α at `node` on frame `f` by `factor` for the next [`resolve`](Self::resolve).
     pub(crate) fn stiffen(&mut self, f: usize, node: usize, factor: f64) {
         self.blocks.stiffen(f, node, factor);
+    }
+
+    /// Frees the kept factors of the blocks whose parts `settled` marks (parts no guard
+    /// round will stiffen); the one block of coupled glyphs keeps them.
+    pub(crate) fn release_settled(&mut self, settled: &[bool]) {
+        for block in &mut self.blocks.blocks {
+            if block.part.is_some_and(|p| settled.get(p as usize).copied().unwrap_or(false)) {
+                block.solver.release_frame_factors();
+            }
+        }
     }
 
     /// Solves again the blocks stiffened since they were last solved; returns per frame

@@ -68,6 +68,17 @@ impl Findings {
         self.glyphs[f].retain(|&p| !is_changed[p as usize]);
     }
 
+    /// Per part, whether nothing was found on it on any frame.
+    pub(crate) fn settled(&self, cx: &GuardCx) -> Vec<bool> {
+        let mut settled = vec![true; cx.outline.parts.len()];
+        for f in 0..self.defects.len() {
+            for p in self.parts(cx, f) {
+                settled[p as usize] = false;
+            }
+        }
+        settled
+    }
+
     /// Whether anything is left on any frame.
     pub(crate) fn any(&self) -> bool {
         (0..self.defects.len()).any(|f| !self.is_clear(f))
