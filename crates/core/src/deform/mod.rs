@@ -4,18 +4,18 @@
 //! [`deform_until`] runs the stages of one `Deformation`, a context that owns what each
 //! stage makes, one small method per stage:
 //!
-//! 1. `Deformation::new`: nodes (coincident control points merged, [`nodes`]) and the
+//! 1. `Deformation::new`: nodes (coincident control points merged, `nodes.rs`) and the
 //!    guards' measures of the rest outline (`GuardCx`);
 //! 2. `Deformation::align`: key points to text units and each frame's aligned control
 //!    points, then the target guards (the line clamp);
 //! 3. `Deformation::solve`: the Laplacian position optimisation, in independent blocks
-//!    (one per glyph unless glyphs are coupled, [`solve`]);
+//!    (one per glyph unless glyphs are coupled, `solve.rs`);
 //! 4. `Deformation::check`, `Deformation::stiffen` and `Deformation::blend`: the
 //!    checking guards, their stiffening rounds, and the blend towards the rigid fit;
 //! 5. `Deformation::fix`: the guards that correct each frame (scale, lean, spacing);
 //! 6. `Deformation::finish`: the report.
 //!
-//! The parameters are in [`params`]; the guards, one file each, in `guard/`.
+//! The parameters are in `params.rs`; the guards, one file each, in `guard/`.
 
 use kurbo::Point;
 
