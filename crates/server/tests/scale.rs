@@ -154,7 +154,7 @@ fn admin_sql(sql: String) {
             let (client, conn) = tokio_postgres::connect(&admin, tokio_postgres::NoTls).await.unwrap();
             tokio::spawn(conn);
             client.batch_execute(&sql).await.unwrap();
-        })
+        });
     })
     .join()
     .unwrap();

@@ -19,7 +19,7 @@ impl Guard for Distortion {
         Phase::Checked
     }
 
-    fn check(&self, cx: &GuardCx, frame: &Frame, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
+    fn check(&self, cx: &GuardCx<'_>, frame: &Frame<'_>, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
         let all: Vec<u32>;
         let parts = match parts {
             Some(p) => p,

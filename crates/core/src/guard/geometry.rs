@@ -18,7 +18,7 @@ impl Guard for Geometry {
         Phase::Checked
     }
 
-    fn check(&self, cx: &GuardCx, frame: &Frame, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
+    fn check(&self, cx: &GuardCx<'_>, frame: &Frame<'_>, parts: Option<&[u32]>, out: &mut Vec<Finding>) {
         let found = match parts {
             None => cx.check.check(frame.points),
             Some(parts) => cx.check.check_parts(frame.points, parts),
@@ -28,7 +28,7 @@ impl Guard for Geometry {
 }
 
 /// Whether `part` of `frame` is free of geometry defects.
-pub(crate) fn part_is_valid(cx: &GuardCx, frame: &[Point], part: u32) -> bool {
+pub(crate) fn part_is_valid(cx: &GuardCx<'_>, frame: &[Point], part: u32) -> bool {
     let d = cx.check.check_parts(frame, &[part]);
     !d.iter().flat_map(Defect::contours).any(|c| cx.part_of(c) == part)
 }

@@ -29,7 +29,7 @@ impl Guard for Lean {
         Phase::Fixed
     }
 
-    fn fix(&self, cx: &GuardCx, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
+    fn fix(&self, cx: &GuardCx<'_>, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         upright(&cx.rows, &cx.outline.points, &cx.members, frame, fits, self.max_tan);
     }
 }

@@ -109,7 +109,7 @@ impl Guard for LineClamp {
         Phase::Targets
     }
 
-    fn fix(&self, cx: &GuardCx, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
+    fn fix(&self, cx: &GuardCx<'_>, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         self.clamp(&cx.members, frame, fits);
     }
 }

@@ -106,7 +106,7 @@ pub(crate) trait Guard {
 
     /// [`Phase::Checked`]: the problems on `parts` of `frame` (every part when `None`),
     /// pushed onto `out`; `fits` are every glyph's similarity fits on `frame`.
-    fn check(&self, _cx: &GuardCx, _frame: &Frame, _parts: Option<&[u32]>, _out: &mut Vec<Finding>) {}
+    fn check(&self, _cx: &GuardCx<'_>, _frame: &Frame<'_>, _parts: Option<&[u32]>, _out: &mut Vec<Finding>) {}
 
     /// [`Phase::Checked`]: the least blend of a glyph with fit `fit` towards its rigid fit
     /// that meets this guard's bound (0: blending does not help by itself).
@@ -116,7 +116,7 @@ pub(crate) trait Guard {
 
     /// [`Phase::Targets`] and [`Phase::Fixed`]: corrects `frame` in place; `fits` (every
     /// glyph's similarity fit on `frame`) follow.
-    fn fix(&self, _cx: &GuardCx, _frame: &mut [Point], _fits: &mut [Option<SimilarityFit>]) {}
+    fn fix(&self, _cx: &GuardCx<'_>, _frame: &mut [Point], _fits: &mut [Option<SimilarityFit>]) {}
 }
 
 /// The guards `params` turn on, by phase, in the order they act.
@@ -129,7 +129,7 @@ pub(crate) struct Guards {
 impl Guards {
     /// The guards that `params` turn on (only the geometry check with `guard` off, which
     /// then reports and mends nothing).
-    pub(crate) fn new(cx: &GuardCx, params: &DeformParams) -> Self {
+    pub(crate) fn new(cx: &GuardCx<'_>, params: &DeformParams) -> Self {
         // The geometry check always runs: its defects are reported with the guard off too.
         let mut all: Vec<Box<dyn Guard>> = vec![Box::new(geometry::Geometry)];
         if params.guard {

@@ -34,7 +34,7 @@ pub(crate) struct Findings {
 impl Findings {
     /// Checks every glyph of every frame (`fits`: per frame, every glyph's fit).
     pub(crate) fn of(
-        cx: &GuardCx,
+        cx: &GuardCx<'_>,
         checks: &[Box<dyn Guard>],
         frames: &[Vec<Point>],
         fits: &[Vec<Option<SimilarityFit>>],
@@ -47,7 +47,7 @@ impl Findings {
     }
 
     /// Checks `parts` (all when `None`) of frame `f` and adds what is found.
-    fn add(&mut self, cx: &GuardCx, checks: &[Box<dyn Guard>], f: usize, frame: &Frame, parts: Option<&[u32]>) {
+    fn add(&mut self, cx: &GuardCx<'_>, checks: &[Box<dyn Guard>], f: usize, frame: &Frame<'_>, parts: Option<&[u32]>) {
         let mut out = Vec::new();
         for g in checks {
             g.check(cx, frame, parts, &mut out);
@@ -63,13 +63,13 @@ impl Findings {
     }
 
     /// Forgets what was found on frame `f` for the parts `is_changed` marks.
-    fn forget(&mut self, cx: &GuardCx, f: usize, is_changed: &[bool]) {
+    fn forget(&mut self, cx: &GuardCx<'_>, f: usize, is_changed: &[bool]) {
         self.defects[f].retain(|d| !d.contours().any(|c| is_changed[cx.part_of(c) as usize]));
         self.glyphs[f].retain(|&p| !is_changed[p as usize]);
     }
 
     /// Per part, whether nothing was found on it on any frame.
-    pub(crate) fn settled(&self, cx: &GuardCx) -> Vec<bool> {
+    pub(crate) fn settled(&self, cx: &GuardCx<'_>) -> Vec<bool> {
         let mut settled = vec![true; cx.outline.parts.len()];
         for f in 0..self.defects.len() {
             for p in self.parts(cx, f) {
@@ -99,14 +99,14 @@ impl Findings {
     }
 
     /// The contours to stiffen on frame `f`.
-    fn contours<'a>(&'a self, cx: &'a GuardCx, f: usize) -> impl Iterator<Item = u32> + 'a {
+    fn contours<'a>(&'a self, cx: &'a GuardCx<'_>, f: usize) -> impl Iterator<Item = u32> + 'a {
         let by_defect = self.defects[f].iter().flat_map(Defect::contours);
         let by_glyph = self.glyphs[f].iter().flat_map(|&p| cx.part_contours[p as usize].iter().copied());
         by_defect.chain(by_glyph)
     }
 
     /// The parts with a problem on frame `f`, ascending.
-    fn parts(&self, cx: &GuardCx, f: usize) -> Vec<u32> {
+    fn parts(&self, cx: &GuardCx<'_>, f: usize) -> Vec<u32> {
         let mut parts: Vec<u32> = self.defects[f]
             .iter()
             .flat_map(Defect::contours)
@@ -122,9 +122,9 @@ impl Findings {
 /// Runs the stiffening rounds on `frames` (the control points of `solution`'s nodes),
 /// keeping `fits` (per frame, every glyph's) and `found` up to date; returns how many
 /// rounds ran. `stopped` is asked before each round (and by the solve between blocks).
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, reason = "the rounds' inputs, each named in the doc above")]
 pub(crate) fn stiffen(
-    cx: &GuardCx,
+    cx: &GuardCx<'_>,
     checks: &[Box<dyn Guard>],
     nodes: &Nodes,
     solution: &mut Solution,
@@ -214,7 +214,7 @@ pub(crate) fn stiffen(
 /// the glyph valid and within every checking guard's bound
 /// ([`Guard::blend_floor`]); `fits` follow, and `found` keeps the defects left.
 pub(crate) fn blend(
-    cx: &GuardCx,
+    cx: &GuardCx<'_>,
     checks: &[Box<dyn Guard>],
     frames: &mut [Vec<Point>],
     fits: &mut [Vec<Option<SimilarityFit>>],

@@ -22,7 +22,7 @@ impl Guard for GlyphScale {
         Phase::Fixed
     }
 
-    fn fix(&self, cx: &GuardCx, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
+    fn fix(&self, cx: &GuardCx<'_>, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         clamp_glyph_scales(&cx.members, frame, fits, self.ratio);
     }
 }

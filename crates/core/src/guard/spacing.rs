@@ -22,7 +22,7 @@ const SPACING_STEPS: usize = 10;
 
 impl Spacing {
     /// The guard for `cx`'s rows and a gap of `gap` line heights.
-    pub(crate) fn new(cx: &GuardCx, gap: f64) -> Self {
+    pub(crate) fn new(cx: &GuardCx<'_>, gap: f64) -> Self {
         let h = cx.outline.line_height();
         Spacing::with_rows(&cx.rows, &cx.check, &cx.outline.points, gap * h, h)
     }
@@ -131,7 +131,7 @@ impl Guard for Spacing {
         Phase::Fixed
     }
 
-    fn fix(&self, cx: &GuardCx, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
+    fn fix(&self, cx: &GuardCx<'_>, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         self.open(&cx.check, &cx.members, frame, fits);
     }
 }

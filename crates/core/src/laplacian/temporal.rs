@@ -159,7 +159,7 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
 
 impl LaplacianSolver {
     /// Builds and factorises frame `f`'s block M_f of the joint system into `block`.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, reason = "one frame's terms of the joint system, named at the one call site")]
     fn build_block(
         &self,
         aligned: &[Vec<Point>],

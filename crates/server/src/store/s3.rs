@@ -41,7 +41,7 @@ impl S3Blobs {
             // reqwest is built without a crypto provider of its own; ring is the one. rustls
             // deprecates it for lacking post-quantum key exchange, which only aws-lc-rs (a C
             // library built with cmake) has: a choice for build time, said in docs/scale.md.
-            #[allow(deprecated)]
+            #[allow(deprecated, reason = "ring's provider, chosen for build time (docs/scale.md)")]
             let _ = rustls::crypto::ring::default_provider().install_default();
         });
         let shown = if prefix.is_empty() { format!("s3://{bucket}") } else { format!("s3://{bucket}/{prefix}") };

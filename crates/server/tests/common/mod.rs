@@ -146,7 +146,7 @@ pub mod shared {
                     tokio_postgres::connect(&admin, tokio_postgres::NoTls).await.expect("the test database");
                 tokio::spawn(conn);
                 client.batch_execute(&format!("CREATE DATABASE {created}")).await.unwrap();
-            })
+            });
         })
         .join()
         .unwrap();
