@@ -35,6 +35,17 @@ TABLES = {
             ("pipeline/puppy-sticker-UIST-20frames/end-to-end-gif", "end to end, GIF bytes to GIF bytes", 20, None),
         ],
     },
+    "server": {
+        "bench": "preview",
+        "caption": "The server's preview path through its router, as the web app calls it, with the GIF "
+        "tracked and the text shaped by a first request (crates/server/benches/preview.rs)",
+        "columns": ["request", "median", "a frame", "goal"],
+        "rows": [
+            ("server/preview_full_hello_robot_akronim_8f", '"Hello\\nrobot" in Akronim, 8 frames: the full preview', 8, "≤ 100 ms"),
+            ("server/preview_draft_hello_robot_akronim_8f", "the same, a draft (λ = 0, while a slider is dragged)", 8, "≤ 30 ms"),
+            ("server/keypoint_edit_uist_akronim_20f", '"UIST" in Akronim, 20 frames: the re-solve after one dragged key point', 20, "≤ 16 ms"),
+        ],
+    },
     "crates": {
         "bench": ["deform", "render", "track"],
         "caption": "Per crate (crates/core/benches/deform.rs, crates/render/benches/render.rs, "
@@ -113,7 +124,11 @@ def when(runs, benches):
     loads = [r["load_start"] for r in rs] + [r["load_end"] for r in rs]
     commits = sorted({r["commit"] for r in rs})
     day = start[:10]
-    span = f"{day} {start[11:16]}–{end[11:16]} UTC" if end[:10] == day else f"{start[:16]}–{end[:16]} UTC"
+    span = (
+        f"{day} {start[11:16]}–{end[11:16]} UTC"
+        if end[:10] == day
+        else f"{day} {start[11:16]} – {end[:10]} {end[11:16]} UTC"
+    )
     lo, hi = min(loads), max(loads)
     load = f"{lo:.1f}" if abs(hi - lo) < 0.05 else f"{lo:.1f}–{hi:.1f}"
     return f"at {', '.join(commits)}, {span}, load {load} on {rs[0]['cores']} cores"
@@ -173,7 +188,7 @@ def main():
     runs = last_runs(a.criterion)
     new = text
     for name, spec in TABLES.items():
-        pat = re.compile(rf"(<!-- bench:{name} -->\n)(.*?)(\n<!-- /bench:{name} -->)", re.S)
+        pat = re.compile(rf"(<!-- bench:{name} -->\n)(.*?)(<!-- /bench:{name} -->)", re.S)
         if not pat.search(new):
             print(f"bench-tables: {a.readme} has no bench:{name} block", file=sys.stderr)
             continue
@@ -181,7 +196,7 @@ def main():
         if body is None:
             print(f"bench-tables: {name}: nothing measured; the table is kept as it was", file=sys.stderr)
             continue
-        new = pat.sub(lambda m: m.group(1) + body + m.group(3), new)
+        new = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(3), new)
     if a.check:
         sys.exit(0 if new == text else 1)
     if new != text:
