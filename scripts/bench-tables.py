@@ -104,13 +104,19 @@ def load_estimates(root, baseline):
 
 
 def last_runs(root):
+    """The last run of each benchmark target, and (under "saved:NAME") the last run that
+    saved baseline NAME."""
     runs = {}
     path = root / "wakey-runs.jsonl"
     if path.exists():
         for line in path.read_text().splitlines():
             if line.strip():
                 r = json.loads(line)
-                runs[r["bench"]] = r
+                args = r.get("args", "")
+                if args.startswith("--save-baseline"):
+                    runs.setdefault(f"saved:{args.split()[-1]}", {})[r["bench"]] = r
+                else:
+                    runs[r["bench"]] = r
     return runs
 
 
@@ -165,7 +171,10 @@ def table(name, spec, est, root, runs):
         return None
     cols = spec["columns"][:3] + (["before", "speed-up"] if has_base else []) + spec["columns"][3:]
     align = ["---"] + ["---:"] * (len(cols) - 1 - ("goal" in cols)) + (["---"] if "goal" in cols else [])
-    basenote = f'; "before" is criterion baseline {", ".join(base_names)}' if has_base else ""
+    basenote = ""
+    if has_base:
+        saved = [f"{n} ({when(runs.get(f'saved:{n}', {}), benches)})" for n in base_names]
+        basenote = f'; "before" is criterion baseline {", ".join(saved)}'
     lines = [
         f"{spec['caption']}. Criterion medians, {when(runs, benches)}{basenote}; "
         f"made by `scripts/bench.sh {' '.join(benches)}`:",
