@@ -4,9 +4,12 @@
 # Python module (a wheel in a fresh venv), the Node, Chromium and Firefox tests in
 # tests/browser (web app, wasm, npm package, extension zips, playback), and the Lottie players
 # in tests/players.
-# 14 min 52 s on this project's 2-core machine with the dependencies built, at load 2-4
-# (2026-12-22); a fresh machine took 48 min that day at load 5-7 with three other builds
-# running, 12.5 of them compiling wasm-bindgen-cli, which tools/bindgen has replaced since.
+# On this project's 2-core machine: a fresh clone with the target dir of an older build copied
+# in (so most dependencies were built, but the `scale` feature's 117 crates and every
+# workspace crate were compiled) took 18 min 59 s through .ci/run (2026-12-23, load 2-4); a
+# run with everything built, 9-10 min. A fresh machine took 48 min on 2026-12-22 at load 5-7
+# with three other builds running, 12.5 of them compiling wasm-bindgen-cli, which
+# tools/bindgen has replaced since; not timed again on a quiet fresh machine since.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
