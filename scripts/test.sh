@@ -6,8 +6,9 @@
 # in tests/players.
 # On this project's 2-core machine: a fresh clone with the target dir of an older build copied
 # in (so most dependencies were built, but the `scale` feature's 117 crates and every
-# workspace crate were compiled) took 18 min 59 s through .ci/run (2026-12-23, load 2-4); a
-# run with everything built, 9-10 min. A fresh machine took 48 min on 2026-12-22 at load 5-7
+# workspace crate were compiled) took 18 min 59 s through .ci/run (2026-12-23, load 2-4); on
+# main the same evening, recompiling every workspace crate through clippy-driver at load 7-8,
+# 22 min 40 s. A fresh machine took 48 min on 2026-12-22 at load 5-7
 # with three other builds running, 12.5 of them compiling wasm-bindgen-cli, which
 # tools/bindgen has replaced since; not timed again on a quiet fresh machine since.
 set -euo pipefail
