@@ -16,7 +16,7 @@ const SETTINGS = ['text', 'font', 'color', 'background', 'format'];
 // The last GIF is remembered too, when small enough to keep in storage.
 const MAX_REMEMBERED_GIF = 4 * 1024 * 1024;
 
-const state = { gif: null, gifName: '', tracks: null, anim: null, frames: [], timer: 0, busy: false, output: null };
+const state = { gif: null, gifName: '', tracks: null, anim: null, frames: [], timer: 0, busy: false, again: false, output: null };
 const storage = globalThis.chrome?.storage?.local;
 
 function setStatus(text, kind = 'ready') {
@@ -80,6 +80,8 @@ async function loadSettings() {
 
 /** Takes GIF bytes: decodes (once) and tracks (once), then generates. */
 async function useGif(bytes, name, remember = true) {
+  // A run in progress must not touch the GIF freed here: it stops at its next pause.
+  if (state.busy) state.again = true;
   state.gif?.free();
   state.tracks?.free();
   state.gif = state.tracks = null;
@@ -105,13 +107,32 @@ async function useGif(bytes, name, remember = true) {
   await generate();
 }
 
-/** Deforms the text by the GIF's motion and starts the preview. */
+/** Deforms the text by the GIF's motion and starts the preview. A request made while one
+ * is running is not dropped: the running one stops at its next pause and the newest
+ * settings are animated (so text typed during a long run always reaches the preview). */
 async function generate() {
-  if (!state.gif || state.busy) return;
+  clearTimeout(debounce);
+  if (state.busy) {
+    state.again = true;
+    return;
+  }
+  if (!state.gif) return;
   state.busy = true;
+  try {
+    do {
+      state.again = false;
+      await generateOnce();
+    } while (state.again && state.gif);
+  } finally {
+    state.busy = false;
+  }
+}
+
+async function generateOnce() {
   setStatus('Animating…', 'busy');
   // Let the status paint before the synchronous work.
   await new Promise((r) => setTimeout(r, 0));
+  if (state.again) return;
   try {
     const t0 = performance.now();
     if (!state.tracks) state.tracks = track(state.gif, extraParams);
@@ -123,15 +144,15 @@ async function generate() {
     document.body.dataset.draftMs = String(draftMs);
     setStatus(`${state.anim.frameCount} frames · draft in ${draftMs} ms · smoothing…`, 'busy');
     await new Promise((r) => setTimeout(r, 0));
+    if (state.again) return;
     show(animate(state.gif, state.tracks, opts));
     const ms = Math.round(performance.now() - t0);
     setStatus(`${state.anim.frameCount} frames · ${state.anim.width}×${state.anim.height} px · ${ms} ms`);
     ui.download.disabled = ui.copy.disabled = false;
     document.body.dataset.frames = String(state.anim.frameCount);
+    document.body.dataset.text = opts.text;
   } catch (e) {
-    setStatus(e.message || String(e), 'error');
-  } finally {
-    state.busy = false;
+    if (!state.again) setStatus(e.message || String(e), 'error');
   }
 }
 
@@ -271,6 +292,7 @@ async function copy() {
 
 async function fromFile(file) {
   if (!file) return;
+  setStatus(`Reading ${file.name}…`, 'busy');
   await useGif(new Uint8Array(await file.arrayBuffer()), file.name);
 }
 

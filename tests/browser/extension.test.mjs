@@ -30,7 +30,8 @@ async function popup() {
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   await page.goto(`chrome-extension://${id}/popup.html`);
-  await page.waitForSelector('body:not([data-state=loading])');
+  // Settled: the engine is loaded, and a remembered GIF (from an earlier test) is animated.
+  await page.waitForSelector('body:not([data-state=loading]):not([data-state=busy])', { timeout: 20_000 });
   return { page, errors };
 }
 
@@ -99,6 +100,20 @@ test('popup: sticker presets show their rules and write files within them', asyn
   assert.ok(apng.length <= 512 * 1024);
   // Set back, so the next popup starts on GIF.
   await page.click('.formats label:has(input[value=gif])');
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test('popup: text changed while animating reaches the preview', async () => {
+  const { page, errors } = await popup();
+  await page.fill('#text', 'First');
+  await page.setInputFiles('#file', { name: 'blob.gif', mimeType: 'image/gif', buffer: Buffer.from(gifBytes) });
+  // Asked again while the first run is busy: the request is kept, not dropped.
+  await page.evaluate(() => {
+    document.getElementById('text').value = 'Second';
+    document.getElementById('generate').click();
+  });
+  await page.waitForSelector('body[data-state=ready][data-text="Second"]', { timeout: 30_000 });
   assert.deepEqual(errors, []);
   await page.close();
 });
