@@ -13,16 +13,16 @@
 # tools/bindgen has replaced since; not timed again on a quiet fresh machine since.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-./scripts/setup.sh
+./scripts/setup.sh --toolchain
 # Formatting first (rustfmt.toml): a second, and no build.
 cargo fmt --all --check
-# A throw-away PostgreSQL and an S3-compatible server on loopback for the server's scale-out
-# tests (crates/server/tests/scale.rs, docs/scale.md): they read WAKEY_TEST_DATABASE_URL and
-# WAKEY_TEST_STORAGE_URL, so here they never skip. Stopped and deleted when this script ends.
-# Starting both took 28 s on 2026-12-22 (load 3-10); setup.sh's first moto install, 3 min.
-services_env=$(./scripts/services.sh start)   # an assignment, so that a failure stops this script
-eval "$services_env"
-trap './scripts/services.sh stop' EXIT
+# The Debian, PyPI and npm packages install in the background while cargo compiles the tests
+# (neither needs the other); their log is printed when they are waited for, below.
+mkdir -p "${CARGO_TARGET_DIR:-target}"
+setup_log="${CARGO_TARGET_DIR:-target}/setup.log"
+./scripts/setup.sh --packages >"$setup_log" 2>&1 &
+setup_pid=$!
+trap 'kill "$setup_pid" 2>/dev/null || true' EXIT
 # One full run gains nothing from incremental caches, and they cost gigabytes of disk.
 export CARGO_INCREMENTAL=${CARGO_INCREMENTAL:-0}
 # Clippy without a second build: the workspace's own crates are compiled by clippy-driver,
@@ -36,6 +36,21 @@ if [ -z "${WAKEY_NO_CLIPPY:-}" ]; then
   export CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
 fi
 # crates/python is built by maturin below: PyO3 cannot link a test binary without libpython.
+# Compiled first, while the packages install; then run, once the services are up.
+cargo test --workspace --exclude wakey-python --locked --no-run "$@"
+if ! wait "$setup_pid"; then
+  cat "$setup_log"
+  echo "test: scripts/setup.sh --packages failed (its log is above)" >&2
+  exit 1
+fi
+cat "$setup_log"
+# A throw-away PostgreSQL and an S3-compatible server on loopback for the server's scale-out
+# tests (crates/server/tests/scale.rs, docs/scale.md): they read WAKEY_TEST_DATABASE_URL and
+# WAKEY_TEST_STORAGE_URL, so here they never skip. Stopped and deleted when this script ends.
+# Starting both took 28 s on 2026-12-22 (load 3-10); setup.sh's first moto install, 1-3 min.
+services_env=$(./scripts/services.sh start)   # an assignment, so that a failure stops this script
+eval "$services_env"
+trap './scripts/services.sh stop' EXIT
 cargo test --workspace --exclude wakey-python --locked "$@"
 # The API tests once more, on PostgreSQL and S3: a fresh database and key prefix per test
 # (crates/server/tests/common). The binary is the one built above.
