@@ -19,10 +19,11 @@ use std::process::ExitCode;
 use clap::Parser;
 
 /// `wakey --version`: the version and the build's optional features: the facade's
-/// ([`wakey::FEATURES`]) and the CLI's own `serve`.
+/// ([`wakey::FEATURES`]) and the CLI's own `serve` and `scale`.
 fn long_version() -> &'static str {
     let mut features: Vec<(&str, bool)> = wakey::FEATURES.to_vec();
     features.push(("serve", cfg!(feature = "serve")));
+    features.push(("scale", cfg!(feature = "scale")));
     features.sort_unstable();
     let list: Vec<String> =
         features.iter().map(|(name, on)| format!("{name} {}", if *on { "on" } else { "off" })).collect();

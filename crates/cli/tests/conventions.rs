@@ -139,9 +139,9 @@ fn completions_man_version_formats_and_json() {
     let line = v.lines().find_map(|l| l.strip_prefix("features: ")).unwrap_or_else(|| panic!("no features: {v}"));
     let features: Vec<(&str, &str)> = line.split(", ").map(|f| f.split_once(' ').unwrap()).collect();
     let names: Vec<&str> = features.iter().map(|f| f.0).collect();
-    assert_eq!(names, ["fomm", "lossy-webp", "serve", "system-fonts", "video"], "{v}");
+    assert_eq!(names, ["fomm", "lossy-webp", "scale", "serve", "system-fonts", "video"], "{v}");
     assert!(features.iter().all(|f| f.1 == "on" || f.1 == "off"), "{v}");
-    for on in ["lossy-webp", "serve", "system-fonts", "video"] {
+    for on in ["lossy-webp", "scale", "serve", "system-fonts", "video"] {
         assert!(features.contains(&(on, "on")), "{on} is a default feature: {v}");
     }
     let f = wakey().arg("formats").output().unwrap();
