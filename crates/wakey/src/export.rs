@@ -175,6 +175,21 @@ impl Format {
     }
 }
 
+/// The title written into vector outputs (`<title>`, Lottie's `nm`): the text, or for an SVG
+/// shape its file name without the extension, or "Wakey animation" when there is neither.
+fn title_of(project: &Project) -> String {
+    if !project.text.text.trim().is_empty() {
+        return project.text.text.clone();
+    }
+    if let Some(name) = project.font.source.strip_prefix("svg:") {
+        let stem = name.rsplit_once('.').map_or(name, |(stem, _)| stem).trim();
+        if !stem.is_empty() {
+            return stem.to_string();
+        }
+    }
+    "Wakey animation".to_string()
+}
+
 /// Parsed drawing style.
 pub fn style_of(s: &StyleSettings) -> Result<Style, Error> {
     let color = parse_color(&s.color)?;
@@ -315,27 +330,27 @@ pub fn export_with(project: &Project, format: Format, o: &ExportOptions<'_>) -> 
     Ok(match format {
         Format::Json => project.to_json().into_bytes(),
         Format::Svg => timing::svg_with_loops(
-            wakey_render::encode_svg_with(anim, &style, &canvas_of(anim, s)?, &project.text.text, &vector)?,
+            wakey_render::encode_svg_with(anim, &style, &canvas_of(anim, s)?, &title_of(project), &vector)?,
             loops,
         )
         .into_bytes(),
         Format::SvgCss => timing::svg_with_loops(
-            wakey_render::encode_svg_css_with(anim, &style, &canvas_of(anim, s)?, &project.text.text, &vector)?,
+            wakey_render::encode_svg_css_with(anim, &style, &canvas_of(anim, s)?, &title_of(project), &vector)?,
             loops,
         )
         .into_bytes(),
         Format::Lottie => {
-            wakey_render::encode_lottie_with(anim, &style, &canvas_of(anim, s)?, &project.text.text, &vector)?
+            wakey_render::encode_lottie_with(anim, &style, &canvas_of(anim, s)?, &title_of(project), &vector)?
                 .into_bytes()
         }
         Format::DotLottie => {
-            wakey_render::encode_dotlottie_with(anim, &style, &canvas_of(anim, s)?, &project.text.text, &vector)?
+            wakey_render::encode_dotlottie_with(anim, &style, &canvas_of(anim, s)?, &title_of(project), &vector)?
         }
         Format::Tgs => {
             let canvas = Canvas::fixed(TGS_SIDE, TGS_SIDE, anim, margin_of(s)?);
             let clear = Style { background: Background::Transparent, ..style };
             let v = vector.lottie_fps(Some(60));
-            wakey_render::encode_tgs(anim, &clear, &canvas, &project.text.text, &v)?
+            wakey_render::encode_tgs(anim, &clear, &canvas, &title_of(project), &v)?
         }
         Format::Gif => {
             let opts =
@@ -577,7 +592,7 @@ pub fn export_preset(project: &Project, preset: Preset, o: &ExportOptions<'_>) -
     let s = &project.style;
     let style = Style { background: Background::Transparent, ..style_of(s)? };
     let canvas = Canvas::fixed(plan.side, plan.side, &base, plan.padding);
-    let title = &project.text.text;
+    let title = &title_of(project);
 
     // The source's own rate, and the highest the rules allow.
     let shortest = base.delays_ms.iter().copied().map(|d| if d == 0 { 100 } else { d }).min().unwrap_or(100);
@@ -766,6 +781,27 @@ mod tests {
         assert!(p("hi").is_err());
         assert!(p(".gif").is_err());
         assert!(p("hi.bmp").is_err());
+    }
+
+    #[test]
+    fn vector_outputs_are_titled_by_text_or_svg_name() {
+        let s = wakey_synth::sample_blob();
+        let frames: Vec<Rgba> =
+            s.frames.iter().map(|f| Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
+        let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
+        let path = std::env::temp_dir().join(format!("wakey-title-{}.gif", std::process::id()));
+        std::fs::write(&path, wakey_render::encode_gif(&frames, &delays, &Default::default()).unwrap()).unwrap();
+        let mut p = project_of(&path, "Hi");
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(title_of(&p), "Hi");
+        p.text.text = " \n".into();
+        p.font = crate::FontRef::svg("cat shape.svg");
+        assert_eq!(title_of(&p), "cat shape");
+        p.font = crate::FontRef::svg(".svg");
+        assert_eq!(title_of(&p), "Wakey animation");
+        let svg = export_output(&p, Format::Svg, &OutputSettings::default(), None).unwrap().bytes;
+        let svg = String::from_utf8(svg).unwrap();
+        assert!(svg.contains("<title>Wakey animation</title>"), "{}", &svg[..300.min(svg.len())]);
     }
 
     fn project_of(gif_path: &Path, text: &str) -> Project {
