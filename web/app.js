@@ -461,7 +461,8 @@ async function loadEngine() {
   showLatency();
   // A preview that came back while the engine was still loading carried no outline for it
   // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
-  if (engine.status === 'ready' && state.preview && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
+  // A reopened project's saved animation needs none: the first change asks for it.
+  if (engine.status === 'ready' && state.preview?.computed === 'server' && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
 }
 
 function engineOff(e) {
@@ -673,6 +674,7 @@ function showLatency(e = stats.previews.at(-1)) {
   if (!e) { el.textContent = off.slice(3); return; }
   const what = e.draft ? 'Draft preview' : 'Preview';
   const n = state.preview ? `${state.preview.frames.length} frames, ${state.preview.outline.points} points` : '';
+  if (e.computed === 'saved') { el.textContent = `Saved animation (${n}): shown as saved, computed again at the first change${off}`; return; }
   el.textContent = e.computed === 'browser'
     ? `${what}: ${e.roundtrip.toFixed(0)} ms (in the browser, ${e.frames === 1 ? 'this frame' : n})`
     : `${what}: ${e.roundtrip.toFixed(0)} ms (server ${e.server.toFixed(0)} ms, ${n})${off}`;
@@ -1131,9 +1133,13 @@ async function openProject(id) {
   state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };
   state.undo = []; state.redo = [];
   loadImages();
-  await busy('Animating…', () => previewNow());
-  const m = state.preview.outline.points;
+  // The saved animation is shown as it is: the pipeline runs again only when something
+  // that needs it changes (a slider, a key point, the text...).
+  const shown = performance.now();
   state.offsets = [];
+  state.preview = null; // another project's preview: nothing of it carries over
+  showPreview(savedPreview(p), shown, false);
+  const m = state.preview.outline.points;
   for (const o of pr.point_offsets || []) {
     state.offsets[o.frame] ??= new Float64Array(2 * m);
     state.offsets[o.frame][2 * o.point] += o.dx;
@@ -1158,6 +1164,49 @@ async function switchProject(id) {
     }
   }
   await openProject(id);
+}
+
+const VERB_LETTERS = { Move: 'M', Line: 'L', Quad: 'Q', Cubic: 'C', Close: 'Z' };
+const cssOf = (c) => (c ? `rgba(${c[0]},${c[1]},${c[2]},${Math.round((c[3] / 255) * 100) / 100})` : null);
+
+/** The animation a saved project holds (`project.animation`), in the shape of a server
+ * preview: the outline's topology and parts, and each frame's control points with the hand
+ * edits (`point_offsets`) taken off again, as the app adds them itself. */
+function savedPreview(p) {
+  const pr = p.project, a = pr.animation, o = a.outline;
+  const frames = a.frames.map((f) => f.flatMap((q) => [q.x, q.y]));
+  for (const e of pr.point_offsets || []) {
+    const f = frames[e.frame];
+    if (!f || 2 * e.point + 1 >= f.length) continue;
+    f[2 * e.point] -= e.dx;
+    f[2 * e.point + 1] -= e.dy;
+  }
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+  for (const pts of [o.points.flatMap((q) => [q.x, q.y]), ...frames]) {
+    for (let i = 0; i + 1 < pts.length; i += 2) {
+      x0 = Math.min(x0, pts[i]); x1 = Math.max(x1, pts[i]);
+      y0 = Math.min(y0, pts[i + 1]); y1 = Math.max(y1, pts[i + 1]);
+    }
+  }
+  if (!(x1 >= x0)) { x0 = y0 = 0; x1 = y1 = 1; }
+  return {
+    outline: {
+      points: o.points.length,
+      contours: o.contours.map((c) => ({ part: c.part, verbs: c.verbs.map((v) => VERB_LETTERS[v]).join(''), first: c.first_point, count: c.point_count })),
+      parts: o.parts.map((q) => ({
+        text: q.text, line: q.line, fill: cssOf(q.fill), filled: q.filled ?? true, fill_rule: q.fill_rule || 'nonzero',
+        stroke: q.stroke ? { color: cssOf(q.stroke.color), width: q.stroke.width, join: q.stroke.join || 'miter', cap: q.stroke.cap || 'butt', miter_limit: q.stroke.miter_limit } : null,
+      })),
+    },
+    frames,
+    delays_ms: a.delays_ms,
+    bounds: [x0, y0, x1, y1],
+    font: pr.font,
+    gif: { width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames },
+    params: pr.params,
+    timing_ms: {},
+    computed: 'saved',
+  };
 }
 
 function toHex(c, fallback) { return /^#[0-9a-f]{6}$/i.test(c) ? c : fallback; }

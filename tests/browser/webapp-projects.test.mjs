@@ -151,3 +151,77 @@ test('duplicate keeps the edits; delete removes the copy', { timeout: 180_000 },
   assert.equal(await page.evaluate(() => window.wakey.state.dirty), true, 'the work is kept, unsaved');
   assert.deepEqual(pageErrors, []);
 });
+
+test('reopening shows the saved animation at once; the pipeline runs again only at the first edit', { timeout: 180_000 }, async () => {
+  // A hand edit on a control point, saved, so the saved frames include point offsets.
+  await page.goto(`${url}#project=${first}`);
+  await page.reload();
+  await page.waitForSelector('#view-correct.active', { timeout: 90_000 });
+  await idle();
+  await page.click('#tab-refine');
+  await page.waitForSelector('#view-refine.active');
+  const at = await page.evaluate(() => window.wakey.controlPointAt(0));
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  await page.mouse.move(at.x + 20, at.y + 15, { steps: 5 });
+  await page.mouse.up();
+  await page.click('#save');
+  await page.waitForFunction(() => !window.wakey.state.dirty && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+  const saved = (await project(first)).project;
+  assert.ok(saved.point_offsets?.length > 0, 'the edit was saved');
+
+  // Reopened by a reload: every request the page makes is recorded.
+  const asked = [];
+  const onRequest = (r) => asked.push(`${r.method()} ${new URL(r.url()).pathname}`);
+  page.on('request', onRequest);
+  await page.reload();
+  await page.waitForSelector('#view-correct.active', { timeout: 60_000 });
+  await idle();
+  // The engine finishing its load afterwards asks for nothing either.
+  await page.waitForFunction(() => window.wakey.engine().status !== 'loading', null, { timeout: 60_000 });
+  await page.waitForTimeout(500);
+  const runs = () => asked.filter((a) => /\/api\/(preview|track)$/.test(a) || /^(POST|PUT) \/api\/projects/.test(a));
+  assert.ok(asked.includes(`GET /api/projects/${first}`), `the project was read: ${asked}`);
+  assert.deepEqual(runs(), [], 'no preview, tracking or generation before the first edit');
+
+  // What is shown is the saved animation: its frames with the hand edits added back.
+  const shown = await page.evaluate(() => {
+    const s = window.wakey.state;
+    const c = document.querySelector('#out-canvas-c');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let ink = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 128 && d[i + 3] > 0) ink++;
+    return {
+      computed: s.preview.computed, frames: s.preview.frames.map((f, g) => Array.from(f, (v, i) => v + (s.offsets[g]?.[i] || 0))),
+      offsets: s.offsets.filter(Boolean).length, ink, latency: document.querySelector('#latency').textContent,
+    };
+  });
+  assert.equal(shown.computed, 'saved');
+  assert.equal(shown.frames.length, saved.animation.frames.length);
+  let worst = 0;
+  saved.animation.frames.forEach((f, g) => f.forEach((q, j) => {
+    worst = Math.max(worst, Math.abs(q.x - shown.frames[g][2 * j]), Math.abs(q.y - shown.frames[g][2 * j + 1]));
+  }));
+  assert.ok(worst < 1e-9, `the saved frames are shown as saved (off by ${worst})`);
+  assert.ok(shown.offsets > 0, 'the hand edits are back');
+  assert.ok(shown.ink > 50, `the text is drawn (${shown.ink} dark pixels)`);
+  assert.match(shown.latency, /Saved animation/);
+
+  // The pipeline gives the same frames for the same settings (the server rounds to 0.01).
+  const fresh = await page.evaluate(async () => (await window.wakey.serverPreview()).frames);
+  const base = await page.evaluate(() => window.wakey.state.preview.frames.map((f) => Array.from(f)));
+  const diff = Math.max(...fresh.flatMap((f, g) => f.map((v, i) => Math.abs(v - base[g][i]))));
+  assert.ok(diff < 0.011, `the saved animation is what the pipeline makes (off by ${diff})`);
+  asked.length = 0;
+
+  // The first edit runs it again.
+  await page.click('#tab-refine');
+  await page.waitForSelector('#view-refine.active');
+  await page.locator('#alpha').fill('6');
+  await page.locator('#alpha').dispatchEvent('change');
+  await page.waitForFunction(() => window.wakey.state.preview.computed !== 'saved', null, { timeout: 60_000 });
+  await idle();
+  page.off('request', onRequest);
+  assert.ok(runs().some((a) => a === 'POST /api/preview'), `the edit asked for a preview: ${asked}`);
+  assert.deepEqual(pageErrors, []);
+});
