@@ -1,6 +1,6 @@
 // Wakey's authoring app: Input → Correction → Refinement. Plain ES modules, no build step.
 // Every text that came from a user or a file is shown with textContent, never as HTML.
-import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious } from './views.js';
+import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious, doubtOf, doubtText } from './views.js';
 
 const $ = (sel) => document.querySelector(sel);
 const $$ = (sel) => [...document.querySelectorAll(sel)];
@@ -31,7 +31,7 @@ const state = {
   svg: null, // the SVG upload, in SVG mode
   gif: null, // {id, name, width, height, frames}
   font: 'bundled:inter',
-  kp: null, // {file: key point JSON, jumps, colors}
+  kp: null, // {file: key point JSON, doubts (the tracker's flags, null when reopened), colors}
   preview: null,
   off: null, // off-curve flags of preview.outline
   offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
@@ -383,7 +383,7 @@ async function generate() {
         state.params.keypoints = n;
         state.params.keypoint_rim = rim;
         const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
-        state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors, detector };
+        state.kp = { file: tr.keypoints, doubts: tr.doubts || null, colors: tr.colors, detector };
         state.undo = []; state.redo = [];
       }
       loadImages();
@@ -742,6 +742,7 @@ function redraw() {
       images: state.images, showGif: $('#show-gif').checked, colors: state.kp.colors, isolated: state.isolated, active: drag?.k,
     });
     drawOutput($('#out-canvas-c'), state.preview, pts, drawStyle());
+    showDoubts(f);
   } else if (state.view === 'refine') {
     const t0 = performance.now();
     drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
@@ -753,6 +754,18 @@ function redraw() {
   }
   $$('.undo-btn').forEach((b) => { if (b.disabled !== !state.undo.length) b.disabled = !state.undo.length; });
   $$('.redo-btn').forEach((b) => { if (b.disabled !== !state.redo.length) b.disabled = !state.redo.length; });
+}
+
+/** The key point caption: this frame's doubtful key points and why, else the hint. */
+const KP_HINT = 'GIF and key points — drag a point to correct it';
+function showDoubts(f) {
+  const cap = $('#kp-caption');
+  const doubts = state.kp.file.keypoints[f].map((_, k) => doubtOf(state.kp, f, k)).map((d, k) => d && { k, d, t: doubtText(d) }).filter(Boolean);
+  const text = doubts.length ? `⚠ ${doubts.map((x) => `${x.k + 1}: ${x.t.short}`).join(' · ')}` : KP_HINT;
+  const title = doubts.map((x) => `Key point ${x.k + 1} — ${x.t.long}`).join('\n');
+  if (cap.textContent !== text) cap.textContent = text;
+  if (cap.title !== title) cap.title = title;
+  cap.classList.toggle('warn', doubts.length > 0);
 }
 
 function setupSliders() {
@@ -767,12 +780,16 @@ function renderTrackButtons() {
   const n = state.kp.file.keypoints[0].length;
   box.replaceChildren();
   for (let k = 0; k < n; k++) {
-    const doubtful = state.kp.file.keypoints.some((_, f) => suspicious(state.kp, f, k));
+    const why = {};
+    state.kp.file.keypoints.forEach((_, f) => { const d = doubtOf(state.kp, f, k); if (d) (why[d.reason] ??= []).push(f + 1); });
+    const doubtful = Object.keys(why).length > 0;
     const cls = ['chip', state.isolated === k ? 'isolated' : '', state.isolated != null && state.isolated !== k ? 'dimmed' : '', doubtful ? 'warn' : ''];
+    const frames = (l) => (l.length > 6 ? `${l.slice(0, 6).join(', ')}… (${l.length} frames)` : l.join(', '));
+    const reasons = Object.entries(why).map(([r, l]) => `${r === 'ambiguous' ? 'ambiguous match' : 'low confidence'} on frame${l.length > 1 ? 's' : ''} ${frames(l)}`);
     const dot = h('span', { class: 'dot' });
     dot.style.background = state.kp.colors[k];
     box.append(h('button', {
-      class: cls.join(' '), title: doubtful ? 'Isolate this trajectory (it has doubtful frames)' : 'Isolate this trajectory',
+      class: cls.join(' '), title: doubtful ? `Isolate this trajectory. Doubtful: ${reasons.join('; ')}` : 'Isolate this trajectory',
       onclick: () => { state.isolated = state.isolated === k ? null : k; renderTrackButtons(); redraw(); },
     }, dot, `${k + 1}`));
   }
@@ -1130,7 +1147,7 @@ async function openProject(id) {
   setPlacement(state.params.keypoint_rim ?? 0.2);
   syncControls();
   selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
-  state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };
+  state.kp = { file: pr.keypoints, doubts: null, colors: p.colors };
   state.undo = []; state.redo = [];
   loadImages();
   // The saved animation is shown as it is: the pipeline runs again only when something
@@ -1467,9 +1484,14 @@ function wire() {
     for (let d = 1; d <= n; d++) {
       const f = (state.frame + d) % n;
       const k = state.kp.file.keypoints[f].findIndex((_, k) => suspicious(state.kp, f, k));
-      if (k >= 0) { state.frame = f; redraw(); return; }
+      if (k >= 0) {
+        togglePlay(false);
+        state.frame = f; redraw();
+        toast(`Frame ${f + 1}, key point ${k + 1}: ${doubtText(doubtOf(state.kp, f, k)).long}`, 'info');
+        return;
+      }
     }
-    toast('No doubtful key points: the tracker is confident everywhere.', 'info');
+    toast('No doubtful key points: the tracker found no match in doubt.', 'info');
   });
 
   const kc = $('#kp-canvas');

@@ -250,10 +250,35 @@ export function drawParts(ctx, outline, pts, t, color) {
   });
 }
 
-/** Whether key point k on frame f deserves a look: low confidence or a jump. */
-export function suspicious(kp, f, k) {
+/** Why key point k on frame f deserves a look, or null: the tracker's doubt flag
+ * (`/api/track`'s `doubts`, one rule, calibrated in crates/motion/tests/flags.rs), as
+ * `{reason: 'low-confidence', confidence}` or `{reason: 'ambiguous', px}`. A reopened project
+ * keeps its confidences but not the flags: there, the low-confidence half of the rule. */
+export function doubtOf(kp, f, k) {
+  if (kp.doubts) return kp.doubts[f]?.[k] || null;
   const c = kp.file.confidence?.[f]?.[k];
-  return (c !== undefined && c < LOW_CONFIDENCE) || !!kp.jumps?.[f]?.[k];
+  return c !== undefined && c < LOW_CONFIDENCE ? { reason: 'low-confidence', confidence: c } : null;
+}
+
+/** Whether key point k on frame f deserves a look (see doubtOf). */
+export function suspicious(kp, f, k) {
+  return !!doubtOf(kp, f, k);
+}
+
+/** A doubt in words: `short` for a caption, `long` for a tooltip. */
+export function doubtText(d) {
+  if (d.reason === 'ambiguous') {
+    const px = Math.round(d.px);
+    return {
+      short: `ambiguous match, ${px} px off the body's motion`,
+      long: `Ambiguous: where the whole character's motion puts this point (${px} px away) looks nearly as good a match, so it may have slid along an edge. Drag it to where it belongs.`,
+    };
+  }
+  const c = d.confidence !== undefined ? ` (${Number(d.confidence).toFixed(2)})` : '';
+  return {
+    short: `low confidence${c}`,
+    long: `Low confidence${c}: this part of the character looks unlike it does on frame 1 here, so the point may be lost (it leans on its neighbours). Drag it to where it belongs.`,
+  };
 }
 
 /** Draws the GIF frame (if shown) and every visible key point with its trajectory. */

@@ -2,7 +2,8 @@
 // run twice at once (no duplicate projects), a stale "Type some text" error goes away over a
 // result, edits are autosaved, leaving with unsaved edits asks first, opening another project
 // saves the open one, the format menu has human names, every slider has a tooltip (α and e
-// say which way to move them), and an SVG project gets a title.
+// say which way to move them), an SVG project gets a title, and the doubtful key points are the
+// tracker's flags, each with its reason.
 // Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -185,5 +186,45 @@ test('an SVG project gets a title', { timeout: 90_000 }, async () => {
   const id = await page.evaluate(() => window.wakey.state.projectId);
   assert.equal(await page.inputValue('#title'), 'Happy star');
   assert.equal((await projects()).find((p) => String(p.id) === String(id))?.title, 'Happy star');
+  assert.deepEqual(pageErrors, []);
+});
+
+test('doubtful key points are the tracker\'s flags, each with its reason', { timeout: 90_000 }, async () => {
+  // Back to text (the test before made an SVG project) on the sample GIF.
+  await page.click('#tab-input');
+  await page.click('#input-mode .seg[data-mode=text]');
+  await page.fill('#text', 'Doubts');
+  await idle();
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  const kp = await page.evaluate(() => ({ doubts: window.wakey.state.kp.doubts, n: window.wakey.state.kp.file.keypoints[0].length }));
+  assert.ok(Array.isArray(kp.doubts), 'the app keeps the tracker\'s doubts');
+  const flagged = [...new Set(kp.doubts.flatMap((row) => row.flatMap((d, k) => (d ? [k] : []))))].sort((a, b) => a - b);
+  const reasons = new Set(kp.doubts.flat().filter(Boolean).map((d) => d.reason));
+  // The sample's waving arms give both kinds (deterministic tracking).
+  assert.deepEqual([...reasons].sort(), ['ambiguous', 'low-confidence']);
+  // One rule: the ⚠ trajectories are exactly those the tracker flagged, and say why.
+  const chips = await page.$$eval('#track-buttons .chip', (cs) => cs.map((c) => ({ warn: c.classList.contains('warn'), title: c.title })));
+  assert.deepEqual(chips.flatMap((c, k) => (c.warn ? [k] : [])), flagged);
+  for (const k of flagged) assert.match(chips[k].title, /Doubtful: (ambiguous match|low confidence) on frames? \d/);
+  // Next doubtful goes to the first flagged frame and says what is wrong there.
+  await page.evaluate(() => { window.wakey.state.frame = 0; });
+  await page.click('#next-suspicious');
+  const first = kp.doubts.findIndex((row) => row.some(Boolean));
+  assert.equal(await page.evaluate(() => window.wakey.state.frame), first);
+  const k = kp.doubts[first].findIndex(Boolean);
+  const toast = await page.textContent('#toast');
+  assert.match(toast, new RegExp(`^Frame ${first + 1}, key point ${k + 1}: (Ambiguous|Low confidence)`));
+  const cap = await page.$eval('#kp-caption', (c) => ({ text: c.textContent, title: c.title, warn: c.classList.contains('warn') }));
+  assert.ok(cap.warn && cap.text.startsWith(`⚠ ${k + 1}: `), cap.text);
+  assert.match(cap.title, /^Key point \d+ — (Ambiguous|Low confidence)/);
+  // A frame without doubts shows the plain hint.
+  const clean = kp.doubts.findIndex((row) => !row.some(Boolean));
+  await page.evaluate((f) => { window.wakey.state.frame = f; }, clean);
+  await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('ArrowLeft');
+  assert.equal(await page.evaluate(() => window.wakey.state.frame), clean);
+  assert.match(await page.textContent('#kp-caption'), /^GIF and key points/);
   assert.deepEqual(pageErrors, []);
 });

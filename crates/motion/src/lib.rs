@@ -51,5 +51,7 @@ pub use error::MotionError;
 #[cfg(feature = "ffmpeg")]
 pub use ffmpeg::{FfmpegDecoder, INSTALL_HINT as FFMPEG_INSTALL_HINT};
 pub use mask::{estimate_background, foreground_mask, foreground_mask_rgba, Mask};
-pub use track::{initial_keypoints, FileKeypoints, KeypointSource, TrackReport, Tracker, TrackerParams, DEFAULT_RIM};
+pub use track::{
+    initial_keypoints, Doubt, FileKeypoints, KeypointSource, TrackReport, Tracker, TrackerParams, DEFAULT_RIM,
+};
 pub use wakey_core::KeypointTracks;

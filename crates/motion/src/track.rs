@@ -117,17 +117,50 @@ impl KeypointSource for FileKeypoints {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrackReport {
     /// `jumps[f][k]`: between frames f − 1 and f, key point k moved much more than the
-    /// whole character's motion explains (frame 0 is never flagged). Worth a look in the
-    /// correction view.
+    /// whole character's motion explains (frame 0 is never flagged). On the synthetic
+    /// families these were mostly false alarms: the guidance is [`TrackReport::doubts`].
     pub jumps: Vec<Vec<bool>>,
+    /// `doubts[f][k]`: whether key point k on frame f deserves a look in the correction view,
+    /// and why (frame 0 is never doubtful). The one rule for the app's guidance, calibrated on
+    /// the synthetic families with known truth (`tests/flags.rs`, docs/motion.md).
+    pub doubts: Vec<Vec<Option<Doubt>>>,
     /// The whole character's affine motion per frame, `[a, b, c, d, e, f]`: a frame-1
     /// point (x, y) goes to (a x + b y + e, c x + d y + f).
     pub global: Vec<[f64; 6]>,
 }
 
+/// Why a key point is doubtful ([`TrackReport::doubts`]); serialised as
+/// `{"reason": "low-confidence", "confidence": 0.42}` or `{"reason": "ambiguous", "px": 6.1}`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum Doubt {
+    /// Its part matches frame 1's appearance badly here (confidence below 0.5): it may be
+    /// lost, and leans on its neighbours.
+    LowConfidence {
+        /// The key point's confidence on this frame.
+        confidence: f32,
+    },
+    /// Its part fits nearly as well where the whole character's motion would put it, `px`
+    /// pixels away: the match is ambiguous (it may have slid along an edge).
+    Ambiguous {
+        /// The distance to the whole character's prediction, in pixels.
+        px: f64,
+    },
+}
+
+impl Doubt {
+    /// The reason as a short name: `low-confidence` or `ambiguous`.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Doubt::LowConfidence { .. } => "low-confidence",
+            Doubt::Ambiguous { .. } => "ambiguous",
+        }
+    }
+}
+
 impl Tracker {
     /// Tracks the built-in key points (see [`initial_keypoints`]) and also returns the
-    /// jump flags.
+    /// jump and doubt flags.
     pub fn track_with_report(&self, gif: &DecodedGif) -> Result<(KeypointTracks, TrackReport), MotionError> {
         self.run(gif, None, &|| false)
     }

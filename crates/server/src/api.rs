@@ -283,6 +283,8 @@ fn load_gif(s: &AppState, id: &str) -> ApiResult<Arc<DecodedGif>> {
 pub(crate) struct Tracked {
     tracks: KeypointTracks,
     jumps: Vec<Vec<bool>>,
+    /// The tracker's doubt flags with their reasons (the correction view's guidance).
+    doubts: Vec<Vec<Option<wakey::motion::Doubt>>>,
 }
 
 #[derive(Deserialize)]
@@ -316,7 +318,8 @@ fn fomm_tracked(s: &AppState, gif_id: &str) -> ApiResult<Arc<Tracked>> {
     let gif = load_gif(s, gif_id)?;
     let tracks = wakey::TextMotion::driving(f, &gif)?;
     let jumps = vec![vec![false; tracks.frames.first().map_or(0, Vec::len)]; tracks.frames.len()];
-    let t = Arc::new(Tracked { tracks, jumps });
+    let doubts = vec![vec![None; tracks.frames.first().map_or(0, Vec::len)]; tracks.frames.len()];
+    let t = Arc::new(Tracked { tracks, jumps, doubts });
     s.fomm_tracks.put(gif_id.to_string(), t.clone());
     Ok(t)
 }
@@ -340,7 +343,7 @@ fn tracked(s: &AppState, gif_id: &str, params: &Params) -> ApiResult<Arc<Tracked
     let clock = move || start.elapsed();
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let (tracks, report) = wakey::track(&gif, params, &budget)?;
-    let t = Arc::new(Tracked { tracks, jumps: report.jumps });
+    let t = Arc::new(Tracked { tracks, jumps: report.jumps, doubts: report.doubts });
     s.tracks.put(key, t.clone());
     Ok(t)
 }
@@ -365,6 +368,7 @@ async fn track(State(s): St, body: Result<Json<TrackRequest>, JsonRejection>) ->
     Ok(Json(json!({
         "keypoints": file,
         "jumps": t.jumps,
+        "doubts": t.doubts,
         "delays_ms": delays,
         "colors": (0..t.tracks.frames.first().map_or(0, Vec::len)).map(color_hex).collect::<Vec<_>>(),
         "timing_ms": t0.elapsed().as_secs_f64() * 1000.0,

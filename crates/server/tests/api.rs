@@ -147,6 +147,12 @@ async fn tracking_reports_confidence_and_jumps() {
     assert!(frames.len() > 1);
     assert_eq!(frames[0].as_array().unwrap().len(), 6);
     assert_eq!(v["jumps"].as_array().unwrap().len(), frames.len());
+    // The doubt flags: per frame and key point, null or a reason.
+    let doubts = v["doubts"].as_array().unwrap();
+    assert_eq!(doubts.len(), frames.len());
+    for d in doubts.iter().flat_map(|row| row.as_array().unwrap()) {
+        assert!(d.is_null() || ["low-confidence", "ambiguous"].contains(&d["reason"].as_str().unwrap()), "{d}");
+    }
     assert_eq!(v["colors"].as_array().unwrap().len(), 6);
     let c = wakey::render::keypoint_color(1);
     assert_eq!(v["colors"][1], format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]), "as wakey_render::keypoint_color");

@@ -10,9 +10,9 @@ use super::matcher::{lin_apply, pyramid, templates, Found, Level, Lin, Search, T
 use super::place::{part_regions, place_keypoints};
 use super::tuning::{
     CONFIDENCE_SCALE, CORE, CORE_IN_VIEW, CORE_MARGIN, CORE_RADIUS_MAX, CORE_RADIUS_MIN, CORE_RADIUS_SHARE, CORE_RIM,
-    CORE_TURNS, JUMP_MIN_PX, JUMP_SHARE, LOW_CONFIDENCE, PART, WHOLE,
+    CORE_TURNS, DOUBT_GAIN, DOUBT_SHARE, DOUBT_SLOPE, JUMP_MIN_PX, JUMP_SHARE, LOW_CONFIDENCE, PART, WHOLE,
 };
-use super::{check_rim, TrackReport, TrackerParams};
+use super::{check_rim, Doubt, TrackReport, TrackerParams};
 use crate::mask::{estimate_background, foreground_mask_rgba, Mask};
 use crate::{DecodedGif, MotionError};
 
@@ -195,6 +195,7 @@ struct FrameOut {
     points: Vec<Point>,
     conf: Vec<f32>,
     jumps: Vec<bool>,
+    doubts: Vec<Option<Doubt>>,
     carry: Carry,
 }
 
@@ -348,25 +349,59 @@ impl<'a> FrameCtx<'a> {
             .collect()
     }
 
+    /// How much worse part `k` fits where the whole character's motion puts it (`pred`, with
+    /// the whole motion's linear part) than where it was found, in units of its cost against
+    /// plain background: near 0 when the two places look alike (an arc of a round outline).
+    fn gain_over_prediction(&self, k: usize, found: &Found, pred: (f64, f64)) -> f64 {
+        let r = self.r;
+        let (tpl, anchor, w) = (&r.parts[k][0], (r.kps1[k].x, r.kps1[k].y), self.pyr[0].w);
+        let at = |lin: &Lin, d: (f64, f64)| {
+            tpl.cost(&tpl.warp(lin, anchor, w), &self.pyr[0], d.0.round() as i32, d.1.round() as i32)
+        };
+        f64::from((at(&self.glin, pred) - at(&found.lin, found.d)) / r.part_scale[k])
+    }
+
+    /// Each key point's doubt, if any: a low confidence first, else an ambiguous match (well
+    /// away from the whole character's prediction, which fits nearly as well; see
+    /// [`DOUBT_SHARE`]). `d`: the displacements after leaning on neighbours; `gain`: each
+    /// part's [`FrameCtx::gain_over_prediction`].
+    fn doubts(&self, d: &[(f64, f64)], conf: &[f32], gain: &[f64]) -> Vec<Option<Doubt>> {
+        let r = self.r;
+        (0..r.n())
+            .map(|k| {
+                if conf[k] < LOW_CONFIDENCE {
+                    return Some(Doubt::LowConfidence { confidence: conf[k] });
+                }
+                let pred = r.carry(self.g, &self.glin, r.kps1[k]);
+                let px = (d[k].0 - pred.0).hypot(d[k].1 - pred.1);
+                let share = px / r.size;
+                (share > DOUBT_SHARE && gain[k] < DOUBT_GAIN + DOUBT_SLOPE * share).then_some(Doubt::Ambiguous { px })
+            })
+            .collect()
+    }
+
     /// All steps of one frame.
     fn track(mut self) -> FrameOut {
         let r = self.r;
         self.whole_motion();
         let n = r.n();
         let (mut d, mut lins, mut conf) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut gain = Vec::with_capacity(n);
         for k in 0..n {
             let (found, c) = self.track_part(k);
+            gain.push(self.gain_over_prediction(k, &found, self.predict(k).1));
             d.push(found.d);
             lins.push(found.lin);
             conf.push(c);
         }
         let d = self.lean_on_neighbours(&d, &conf);
         let jumps = self.jumps(&d);
+        let doubts = self.doubts(&d, &conf, &gain);
         let mut points: Vec<Point> = r.kps1.iter().zip(&d).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect();
         if let Some(fit) = &r.fit {
             points = fit.fit(&self.mask, &points, &conf, r.size);
         }
-        FrameOut { points, conf, jumps, carry: Carry { d, lin: lins, g: self.g, glin: self.glin } }
+        FrameOut { points, conf, jumps, doubts, carry: Carry { d, lin: lins, g: self.g, glin: self.glin } }
     }
 }
 
@@ -382,6 +417,7 @@ pub(super) fn track(
     let mut frames = vec![r.kps1.clone()];
     let mut confidence = vec![vec![1.0f32; n]];
     let mut jumps = vec![vec![false; n]];
+    let mut doubts = vec![vec![None; n]];
     let mut global = vec![[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]];
     let mut carry = Carry::still(n);
     for (i, f) in gif.frames[1..].iter().enumerate() {
@@ -393,6 +429,7 @@ pub(super) fn track(
         frames.push(out.points);
         confidence.push(out.conf);
         jumps.push(out.jumps);
+        doubts.push(out.doubts);
         carry = out.carry;
     }
     let tracks = KeypointTracks {
@@ -402,5 +439,5 @@ pub(super) fn track(
         confidence: Some(confidence),
         subject: Some(r.subject),
     };
-    Ok((tracks, TrackReport { jumps, global }))
+    Ok((tracks, TrackReport { jumps, doubts, global }))
 }

@@ -114,3 +114,19 @@ pub(super) const CORE_RIM: f64 = 0.22;
 pub(super) const JUMP_SHARE: f64 = 0.12;
 /// ... and at least this many pixels.
 pub(super) const JUMP_MIN_PX: f64 = 6.0;
+
+// ---- Doubtful key points (the correction view's guidance) ----
+
+// Calibrated on the synthetic families (tests/flags.rs: the 8 truth points tracked, "wrong"
+// = more than 3 px from the truth): a key point whose match fits only a little better than
+// the place the whole character's motion predicts, while lying well away from it, has often
+// slid along an edge (the top of a round head turning); the jump flags were mostly false
+// alarms there and are not part of the guidance.
+
+/// A key point is doubtful as ambiguous when it lies more than this share of the character's
+/// size from where the whole character's motion puts it ...
+pub(super) const DOUBT_SHARE: f64 = 0.04;
+/// ... and its part fits there worse by less than `DOUBT_GAIN + DOUBT_SLOPE × (that
+/// distance / size)`, in units of its cost against plain background.
+pub(super) const DOUBT_GAIN: f64 = 0.15;
+pub(super) const DOUBT_SLOPE: f64 = 1.0;
