@@ -1,6 +1,6 @@
 // Wakey's authoring app: Input → Correction → Refinement. Plain ES modules, no build step.
 // Every text that came from a user or a file is shown with textContent, never as HTML.
-import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious } from './views.js';
+import { ALL_POINTS_ZOOM, MAX_ZOOM, drawKeypoints, drawOutput, eventPos, falloff, frameBounds, grabRadius, offCurve, shownPoints, sizeCanvas, suspicious, doubtOf, doubtText } from './views.js';
 
 const $ = (sel) => document.querySelector(sel);
 const $$ = (sel) => [...document.querySelectorAll(sel)];
@@ -31,7 +31,7 @@ const state = {
   svg: null, // the SVG upload, in SVG mode
   gif: null, // {id, name, width, height, frames}
   font: 'bundled:inter',
-  kp: null, // {file: key point JSON, jumps, colors}
+  kp: null, // {file: key point JSON, doubts (the tracker's flags, null when reopened), colors}
   preview: null,
   off: null, // off-curve flags of preview.outline
   offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
@@ -383,7 +383,7 @@ async function generate() {
         state.params.keypoints = n;
         state.params.keypoint_rim = rim;
         const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
-        state.kp = { file: tr.keypoints, jumps: tr.jumps, colors: tr.colors, detector };
+        state.kp = { file: tr.keypoints, doubts: tr.doubts || null, colors: tr.colors, detector };
         state.undo = []; state.redo = [];
       }
       loadImages();
@@ -461,7 +461,8 @@ async function loadEngine() {
   showLatency();
   // A preview that came back while the engine was still loading carried no outline for it
   // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
-  if (engine.status === 'ready' && state.preview && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
+  // A reopened project's saved animation needs none: the first change asks for it.
+  if (engine.status === 'ready' && state.preview?.computed === 'server' && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
 }
 
 function engineOff(e) {
@@ -673,6 +674,7 @@ function showLatency(e = stats.previews.at(-1)) {
   if (!e) { el.textContent = off.slice(3); return; }
   const what = e.draft ? 'Draft preview' : 'Preview';
   const n = state.preview ? `${state.preview.frames.length} frames, ${state.preview.outline.points} points` : '';
+  if (e.computed === 'saved') { el.textContent = `Saved animation (${n}): shown as saved, computed again at the first change${off}`; return; }
   el.textContent = e.computed === 'browser'
     ? `${what}: ${e.roundtrip.toFixed(0)} ms (in the browser, ${e.frames === 1 ? 'this frame' : n})`
     : `${what}: ${e.roundtrip.toFixed(0)} ms (server ${e.server.toFixed(0)} ms, ${n})${off}`;
@@ -740,6 +742,7 @@ function redraw() {
       images: state.images, showGif: $('#show-gif').checked, colors: state.kp.colors, isolated: state.isolated, active: drag?.k,
     });
     drawOutput($('#out-canvas-c'), state.preview, pts, drawStyle());
+    showDoubts(f);
   } else if (state.view === 'refine') {
     const t0 = performance.now();
     drawT.out = drawOutput($('#out-canvas'), state.preview, pts, drawStyle(), {
@@ -751,6 +754,18 @@ function redraw() {
   }
   $$('.undo-btn').forEach((b) => { if (b.disabled !== !state.undo.length) b.disabled = !state.undo.length; });
   $$('.redo-btn').forEach((b) => { if (b.disabled !== !state.redo.length) b.disabled = !state.redo.length; });
+}
+
+/** The key point caption: this frame's doubtful key points and why, else the hint. */
+const KP_HINT = 'GIF and key points — drag a point to correct it';
+function showDoubts(f) {
+  const cap = $('#kp-caption');
+  const doubts = state.kp.file.keypoints[f].map((_, k) => doubtOf(state.kp, f, k)).map((d, k) => d && { k, d, t: doubtText(d) }).filter(Boolean);
+  const text = doubts.length ? `⚠ ${doubts.map((x) => `${x.k + 1}: ${x.t.short}`).join(' · ')}` : KP_HINT;
+  const title = doubts.map((x) => `Key point ${x.k + 1} — ${x.t.long}`).join('\n');
+  if (cap.textContent !== text) cap.textContent = text;
+  if (cap.title !== title) cap.title = title;
+  cap.classList.toggle('warn', doubts.length > 0);
 }
 
 function setupSliders() {
@@ -765,12 +780,16 @@ function renderTrackButtons() {
   const n = state.kp.file.keypoints[0].length;
   box.replaceChildren();
   for (let k = 0; k < n; k++) {
-    const doubtful = state.kp.file.keypoints.some((_, f) => suspicious(state.kp, f, k));
+    const why = {};
+    state.kp.file.keypoints.forEach((_, f) => { const d = doubtOf(state.kp, f, k); if (d) (why[d.reason] ??= []).push(f + 1); });
+    const doubtful = Object.keys(why).length > 0;
     const cls = ['chip', state.isolated === k ? 'isolated' : '', state.isolated != null && state.isolated !== k ? 'dimmed' : '', doubtful ? 'warn' : ''];
+    const frames = (l) => (l.length > 6 ? `${l.slice(0, 6).join(', ')}… (${l.length} frames)` : l.join(', '));
+    const reasons = Object.entries(why).map(([r, l]) => `${r === 'ambiguous' ? 'ambiguous match' : 'low confidence'} on frame${l.length > 1 ? 's' : ''} ${frames(l)}`);
     const dot = h('span', { class: 'dot' });
     dot.style.background = state.kp.colors[k];
     box.append(h('button', {
-      class: cls.join(' '), title: doubtful ? 'Isolate this trajectory (it has doubtful frames)' : 'Isolate this trajectory',
+      class: cls.join(' '), title: doubtful ? `Isolate this trajectory. Doubtful: ${reasons.join('; ')}` : 'Isolate this trajectory',
       onclick: () => { state.isolated = state.isolated === k ? null : k; renderTrackButtons(); redraw(); },
     }, dot, `${k + 1}`));
   }
@@ -1128,12 +1147,16 @@ async function openProject(id) {
   setPlacement(state.params.keypoint_rim ?? 0.2);
   syncControls();
   selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
-  state.kp = { file: pr.keypoints, jumps: null, colors: p.colors };
+  state.kp = { file: pr.keypoints, doubts: null, colors: p.colors };
   state.undo = []; state.redo = [];
   loadImages();
-  await busy('Animating…', () => previewNow());
-  const m = state.preview.outline.points;
+  // The saved animation is shown as it is: the pipeline runs again only when something
+  // that needs it changes (a slider, a key point, the text...).
+  const shown = performance.now();
   state.offsets = [];
+  state.preview = null; // another project's preview: nothing of it carries over
+  showPreview(savedPreview(p), shown, false);
+  const m = state.preview.outline.points;
   for (const o of pr.point_offsets || []) {
     state.offsets[o.frame] ??= new Float64Array(2 * m);
     state.offsets[o.frame][2 * o.point] += o.dx;
@@ -1158,6 +1181,49 @@ async function switchProject(id) {
     }
   }
   await openProject(id);
+}
+
+const VERB_LETTERS = { Move: 'M', Line: 'L', Quad: 'Q', Cubic: 'C', Close: 'Z' };
+const cssOf = (c) => (c ? `rgba(${c[0]},${c[1]},${c[2]},${Math.round((c[3] / 255) * 100) / 100})` : null);
+
+/** The animation a saved project holds (`project.animation`), in the shape of a server
+ * preview: the outline's topology and parts, and each frame's control points with the hand
+ * edits (`point_offsets`) taken off again, as the app adds them itself. */
+function savedPreview(p) {
+  const pr = p.project, a = pr.animation, o = a.outline;
+  const frames = a.frames.map((f) => f.flatMap((q) => [q.x, q.y]));
+  for (const e of pr.point_offsets || []) {
+    const f = frames[e.frame];
+    if (!f || 2 * e.point + 1 >= f.length) continue;
+    f[2 * e.point] -= e.dx;
+    f[2 * e.point + 1] -= e.dy;
+  }
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+  for (const pts of [o.points.flatMap((q) => [q.x, q.y]), ...frames]) {
+    for (let i = 0; i + 1 < pts.length; i += 2) {
+      x0 = Math.min(x0, pts[i]); x1 = Math.max(x1, pts[i]);
+      y0 = Math.min(y0, pts[i + 1]); y1 = Math.max(y1, pts[i + 1]);
+    }
+  }
+  if (!(x1 >= x0)) { x0 = y0 = 0; x1 = y1 = 1; }
+  return {
+    outline: {
+      points: o.points.length,
+      contours: o.contours.map((c) => ({ part: c.part, verbs: c.verbs.map((v) => VERB_LETTERS[v]).join(''), first: c.first_point, count: c.point_count })),
+      parts: o.parts.map((q) => ({
+        text: q.text, line: q.line, fill: cssOf(q.fill), filled: q.filled ?? true, fill_rule: q.fill_rule || 'nonzero',
+        stroke: q.stroke ? { color: cssOf(q.stroke.color), width: q.stroke.width, join: q.stroke.join || 'miter', cap: q.stroke.cap || 'butt', miter_limit: q.stroke.miter_limit } : null,
+      })),
+    },
+    frames,
+    delays_ms: a.delays_ms,
+    bounds: [x0, y0, x1, y1],
+    font: pr.font,
+    gif: { width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames },
+    params: pr.params,
+    timing_ms: {},
+    computed: 'saved',
+  };
 }
 
 function toHex(c, fallback) { return /^#[0-9a-f]{6}$/i.test(c) ? c : fallback; }
@@ -1418,9 +1484,14 @@ function wire() {
     for (let d = 1; d <= n; d++) {
       const f = (state.frame + d) % n;
       const k = state.kp.file.keypoints[f].findIndex((_, k) => suspicious(state.kp, f, k));
-      if (k >= 0) { state.frame = f; redraw(); return; }
+      if (k >= 0) {
+        togglePlay(false);
+        state.frame = f; redraw();
+        toast(`Frame ${f + 1}, key point ${k + 1}: ${doubtText(doubtOf(state.kp, f, k)).long}`, 'info');
+        return;
+      }
     }
-    toast('No doubtful key points: the tracker is confident everywhere.', 'info');
+    toast('No doubtful key points: the tracker found no match in doubt.', 'info');
   });
 
   const kc = $('#kp-canvas');
