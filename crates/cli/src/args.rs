@@ -453,6 +453,17 @@ pub struct ServeArgs {
     /// A file that holds the database URL, password and all (e.g. a mounted secret).
     #[arg(long, value_name = "FILE", conflicts_with = "database")]
     pub database_file: Option<PathBuf>,
+    /// Workers that take queued jobs (POST /api/jobs) from the database; each runs a job
+    /// only when one of the --workers is free; 0 runs none here [default: --workers].
+    #[arg(long, value_name = "N")]
+    pub job_workers: Option<usize>,
+    /// Seconds a queued job's lease lasts without renewal: a job whose server died is taken
+    /// up by another server this long after its last renewal (renewed every 0.5 s).
+    #[arg(long, value_name = "SECS", default_value_t = 30.0)]
+    pub job_lease: f64,
+    /// Jobs that may wait in the queue; beyond that POST /api/jobs answers "busy" (HTTP 503).
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    pub max_queued_jobs: usize,
     /// Where uploaded files go: s3://BUCKET/PREFIX (credentials and endpoint from
     /// AWS_ACCESS_KEY_ID, AWS_SECRET_ACCESS_KEY, AWS_REGION, AWS_ENDPOINT_URL) or file:///DIR
     /// [default: WAKEY_STORAGE_URL, else the data folder's files/].

@@ -49,6 +49,8 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/projects", get(list_projects).post(create_project))
         .route("/api/projects/{id}", get(get_project).put(update_project).delete(delete_project))
         .route("/api/projects/{id}/export", get(export_project))
+        .route("/api/jobs", axum::routing::post(crate::jobs::create))
+        .route("/api/jobs/{id}", get(crate::jobs::get).delete(crate::jobs::cancel))
         .fallback(|| async { ApiError::not_found("no such API endpoint") })
         .layer(json_limit);
     let mut app = Router::new()
@@ -71,10 +73,33 @@ pub fn router(state: Arc<AppState>) -> Router {
     app.layer(axum::middleware::from_fn_with_state(state.clone(), crate::guard::guard))
 }
 
-async fn health(State(s): St) -> Json<Value> {
+/// How long the readiness check waits for the database and the store.
+const HEALTH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Readiness for a load balancer: 200 when the database answers a query and the blob store
+/// a read (within [`HEALTH_TIMEOUT`]), else 503 with `ok: false` and which one failed.
+async fn health(State(s): St) -> Response {
     let l = &s.config.limits;
-    Json(json!({
-        "ok": true,
+    let st = s.clone();
+    let check = tokio::time::timeout(HEALTH_TIMEOUT, tokio::task::spawn_blocking(move || st.store.check())).await;
+    let late = format!("did not answer within {} s", HEALTH_TIMEOUT.as_secs());
+    let (database, storage) = match check {
+        Ok(Ok((db, blobs))) => (db.map_err(|e| e.message), blobs.map_err(|e| e.message)),
+        Ok(Err(e)) => (Err(e.to_string()), Err(e.to_string())),
+        Err(_) => (Err(late.clone()), Err(late)),
+    };
+    let ready = database.is_ok() && storage.is_ok();
+    for (what, r) in [("database", &database), ("storage", &storage)] {
+        if let Err(e) = r {
+            // The detail goes to the log only (it may name internal hosts), never a password.
+            eprintln!("wakey: health: the {what} is not ready: {e}");
+        }
+    }
+    let state = |r: &Result<(), String>| if r.is_ok() { "ok" } else { "unavailable" };
+    let body = Json(json!({
+        "ok": ready,
+        "database": state(&database),
+        "storage": state(&storage),
         "version": env!("CARGO_PKG_VERSION"),
         "load": s.pool.load(),
         "limits": {
@@ -88,7 +113,9 @@ async fn health(State(s): St) -> Json<Value> {
         "detectors": if s.fomm.is_some() { vec!["tracker", "fomm"] } else { vec!["tracker"] },
         // What the export offers: every format, MP4 and WebM only where ffmpeg runs.
         "formats": export_formats().iter().map(|f| json!({"name": f.name(), "extension": f.extension(), "mime": f.mime()})).collect::<Vec<_>>(),
-    }))
+    }));
+    let code = if ready { StatusCode::OK } else { StatusCode::SERVICE_UNAVAILABLE };
+    (code, body).into_response()
 }
 
 /// The formats `GET /api/projects/{id}/export` writes here: [`Format::ALL`], then MP4 and
@@ -337,7 +364,7 @@ fn tracked(s: &AppState, gif_id: &str, params: &Params) -> ApiResult<Arc<Tracked
     let gif = load_gif(s, gif_id)?;
     // The per-job time limit, checked between frames (a stopped track is not cached).
     let start = Instant::now();
-    let clock = move || start.elapsed();
+    let clock = crate::jobs::clock(start);
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let (tracks, report) = wakey::track(&gif, params, &budget)?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps });
@@ -616,7 +643,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
     let fonts = resolve_font(s, &req.font)?;
     let t0 = Instant::now();
     // The per-job time limit for the deformation (tracking has its own, in `tracked`).
-    let clock = move || t0.elapsed();
+    let clock = crate::jobs::clock(t0);
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let source = match &req.source {
         Source::Text => {
@@ -667,7 +694,13 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         (_, _, None) => Motion::Keypoints(tracked(s, &req.gif, &settings.params)?.tracks.clone()),
     };
     let t1 = Instant::now();
-    let g = wakey::generate(&source, motion, &settings, &gif, RunOptions { budget, progress: None, gif_name })?;
+    let g = wakey::generate(
+        &source,
+        motion,
+        &settings,
+        &gif,
+        RunOptions { budget, progress: Some(&mut crate::jobs::report), gif_name },
+    )?;
     Ok(Generated { gif, g, rest, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
 }
 
@@ -935,7 +968,23 @@ fn binary(bytes: Vec<u8>, mime: &'static str, download: Option<&str>) -> Respons
     r
 }
 
+// ---- queued jobs (crate::jobs) ----
+
+impl GenerateRequest {
+    /// The upload id of the driving GIF.
+    pub(crate) fn gif(&self) -> &str {
+        &self.gif
+    }
+}
+
+/// A queued job's work: the project `POST /api/projects` would save, not saved yet (the
+/// job queue saves it in one transaction with the job's end).
+pub(crate) fn job_project(s: &AppState, req: &GenerateRequest) -> ApiResult<crate::jobs::NewProject> {
+    let (title, json) = build_project(s, req)?;
+    Ok(crate::jobs::NewProject { title, gif: req.gif.clone(), font: req.font.clone(), json })
+}
+
 /// Quick database work, off the async threads but outside the job queue.
-async fn blocking<T: Send + 'static>(f: impl FnOnce() -> ApiResult<T> + Send + 'static) -> ApiResult<T> {
+pub(crate) async fn blocking<T: Send + 'static>(f: impl FnOnce() -> ApiResult<T> + Send + 'static) -> ApiResult<T> {
     tokio::task::spawn_blocking(f).await.map_err(|e| ApiError::internal(format!("the request failed: {e}")))?
 }

@@ -28,6 +28,7 @@ mod assets;
 pub mod detect;
 pub mod error;
 pub mod guard;
+pub mod jobs;
 pub mod store;
 pub use api::MAX_SVG_BYTES;
 
@@ -124,22 +125,35 @@ pub struct Config {
     pub allow_hosts: Vec<String>,
     /// FOMM detector weights (safetensors); needs the `fomm` feature.
     pub fomm_weights: Option<PathBuf>,
+    /// Workers that take queued jobs (`POST /api/jobs`) from the database; 0: this server
+    /// queues and reports jobs but runs none. Each runs a job only when one of the
+    /// `workers` is free.
+    pub job_workers: usize,
+    /// How long a job's lease lasts without renewal: a job whose server died is taken
+    /// again by another this long after its last renewal.
+    pub job_lease: std::time::Duration,
+    /// Jobs that may wait in the database's queue; more get "busy".
+    pub max_queued_jobs: usize,
 }
 
 impl Default for Config {
     fn default() -> Self {
+        let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(1, 8);
         Config {
             host: "127.0.0.1".into(),
             port: 8080,
             data_dir: PathBuf::from("wakey-data"),
             database: None,
             storage: None,
-            workers: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2).clamp(1, 8),
+            workers,
             queue: 16,
             limits: Limits::default(),
             allow_origins: Vec::new(),
             allow_hosts: Vec::new(),
             fomm_weights: None,
+            job_workers: workers,
+            job_lease: std::time::Duration::from_secs(30),
+            max_queued_jobs: 10_000,
         }
     }
 }
@@ -153,6 +167,12 @@ pub struct Pool {
 }
 
 struct Admission<'a>(&'a AtomicUsize);
+
+/// A worker of the [`Pool`], held by a queued job while it runs ([`Pool::slot`]).
+pub struct Slot<'a> {
+    _permit: tokio::sync::OwnedSemaphorePermit,
+    _admission: Admission<'a>,
+}
 
 impl Drop for Admission<'_> {
     fn drop(&mut self) {
@@ -185,6 +205,14 @@ impl Pool {
         })
         .await
         .map_err(|e| ApiError::internal(format!("the job failed: {e}")))?
+    }
+
+    /// Waits for a free worker, for work that is not a request (a queued job); the worker
+    /// counts as admitted while the slot is held. `None` when the pool is closed.
+    pub async fn slot(&self) -> Option<Slot<'_>> {
+        let permit = self.workers.clone().acquire_owned().await.ok()?;
+        self.admitted.fetch_add(1, Ordering::SeqCst);
+        Some(Slot { _permit: permit, _admission: Admission(&self.admitted) })
     }
 
     /// Jobs admitted right now.
@@ -237,6 +265,8 @@ pub struct AppState {
     pub(crate) fomm: Option<detect::Fomm>,
     /// FOMM's key points per GIF id.
     pub(crate) fomm_tracks: Cache<String, Arc<api::Tracked>>,
+    /// This server's side of the job queue.
+    pub(crate) jobs: jobs::Jobs,
 }
 
 impl AppState {
@@ -247,6 +277,7 @@ impl AppState {
         let fomm = config.fomm_weights.as_deref().map(detect::load).transpose()?;
         let store = Store::open_with(&config.data_dir, config.database.as_ref(), config.storage.as_ref())?;
         let pool = Pool::new(config.workers, config.queue);
+        let jobs = jobs::Jobs::new(config.job_lease);
         Ok(Arc::new(AppState {
             config,
             store,
@@ -258,7 +289,14 @@ impl AppState {
             clouds: Cache::new(16),
             fomm,
             fomm_tracks: Cache::new(8),
+            jobs,
         }))
+    }
+
+    /// Starts this server's job workers (`config.job_workers` threads that take queued
+    /// jobs from the database), once; [`serve`] does. Needs no runtime.
+    pub fn start_jobs(self: &Arc<Self>) {
+        jobs::start(self, self.config.job_workers);
     }
 }
 
@@ -286,6 +324,7 @@ pub fn serve(config: Config) -> std::io::Result<()> {
             eprintln!("wakey: store: {}", state.store.describe());
         }
         let listener = tokio::net::TcpListener::bind(addr).await?;
+        state.start_jobs();
         let local = listener.local_addr()?;
         let mut out = std::io::stdout();
         writeln!(out, "http://{local}/")?;

@@ -19,6 +19,9 @@ use serde_json::json;
 use wakey_server::store::{DatabaseUrl, StorageUrl, Store};
 use wakey_server::{AppState, Config};
 
+/// The schema version PostgreSQL databases are migrated to.
+const PG_VERSION: i64 = wakey_server::store::POSTGRES_MIGRATIONS.len() as i64;
+
 /// A server (an `AppState` and its router) on the given services.
 fn replica(s: &Services) -> App {
     let dir = tempfile::tempdir().unwrap();
@@ -42,7 +45,7 @@ async fn delete(app: &App, uri: &str) -> Resp {
 async fn uploads_and_projects_on_postgres_and_s3() {
     let Some(s) = services("uploads_and_projects_on_postgres_and_s3") else { return };
     let app = replica(&s);
-    assert_eq!(app.state.store.schema_version().unwrap(), 1);
+    assert_eq!(app.state.store.schema_version().unwrap(), PG_VERSION);
     assert!(!app.state.store.describe().contains(&std::env::var("WAKEY_TEST_DATABASE_URL").unwrap()));
 
     let bytes = sample_gif();
@@ -197,12 +200,12 @@ fn servers_starting_together_migrate_once() {
         hs.into_iter().map(|h| h.join().unwrap().unwrap_or_else(|e| panic!("{}", e.message))).collect()
     });
     for st in &opened {
-        assert_eq!(st.schema_version().unwrap(), 1);
+        assert_eq!(st.schema_version().unwrap(), PG_VERSION);
     }
     drop(opened);
     // And once more, later: nothing to apply.
     let st = Store::open_with(dir.path(), Some(&s.database), Some(&s.storage)).unwrap();
-    assert_eq!(st.schema_version().unwrap(), 1);
+    assert_eq!(st.schema_version().unwrap(), PG_VERSION);
     assert!(st.projects(10).unwrap().is_empty());
 }
 
@@ -246,7 +249,7 @@ fn an_unreachable_database_is_a_clear_error_without_the_password() {
 #[tokio::test]
 async fn the_default_store_is_sqlite_and_files_in_the_data_folder_with_a_schema_version() {
     let app = app();
-    assert_eq!(app.state.store.schema_version().unwrap(), 1);
+    assert_eq!(app.state.store.schema_version().unwrap(), wakey_server::store::SQLITE_MIGRATIONS.len() as i64);
     let id = gif_id(&app).await;
     assert!(app.state.config.data_dir.join("files").join(&id).is_file());
     assert!(app.state.config.data_dir.join("wakey.sqlite3").is_file());

@@ -38,6 +38,15 @@ pub fn serve(_: ServeArgs) -> Result<()> {
     .into())
 }
 
+/// `--job-lease SECS`: a positive, finite number of seconds.
+#[cfg(feature = "serve")]
+fn lease(secs: f64) -> Result<std::time::Duration> {
+    if !(secs.is_finite() && secs >= 1.0 && secs <= 86_400.0) {
+        return Err(crate::limits::Usage(format!("--job-lease must be from 1 to 86400 seconds, got {secs}")).into());
+    }
+    Ok(std::time::Duration::from_secs_f64(secs))
+}
+
 #[cfg(feature = "serve")]
 pub fn serve(a: ServeArgs) -> Result<()> {
     let defaults = wakey_server::Config::default();
@@ -54,13 +63,14 @@ pub fn serve(a: ServeArgs) -> Result<()> {
     let storage =
         wakey_server::store::choose_storage(a.storage.as_deref(), env(wakey_server::store::STORAGE_ENV).as_deref())
             .map_err(crate::limits::Usage)?;
+    let workers = a.workers.unwrap_or(defaults.workers).max(1);
     let config = wakey_server::Config {
         host: a.host,
         port: a.port,
         data_dir,
         database,
         storage,
-        workers: a.workers.unwrap_or(defaults.workers).max(1),
+        workers,
         queue: a.queue,
         limits: wakey_server::Limits {
             max_upload_bytes: a.max_upload_mb.max(1) << 20,
@@ -74,6 +84,9 @@ pub fn serve(a: ServeArgs) -> Result<()> {
         allow_origins: a.allow_origin,
         allow_hosts: a.allow_host,
         fomm_weights: a.fomm_weights,
+        job_workers: a.job_workers.unwrap_or(workers),
+        job_lease: lease(a.job_lease)?,
+        max_queued_jobs: a.max_queued_jobs,
     };
     wakey_server::serve(config).context("the server stopped")
 }

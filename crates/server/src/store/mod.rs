@@ -139,6 +139,106 @@ pub trait Metadata: Send + Sync {
     fn delete_project(&self, id: i64) -> ApiResult<bool>;
     /// The schema version the database is at (its last applied migration).
     fn schema_version(&self) -> ApiResult<i64>;
+
+    // ---- the job queue (crate::jobs) ----
+
+    /// Queues a job (its request as JSON) unless `max_queued` jobs are queued already;
+    /// returns its id, or `None` when the queue is full.
+    fn enqueue_job(&self, request: &str, max_queued: usize) -> ApiResult<Option<i64>>;
+    /// A job's state, if there is one with that id.
+    fn job(&self, id: i64) -> ApiResult<Option<JobRow>>;
+    /// Takes the oldest queued job, or a running one whose lease has expired (its server
+    /// died), for `owner` until `lease_ms` from now. Never gives one job to two callers
+    /// (PostgreSQL: `FOR UPDATE SKIP LOCKED`; SQLite: its write lock).
+    fn claim_job(&self, owner: &str, lease_ms: i64) -> ApiResult<Option<Claimed>>;
+    /// Extends `owner`'s lease on a running job by `lease_ms` from now and records its
+    /// progress; returns whether a cancel was asked, or `None` when `owner` no longer holds
+    /// the job (it was taken over).
+    fn renew_job(&self, id: i64, owner: &str, lease_ms: i64, progress: f64, stage: &str) -> ApiResult<Option<bool>>;
+    /// Saves the job's project and marks the job done, in one transaction, if `owner`
+    /// still holds it; returns the project's id, or `None` (nothing saved) when it does not.
+    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>>;
+    /// Ends a running job that `owner` holds as `failed` or `cancelled`; false when it
+    /// no longer holds it.
+    fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool>;
+    /// Asks a job to stop: a queued one is cancelled at once, a running one is marked so
+    /// that its worker stops; a finished one is left as it is. The job after, if any.
+    fn cancel_job(&self, id: i64) -> ApiResult<Option<JobRow>>;
+}
+
+/// Where a job is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JobState {
+    /// Waiting for a worker.
+    Queued,
+    /// Taken by a worker, under a lease.
+    Running,
+    /// Its project is saved.
+    Done,
+    /// It stopped with an error.
+    Failed,
+    /// A client cancelled it.
+    Cancelled,
+}
+
+impl JobState {
+    /// The name stored in the database.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobState::Queued => "queued",
+            JobState::Running => "running",
+            JobState::Done => "done",
+            JobState::Failed => "failed",
+            JobState::Cancelled => "cancelled",
+        }
+    }
+    /// The state a stored name stands for.
+    pub fn parse(s: &str) -> Option<JobState> {
+        [JobState::Queued, JobState::Running, JobState::Done, JobState::Failed, JobState::Cancelled]
+            .into_iter()
+            .find(|j| j.as_str() == s)
+    }
+}
+
+/// A job as clients see it (`GET /api/jobs/{id}`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JobRow {
+    /// Its number, assigned by the database.
+    pub id: i64,
+    /// Where it is.
+    pub state: JobState,
+    /// How far its current run is, 0 to 100.
+    pub progress: f64,
+    /// What it is doing (`tracking`, `deforming`, `saving`), while it runs.
+    pub stage: Option<String>,
+    /// Times a worker took it (more than 1 after a takeover).
+    pub attempts: i64,
+    /// Whether a cancel was asked.
+    pub cancel: bool,
+    /// The saved project's id, once done.
+    pub project: Option<i64>,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// When it was queued, in ms since the Unix epoch.
+    pub created_at: i64,
+    /// When it last changed, in ms since the Unix epoch.
+    pub updated_at: i64,
+    /// The server that holds or last held it (host name, process id and a start time).
+    pub worker: Option<String>,
+}
+
+/// A job a worker has taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claimed {
+    /// Its id.
+    pub id: i64,
+    /// Its request, as JSON.
+    pub request: String,
+    /// Times it has been taken, this one included.
+    pub attempts: i64,
+    /// Whether a cancel was asked (before its last server died).
+    pub cancel: bool,
 }
 
 /// Where uploaded files live, by content: the key is always the bytes' SHA-256 (checked
@@ -163,12 +263,16 @@ pub struct Migration {
 }
 
 /// SQLite's migrations (`migrations/sqlite/NNNN_*.sql`).
-pub const SQLITE_MIGRATIONS: &[Migration] =
-    &[Migration { version: 1, sql: include_str!("migrations/sqlite/0001_init.sql") }];
+pub const SQLITE_MIGRATIONS: &[Migration] = &[
+    Migration { version: 1, sql: include_str!("migrations/sqlite/0001_init.sql") },
+    Migration { version: 2, sql: include_str!("migrations/sqlite/0002_jobs.sql") },
+];
 
 /// PostgreSQL's migrations (`migrations/postgres/NNNN_*.sql`).
-pub const POSTGRES_MIGRATIONS: &[Migration] =
-    &[Migration { version: 1, sql: include_str!("migrations/postgres/0001_init.sql") }];
+pub const POSTGRES_MIGRATIONS: &[Migration] = &[
+    Migration { version: 1, sql: include_str!("migrations/postgres/0001_init.sql") },
+    Migration { version: 2, sql: include_str!("migrations/postgres/0002_jobs.sql") },
+];
 
 /// The error for a database that a newer wakey has migrated past what this one knows.
 pub(crate) fn too_new(found: i64, known: i64) -> ApiError {
@@ -331,6 +435,21 @@ impl Store {
     /// The `limit` most recently saved projects, newest first.
     pub fn projects(&self, limit: usize) -> ApiResult<Vec<ProjectRow>> {
         self.meta.projects(limit)
+    }
+
+    /// The job queue's half of the metadata (crate::jobs).
+    pub fn jobs(&self) -> &dyn Metadata {
+        self.meta.as_ref()
+    }
+
+    /// Readiness: whether the database answers a query and the blob store a read, each
+    /// as `Ok` or its error.
+    pub fn check(&self) -> (ApiResult<()>, ApiResult<()>) {
+        let db = self.meta.schema_version().map(|_| ());
+        // A key that is never written (no content hashes to it, in practice): a read that
+        // the store must answer with "not there".
+        let blobs = self.blobs.get(&"0".repeat(64)).map(|_| ());
+        (db, blobs)
     }
 
     /// Deletes a project; 404 when there is no such project.

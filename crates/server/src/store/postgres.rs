@@ -9,7 +9,10 @@ use std::time::Duration;
 use tokio_postgres::{Client, NoTls, Row};
 
 use super::runtime::Rt;
-use super::{too_new, DatabaseUrl, Kind, Metadata, ProjectFields, ProjectRow, Upload, POSTGRES_MIGRATIONS};
+use super::{
+    too_new, Claimed, DatabaseUrl, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload,
+    POSTGRES_MIGRATIONS,
+};
 use crate::error::{ApiError, ApiResult};
 
 /// The advisory lock that serialises migrations between servers starting at once.
@@ -17,6 +20,29 @@ const MIGRATION_LOCK: i64 = 0x77616b6579; // "wakey"
 
 const UPLOAD_COLUMNS: &str = "id, kind, name, bytes, width, height, frames, family, created_at";
 const PROJECT_COLUMNS: &str = "id, title, gif, font, created_at, updated_at";
+const JOB_COLUMNS: &str =
+    "id, state, progress, stage, attempts, cancel, project_id, error, created_at, updated_at, owner";
+
+/// The database's clock, in ms since the Unix epoch: leases are compared on one clock,
+/// whatever the servers' clocks say.
+const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
+
+fn row_to_job(r: &Row) -> JobRow {
+    let state: String = r.get(1);
+    JobRow {
+        id: r.get(0),
+        state: JobState::parse(&state).unwrap_or(JobState::Failed),
+        progress: r.get(2),
+        stage: r.get(3),
+        attempts: r.get(4),
+        cancel: r.get(5),
+        project: r.get(6),
+        error: r.get(7),
+        created_at: r.get(8),
+        updated_at: r.get(9),
+        worker: r.get(10),
+    }
+}
 
 /// Metadata in a PostgreSQL database.
 pub struct PgMeta {
@@ -263,6 +289,103 @@ impl Metadata for PgMeta {
     fn schema_version(&self) -> ApiResult<i64> {
         self.run(move |c| async move {
             Ok(c.query_one("SELECT COALESCE(MAX(version), 0)::BIGINT FROM schema_version", &[]).await?.get(0))
+        })
+    }
+
+    fn enqueue_job(&self, request: &str, max_queued: usize) -> ApiResult<Option<i64>> {
+        let request = request.to_string();
+        let max = max_queued.min(i64::MAX as usize) as i64;
+        self.run(move |c| async move {
+            let sql = format!(
+                "INSERT INTO jobs (request, created_at, updated_at) SELECT $1, {NOW}, {NOW}
+                 WHERE (SELECT COUNT(*) FROM jobs WHERE state = 'queued') < $2 RETURNING id"
+            );
+            Ok(c.query_opt(&sql, &[&request, &max]).await?.map(|r| r.get(0)))
+        })
+    }
+
+    fn job(&self, id: i64) -> ApiResult<Option<JobRow>> {
+        self.run(move |c| async move {
+            let sql = format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1");
+            Ok(c.query_opt(&sql, &[&id]).await?.as_ref().map(row_to_job))
+        })
+    }
+
+    fn claim_job(&self, owner: &str, lease_ms: i64) -> ApiResult<Option<Claimed>> {
+        let owner = owner.to_string();
+        self.run(move |c| async move {
+            // SKIP LOCKED: servers claiming at once each get a different job, none waits.
+            let sql = format!(
+                "UPDATE jobs SET state = 'running', owner = $1, lease_until = {NOW} + $2, attempts = attempts + 1,
+                     progress = 0, stage = NULL, updated_at = {NOW}
+                 WHERE id = (SELECT id FROM jobs
+                             WHERE state = 'queued' OR (state = 'running' AND lease_until < {NOW})
+                             ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED)
+                 RETURNING id, request, attempts, cancel"
+            );
+            Ok(c.query_opt(&sql, &[&owner, &lease_ms]).await?.map(|r| Claimed {
+                id: r.get(0),
+                request: r.get(1),
+                attempts: r.get(2),
+                cancel: r.get(3),
+            }))
+        })
+    }
+
+    fn renew_job(&self, id: i64, owner: &str, lease_ms: i64, progress: f64, stage: &str) -> ApiResult<Option<bool>> {
+        let (owner, stage) = (owner.to_string(), stage.to_string());
+        self.run(move |c| async move {
+            let sql = format!(
+                "UPDATE jobs SET lease_until = {NOW} + $3, progress = $4, stage = $5, updated_at = {NOW}
+                 WHERE id = $1 AND owner = $2 AND state = 'running' RETURNING cancel"
+            );
+            Ok(c.query_opt(&sql, &[&id, &owner, &lease_ms, &progress, &stage]).await?.map(|r| r.get(0)))
+        })
+    }
+
+    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>> {
+        let owner = owner.to_string();
+        let v = [p.title, p.gif, p.font, p.json].map(str::to_string);
+        self.run(move |c| async move {
+            // One statement, so one transaction: the job row is locked while it is checked,
+            // and the project is inserted only while this server still holds the job. A
+            // server that lost its lease saves nothing, so a job is saved once.
+            let row = c
+                .query_opt(
+                    "WITH held AS (SELECT id FROM jobs WHERE id = $1 AND owner = $2 AND state = 'running' FOR UPDATE),
+                     saved AS (INSERT INTO projects (title, gif, font, json, created_at, updated_at)
+                               SELECT $3, $4, $5, $6, $7, $7 FROM held RETURNING id)
+                     UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = saved.id,
+                         lease_until = NULL, updated_at = $7
+                     FROM saved WHERE jobs.id = $1 RETURNING saved.id",
+                    &[&id, &owner, &v[0], &v[1], &v[2], &v[3], &t],
+                )
+                .await?;
+            Ok(row.map(|r| r.get(0)))
+        })
+    }
+
+    fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool> {
+        let (owner, state, error) = (owner.to_string(), state.as_str(), error.map(str::to_string));
+        self.run(move |c| async move {
+            let sql = format!(
+                "UPDATE jobs SET state = $3, error = $4, stage = NULL, lease_until = NULL, updated_at = {NOW}
+                 WHERE id = $1 AND owner = $2 AND state = 'running'"
+            );
+            Ok(c.execute(&sql, &[&id, &owner, &state, &error]).await? > 0)
+        })
+    }
+
+    fn cancel_job(&self, id: i64) -> ApiResult<Option<JobRow>> {
+        self.run(move |c| async move {
+            let sql = format!(
+                "UPDATE jobs SET cancel = TRUE, updated_at = {NOW},
+                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END
+                 WHERE id = $1 AND state IN ('queued', 'running')"
+            );
+            c.execute(&sql, &[&id]).await?;
+            let sql = format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1");
+            Ok(c.query_opt(&sql, &[&id]).await?.as_ref().map(row_to_job))
         })
     }
 }

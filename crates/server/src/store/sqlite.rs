@@ -5,7 +5,7 @@ use std::sync::Mutex;
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
-use super::{too_new, Kind, Metadata, ProjectFields, ProjectRow, Upload, SQLITE_MIGRATIONS};
+use super::{too_new, Claimed, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload, SQLITE_MIGRATIONS};
 use crate::error::ApiResult;
 
 /// The default metadata store: one SQLite file (the data folder's `wakey.sqlite3`).
@@ -38,6 +38,25 @@ fn migrate(conn: &mut Connection) -> ApiResult<i64> {
 }
 
 const UPLOAD_COLUMNS: &str = "id, kind, name, bytes, width, height, frames, family, created_at";
+const JOB_COLUMNS: &str =
+    "id, state, progress, stage, attempts, cancel, project_id, error, created_at, updated_at, owner";
+
+fn row_to_job(r: &rusqlite::Row<'_>) -> rusqlite::Result<JobRow> {
+    let state: String = r.get(1)?;
+    Ok(JobRow {
+        id: r.get(0)?,
+        state: JobState::parse(&state).unwrap_or(JobState::Failed),
+        progress: r.get(2)?,
+        stage: r.get(3)?,
+        attempts: r.get(4)?,
+        cancel: r.get(5)?,
+        project: r.get(6)?,
+        error: r.get(7)?,
+        created_at: r.get(8)?,
+        updated_at: r.get(9)?,
+        worker: r.get(10)?,
+    })
+}
 
 impl SqliteMeta {
     /// Opens or creates the database file and migrates it to the latest schema.
@@ -182,6 +201,107 @@ impl Metadata for SqliteMeta {
 
     fn schema_version(&self) -> ApiResult<i64> {
         Ok(self.conn().query_row("SELECT COALESCE(MAX(version), 0) FROM schema_version", [], |r| r.get(0))?)
+    }
+
+    fn enqueue_job(&self, request: &str, max_queued: usize) -> ApiResult<Option<i64>> {
+        let t = super::now();
+        let max = max_queued.min(i64::MAX as usize) as i64;
+        Ok(self
+            .conn()
+            .query_row(
+                "INSERT INTO jobs (request, created_at, updated_at)
+                 SELECT ?1, ?2, ?2 WHERE (SELECT COUNT(*) FROM jobs WHERE state = 'queued') < ?3 RETURNING id",
+                params![request, t, max],
+                |r| r.get(0),
+            )
+            .optional()?)
+    }
+
+    fn job(&self, id: i64) -> ApiResult<Option<JobRow>> {
+        Ok(self
+            .conn()
+            .query_row(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?1"), [id], row_to_job)
+            .optional()?)
+    }
+
+    fn claim_job(&self, owner: &str, lease_ms: i64) -> ApiResult<Option<Claimed>> {
+        let t = super::now();
+        // One statement: atomic under SQLite's write lock, between threads and processes.
+        Ok(self
+            .conn()
+            .query_row(
+                "UPDATE jobs SET state = 'running', owner = ?1, lease_until = ?2 + ?3, attempts = attempts + 1,
+                     progress = 0, stage = NULL, updated_at = ?2
+                 WHERE id = (SELECT id FROM jobs
+                             WHERE state = 'queued' OR (state = 'running' AND lease_until < ?2)
+                             ORDER BY id LIMIT 1)
+                 RETURNING id, request, attempts, cancel",
+                params![owner, t, lease_ms],
+                |r| Ok(Claimed { id: r.get(0)?, request: r.get(1)?, attempts: r.get(2)?, cancel: r.get(3)? }),
+            )
+            .optional()?)
+    }
+
+    fn renew_job(&self, id: i64, owner: &str, lease_ms: i64, progress: f64, stage: &str) -> ApiResult<Option<bool>> {
+        let t = super::now();
+        Ok(self
+            .conn()
+            .query_row(
+                "UPDATE jobs SET lease_until = ?3 + ?4, progress = ?5, stage = ?6, updated_at = ?3
+                 WHERE id = ?1 AND owner = ?2 AND state = 'running' RETURNING cancel",
+                params![id, owner, t, lease_ms, progress, stage],
+                |r| r.get(0),
+            )
+            .optional()?)
+    }
+
+    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>> {
+        let mut conn = self.conn();
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let held: Option<i64> = tx
+            .query_row(
+                "SELECT 1 FROM jobs WHERE id = ?1 AND owner = ?2 AND state = 'running'",
+                params![id, owner],
+                |r| r.get(0),
+            )
+            .optional()?;
+        if held.is_none() {
+            return Ok(None);
+        }
+        tx.execute(
+            "INSERT INTO projects (title, gif, font, json, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?5)",
+            params![p.title, p.gif, p.font, p.json, t],
+        )?;
+        let project = tx.last_insert_rowid();
+        tx.execute(
+            "UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = ?2, lease_until = NULL,
+                 updated_at = ?3 WHERE id = ?1",
+            params![id, project, t],
+        )?;
+        tx.commit()?;
+        Ok(Some(project))
+    }
+
+    fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool> {
+        let n = self.conn().execute(
+            "UPDATE jobs SET state = ?3, error = ?4, stage = NULL, lease_until = NULL, updated_at = ?5
+             WHERE id = ?1 AND owner = ?2 AND state = 'running'",
+            params![id, owner, state.as_str(), error, super::now()],
+        )?;
+        Ok(n > 0)
+    }
+
+    fn cancel_job(&self, id: i64) -> ApiResult<Option<JobRow>> {
+        {
+            let conn = self.conn();
+            conn.execute(
+                "UPDATE jobs SET cancel = 1, updated_at = ?2,
+                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END
+                 WHERE id = ?1 AND state IN ('queued', 'running')",
+                params![id, super::now()],
+            )?;
+        }
+        self.job(id)
     }
 }
 

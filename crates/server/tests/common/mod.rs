@@ -128,6 +128,13 @@ pub mod shared {
         }
         let (Ok(db), Ok(st)) = (std::env::var("WAKEY_TEST_DATABASE_URL"), std::env::var("WAKEY_TEST_STORAGE_URL"))
         else {
+            // scripts/test.sh sets WAKEY_TEST_SHARED=1 with the services: missing, they are a failure.
+            if std::env::var_os("WAKEY_TEST_SHARED").is_some_and(|v| v == "1") {
+                panic!(
+                    "{test}: WAKEY_TEST_SHARED=1, but WAKEY_TEST_DATABASE_URL and WAKEY_TEST_STORAGE_URL are not set: \
+                     run `eval \"$(scripts/services.sh start)\"` first"
+                );
+            }
             // Straight to stderr, past the test harness's capture, so that it shows in every run.
             let _ = writeln!(
                 std::io::stderr(),
@@ -157,5 +164,73 @@ pub mod shared {
         };
         let prefix = if prefix.is_empty() { unique("t") } else { format!("{prefix}/{}", unique("t")) };
         Some(Services { database, storage: StorageUrl::S3 { bucket, prefix } })
+    }
+}
+
+/// A minimal HTTP/1.1 client over `TcpStream` (one request per connection), for tests that
+/// talk to a server in another process.
+pub mod http {
+    use std::io::{Read, Write};
+    use std::net::TcpStream;
+    use std::time::Duration;
+
+    use serde_json::Value;
+
+    pub fn request(
+        addr: &str,
+        method: &str,
+        path: &str,
+        body: &[u8],
+        content_type: &str,
+    ) -> std::io::Result<(u16, Vec<u8>)> {
+        let mut s = TcpStream::connect(addr)?;
+        s.set_read_timeout(Some(Duration::from_secs(60)))?;
+        write!(
+            s,
+            "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n\r\n",
+            body.len()
+        )?;
+        s.write_all(body)?;
+        let mut raw = Vec::new();
+        s.read_to_end(&mut raw)?;
+        let bad = |m: &str| std::io::Error::new(std::io::ErrorKind::InvalidData, m.to_string());
+        let split = raw.windows(4).position(|w| w == b"\r\n\r\n").ok_or_else(|| bad("no end of headers"))?;
+        let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
+        let status: u16 =
+            head.split_whitespace().nth(1).and_then(|c| c.parse().ok()).ok_or_else(|| bad("no status"))?;
+        let mut payload = raw[split + 4..].to_vec();
+        if let Some(len) = head.lines().find_map(|l| l.strip_prefix("content-length:")) {
+            let len: usize = len.trim().parse().map_err(|_| bad("bad content-length"))?;
+            if payload.len() < len {
+                return Err(bad("truncated body"));
+            }
+            payload.truncate(len);
+        } else if head.contains("transfer-encoding: chunked") {
+            payload = dechunk(&payload).ok_or_else(|| bad("bad chunked body"))?;
+        }
+        Ok((status, payload))
+    }
+
+    fn dechunk(mut b: &[u8]) -> Option<Vec<u8>> {
+        let mut out = Vec::new();
+        loop {
+            let eol = b.windows(2).position(|w| w == b"\r\n")?;
+            let size =
+                usize::from_str_radix(std::str::from_utf8(&b[..eol]).ok()?.split(';').next()?.trim(), 16).ok()?;
+            b = &b[eol + 2..];
+            if size == 0 {
+                return Some(out);
+            }
+            out.extend_from_slice(b.get(..size)?);
+            b = b.get(size + 2..)?;
+        }
+    }
+
+    /// A JSON request (no body when `body` is null); the status and the JSON answer (null
+    /// when it is not JSON).
+    pub fn json(addr: &str, method: &str, path: &str, body: &Value) -> std::io::Result<(u16, Value)> {
+        let body = if body.is_null() { Vec::new() } else { body.to_string().into_bytes() };
+        let (status, bytes) = request(addr, method, path, &body, "application/json")?;
+        Ok((status, serde_json::from_slice(&bytes).unwrap_or(Value::Null)))
     }
 }
