@@ -317,6 +317,13 @@ pub struct BatchArgs {
     /// for spreading one CSV over N workers or machines.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
+    /// Put the outputs in an object store instead of the local disk: s3://BUCKET/PREFIX
+    /// (credentials and endpoint from AWS_ACCESS_KEY_ID, AWS_SECRET_ACCESS_KEY, AWS_REGION,
+    /// AWS_ENDPOINT_URL) or file:///DIR. Each output goes to PREFIX/<its output path>, and
+    /// the resume state to PREFIX/.wakey-done/<its output path>, so shards on any machine
+    /// skip what any of them finished. Output paths must then be relative. See docs/scale.md.
+    #[arg(long, value_name = "URL")]
+    pub storage: Option<String>,
 }
 
 /// `--shard I/N`: which share of a batch this process runs.
@@ -360,7 +367,10 @@ paths are relative to the CSV's folder.
 
 With --shard, each worker takes every N-th row and keeps its own state file, so workers may
 share one folder, and any worker re-run (or a re-run with another N) skips what any of them
-finished.";
+finished. With --storage s3://BUCKET/PREFIX the outputs and the resume state live in the
+object store instead, so the workers may run on different machines:
+
+  wakey batch jobs.csv --shard $JOB_COMPLETION_INDEX/4 --storage s3://renders/run1";
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {

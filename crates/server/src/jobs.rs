@@ -99,7 +99,7 @@ pub(crate) fn report(stage: wakey::Progress, done: usize, total: usize) {
                 _ => {}
             }
         }
-    })
+    });
 }
 
 impl Jobs {

@@ -11,6 +11,11 @@
 //! is I modulo N, and records them in its own state file (`.jobs.csv.wakey-done.I-of-N`), so
 //! N processes never write one file. Every state file beside the CSV counts as done, so a
 //! killed shard re-run skips what it finished, and so does a later run with another N.
+//!
+//! With `--storage s3://BUCKET/PREFIX` (or `file:///DIR`) the outputs go to the object store
+//! at their path relative to the CSV's folder, and the resume state too: a marker object
+//! `.wakey-done/<that path>` holding the job's machine-independent fingerprint, written after
+//! the output. Shards on different machines then share one run ([`to_store`]).
 
 use std::collections::HashSet;
 use std::ffi::OsString;
@@ -239,6 +244,9 @@ pub fn batch(ui: &Ui, a: BatchArgs) -> Result<()> {
     if let Some(s) = a.shard {
         jobs = jobs.into_iter().enumerate().filter(|(k, _)| k % s.count == s.index).map(|(_, j)| j).collect();
     }
+    if let Some(url) = &a.storage {
+        return to_store(ui, &a, url, &jobs, &base);
+    }
     let state = state_path(&a.csv, a.shard);
     let done = if a.force { HashSet::new() } else { read_done(&a.csv) };
     let (todo, skipped): (Vec<&JobLine>, Vec<&JobLine>) =
@@ -289,24 +297,138 @@ pub fn batch(ui: &Ui, a: BatchArgs) -> Result<()> {
         }
     });
     bar.finish_and_clear();
-    let failures = failures.into_inner().unwrap_or_else(|e| e.into_inner());
-    let ok = todo.len() - failures.len();
+    summary(&a, jobs.len(), todo.len(), skipped.len(), failures.into_inner().unwrap_or_else(|e| e.into_inner()))
+}
+
+/// Prints the summary line; an error naming the failed lines when any failed.
+fn summary(a: &BatchArgs, jobs: usize, todo: usize, skipped: usize, failures: Vec<(usize, String)>) -> Result<()> {
+    let ok = todo - failures.len();
     let of = match a.shard {
-        Some(s) => format!("of shard {}/{}'s {} jobs", s.index, s.count, jobs.len()),
-        None => format!("of {} jobs", jobs.len()),
+        Some(s) => format!("of shard {}/{}'s {} jobs", s.index, s.count, jobs),
+        None => format!("of {} jobs", jobs),
     };
-    eprintln!("batch: {ok} done, {} skipped (already done), {} failed, {of}", skipped.len(), failures.len());
+    eprintln!("batch: {ok} done, {skipped} skipped (already done), {} failed, {of}", failures.len());
     if !failures.is_empty() {
         let mut lines: Vec<usize> = failures.iter().map(|f| f.0).collect();
         lines.sort_unstable();
         bail!(
             "{} of {} jobs failed (CSV lines {}); run the same command again to retry only those",
             failures.len(),
-            jobs.len(),
+            jobs,
             lines.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", ")
         );
     }
     Ok(())
+}
+
+/// `--storage`: each job renders into a temporary folder, then its output goes to the store
+/// at its path relative to the CSV's folder, and then a marker at `.wakey-done/<that path>`
+/// holding the job's fingerprint. The marker is written after the output, so a marker means
+/// the output is there; a job killed before its marker runs again and writes the same key.
+/// The fingerprint is machine-independent: the command line with paths relative to the
+/// CSV's folder, and the GIF's SHA-256.
+#[cfg(feature = "serve")]
+fn to_store(ui: &Ui, a: &BatchArgs, url: &str, jobs: &[JobLine], base: &Path) -> Result<()> {
+    use wakey_server::store::{sha256_hex, Objects, StorageUrl};
+    let url = StorageUrl::parse(url).map_err(crate::limits::Usage)?;
+    let store = Objects::open(&url).map_err(|e| anyhow::anyhow!("{}", e.message))?;
+    let key_of = |job: &JobLine| -> Result<String> {
+        let key =
+            job.output.strip_prefix(base).ok().map(|r| r.to_string_lossy().replace(std::path::MAIN_SEPARATOR, "/"));
+        match key {
+            Some(k) if wakey_server::store::is_key(&k) => Ok(k),
+            _ => bail!(
+                "line {}: with --storage the output must be a relative path under the CSV's folder, not '{}'",
+                job.line,
+                job.output.display()
+            ),
+        }
+    };
+    let fingerprint = |job: &JobLine| -> Result<String> {
+        let gif = std::fs::read(&job.gif).with_context(|| format!("cannot read the GIF '{}'", job.gif.display()))?;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for arg in &job.argv {
+            let p = Path::new(arg);
+            let rel = p.strip_prefix(base).map(|r| r.as_os_str().to_owned()).unwrap_or_else(|_| arg.clone());
+            for b in rel.as_encoded_bytes().iter().chain(b"\0") {
+                h = (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        Ok(format!("{h:016x}-{}", sha256_hex(&gif)))
+    };
+    let marker = |key: &str| format!(".wakey-done/{key}");
+    let mut todo = Vec::new();
+    let mut skipped = 0;
+    for job in jobs {
+        let key = key_of(job)?;
+        let fp = fingerprint(job)?;
+        let done = !a.force
+            && store
+                .get(&marker(&key))
+                .map_err(|e| anyhow::anyhow!("{}", e.message))?
+                .is_some_and(|m| m == fp.as_bytes());
+        if done {
+            skipped += 1;
+        } else {
+            todo.push((job, key, fp));
+        }
+    }
+    let tmp = tempfile::tempdir().context("cannot make a temporary folder for the outputs")?;
+    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let workers = workers.clamp(1, todo.len().max(1));
+    let bar = if ui.quiet() { ProgressBar::hidden() } else { ProgressBar::new(todo.len() as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message("batch");
+    let next = AtomicUsize::new(0);
+    let failures: Mutex<Vec<(usize, String)>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some((job, key, fp)) = todo.get(i) else { break };
+                let name = job.output.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "out".into());
+                let local = tmp.path().join(format!("{i}")).join(name);
+                let one = || -> Result<()> {
+                    std::fs::create_dir_all(local.parent().unwrap_or(tmp.path()))?;
+                    let argv: Vec<OsString> =
+                        job.argv
+                            .iter()
+                            .map(|arg| {
+                                if Path::new(arg) == job.output {
+                                    local.clone().into_os_string()
+                                } else {
+                                    arg.clone()
+                                }
+                            })
+                            .collect();
+                    std::panic::catch_unwind(|| crate::cmd::animate::run_argv(&argv))
+                        .unwrap_or_else(|_| Err(anyhow::anyhow!("the job crashed (a bug: please report it)")))?;
+                    let bytes = std::fs::read(&local).context("the job wrote no output")?;
+                    store.put(key, &bytes).map_err(|e| anyhow::anyhow!("{}", e.message))?;
+                    store.put(&marker(key), fp.as_bytes()).map_err(|e| anyhow::anyhow!("{}", e.message))?;
+                    let _ = std::fs::remove_file(&local);
+                    Ok(())
+                };
+                if let Err(e) = one() {
+                    let msg = format!("{e:#}");
+                    bar.suspend(|| eprintln!("line {}: {key}: {msg}", job.line));
+                    failures.lock().unwrap_or_else(|e| e.into_inner()).push((job.line, msg));
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    summary(a, jobs.len(), todo.len(), skipped, failures.into_inner().unwrap_or_else(|e| e.into_inner()))
+}
+
+#[cfg(not(feature = "serve"))]
+fn to_store(_: &Ui, _: &BatchArgs, _: &str, _: &[JobLine], _: &Path) -> Result<()> {
+    Err(crate::limits::Usage("--storage needs a build of wakey with the `serve` feature".into()).into())
 }
 
 #[cfg(test)]

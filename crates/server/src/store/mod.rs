@@ -10,6 +10,7 @@
 
 mod files;
 mod location;
+mod objects;
 #[cfg(feature = "scale")]
 mod postgres;
 #[cfg(feature = "scale")]
@@ -27,6 +28,7 @@ use sha2::{Digest, Sha256};
 use crate::error::{ApiError, ApiResult};
 pub use files::LocalFiles;
 pub use location::{choose_database, choose_storage, DatabaseUrl, StorageUrl, DATABASE_ENV, STORAGE_ENV};
+pub use objects::{is_key, Objects};
 pub use sqlite::SqliteMeta;
 
 /// What an upload is.
