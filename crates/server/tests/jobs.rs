@@ -55,7 +55,7 @@ fn jobs_app(f: impl FnOnce(&mut Config)) -> App {
     app_with(|c| {
         c.job_workers = 1;
         c.job_lease = Duration::from_secs(2);
-        f(c)
+        f(c);
     })
 }
 

@@ -41,7 +41,7 @@ pub fn serve(_: ServeArgs) -> Result<()> {
 /// `--job-lease SECS`: a positive, finite number of seconds.
 #[cfg(feature = "serve")]
 fn lease(secs: f64) -> Result<std::time::Duration> {
-    if !(secs.is_finite() && secs >= 1.0 && secs <= 86_400.0) {
+    if !(secs.is_finite() && (1.0..=86_400.0).contains(&secs)) {
         return Err(crate::limits::Usage(format!("--job-lease must be from 1 to 86400 seconds, got {secs}")).into());
     }
     Ok(std::time::Duration::from_secs_f64(secs))
