@@ -87,9 +87,9 @@ pub(crate) fn clock(start: Instant) -> impl Fn() -> Duration {
     }
 }
 
-/// The pipeline's progress callback: on a job, its percentage. Tracking happens before
-/// the deformation reports frames, so the share of each stage is fixed: tracking and shaping
-/// up to 30 %, the deformation 30–95 % by frame, saving the rest.
+/// The pipeline's progress callback: on a job, its percentage. The server's tracking and
+/// shaping (stage `preparing`) report no steps, so the shares are fixed: 0 until the
+/// deformation reports its frames (30–95 %), then saving and 100 %.
 pub(crate) fn report(stage: wakey::Progress, done: usize, total: usize) {
     CURRENT.with(|c| {
         if let Some(j) = c.borrow().as_ref() {
@@ -192,7 +192,7 @@ fn run(s: &Arc<AppState>, job: crate::store::Claimed) {
         return;
     }
     let running =
-        Arc::new(Running { stop: AtomicBool::new(false), percent: AtomicU64::new(0), stage: Mutex::new("tracking") });
+        Arc::new(Running { stop: AtomicBool::new(false), percent: AtomicU64::new(0), stage: Mutex::new("preparing") });
     let lost = Arc::new(AtomicBool::new(false));
     s.jobs.running.lock().unwrap_or_else(|e| e.into_inner()).insert(job.id, running.clone());
     let done = Arc::new((Mutex::new(false), Condvar::new()));

@@ -38,6 +38,9 @@ async fn wait_job(app: &App, id: i64, limit: Duration, done: impl Fn(&Value) -> 
         let r = get(app, &format!("/api/jobs/{id}")).await;
         assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
         let v = r.json();
+        if std::env::var_os("WAKEY_JOBS_DEBUG").is_some() {
+            eprintln!("{:.2} {} {} {}", t0.elapsed().as_secs_f64(), v["state"], v["stage"], v["progress"]);
+        }
         seen.push(v["progress"].as_f64().unwrap());
         if done(&v) {
             return (v, seen);
@@ -145,11 +148,18 @@ async fn a_running_job_stops_when_cancelled() {
     let app = jobs_app(|_| {});
     app.state.start_jobs();
     let gif = gif_id(&app).await;
-    // A long text: many glyphs to deform on every frame, so that it runs for a while.
+    // A long text, densified: many control points to deform on every frame, so that it runs
+    // for several heartbeats.
     let text = "The quick brown fox jumps over the lazy dog. ".repeat(8);
-    let r = post_json(&app, Method::POST, "/api/jobs", &json!({"gif": gif, "text": {"text": text.trim()}})).await;
+    let body = json!({"gif": gif, "text": {"text": text.trim()}, "settings": {"densify": 0.01}});
+    let r = post_json(&app, Method::POST, "/api/jobs", &body).await;
     let id = r.json()["id"].as_i64().unwrap();
-    wait_job(&app, id, Duration::from_secs(60), |v| v["state"] == "running").await;
+    // The pipeline's progress callback reaches the job's row: the deformation's frames.
+    let (running, _) = wait_job(&app, id, Duration::from_secs(120), |v| {
+        ended(v) || (v["stage"] == "deforming" && v["progress"].as_f64().is_some_and(|p| p >= 30.0))
+    })
+    .await;
+    assert_eq!(running["state"], "running", "{running}");
     let t = Instant::now();
     let r = delete(&app, &format!("/api/jobs/{id}")).await;
     assert_eq!(r.status, StatusCode::OK);
