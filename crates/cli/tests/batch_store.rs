@@ -54,6 +54,9 @@ fn shards_in_a_store(url: &str) {
     assert!(out.status.success(), "{err}");
     let (redone, skipped) = counts(&err);
     assert_eq!(redone + skipped, mine(1), "{err}");
+    // Nothing on stdout: the outputs went to the store, not to the temporary paths they were
+    // rendered at.
+    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
     assert!(skipped >= 1, "what the killed shard finished is not done again: {err}");
 
     // All four at once, as four machines would run them: shard 1 finds its jobs done.

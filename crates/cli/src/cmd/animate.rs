@@ -12,6 +12,12 @@ use crate::output;
 use crate::ui::Ui;
 
 pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
+    run_with(ui, a, true)
+}
+
+/// [`run`], printing the output's path on stdout only when `announce` (a batch that moves
+/// the file elsewhere, to an object store, says nothing of the temporary path).
+fn run_with(ui: &Ui, a: AnimateArgs, announce: bool) -> Result<()> {
     let mut settings = a.params.settings();
     let format = output::format(&settings.output, &a.output, a.format.as_deref())?;
     output::validate(&settings.output, format)?;
@@ -72,10 +78,11 @@ pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
         });
         // With -o - the animation is on stdout; the summary goes to stderr.
         match path {
-            Some(_) => println!("{summary}"),
+            Some(_) if announce => println!("{summary}"),
+            Some(_) => {}
             None => eprintln!("{summary}"),
         }
-    } else if let Some(p) = &path {
+    } else if let Some(p) = path.as_ref().filter(|_| announce) {
         println!("{}", p.display());
     }
     match output::sticker_note(&exported) {
@@ -85,10 +92,11 @@ pub fn run(ui: &Ui, a: AnimateArgs) -> Result<()> {
     Ok(())
 }
 
-/// One `animate` from its command line, quietly (`wakey batch` runs rows this way).
-pub fn run_argv(argv: &[std::ffi::OsString]) -> Result<()> {
+/// One `animate` from its command line, quietly (`wakey batch` runs rows this way); with
+/// `announce`, the output's path is printed on stdout as a lone `animate` prints it.
+pub fn run_argv(argv: &[std::ffi::OsString], announce: bool) -> Result<()> {
     match Cli::try_parse_from(argv)?.command {
-        Command::Animate(a) => run(&Ui::new(true), a),
+        Command::Animate(a) => run_with(&Ui::new(true), a, announce),
         _ => bail!("not an animate command"),
     }
 }

@@ -276,7 +276,7 @@ pub fn batch(ui: &Ui, a: BatchArgs) -> Result<()> {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = todo.get(i) else { break };
                 // A panic in one job must not take the others down.
-                let r = std::panic::catch_unwind(|| crate::cmd::animate::run_argv(&job.argv))
+                let r = std::panic::catch_unwind(|| crate::cmd::animate::run_argv(&job.argv, true))
                     .unwrap_or_else(|_| Err(anyhow::anyhow!("the job crashed (a bug: please report it)")));
                 match r {
                     Ok(()) => {
@@ -405,7 +405,7 @@ fn to_store(ui: &Ui, a: &BatchArgs, url: &str, jobs: &[JobLine], base: &Path) ->
                                 }
                             })
                             .collect();
-                    std::panic::catch_unwind(|| crate::cmd::animate::run_argv(&argv))
+                    std::panic::catch_unwind(|| crate::cmd::animate::run_argv(&argv, false))
                         .unwrap_or_else(|_| Err(anyhow::anyhow!("the job crashed (a bug: please report it)")))?;
                     let bytes = std::fs::read(&local).context("the job wrote no output")?;
                     store.put(key, &bytes).map_err(|e| anyhow::anyhow!("{}", e.message))?;
