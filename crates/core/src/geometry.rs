@@ -447,10 +447,10 @@ impl GlyphShape {
         self.lines.iter().filter(|l| l.len() >= 2).flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
     }
 
-    /// Whether `p` is in the glyph's ink (non-zero winding over all its contours, so
-    /// counters are not ink).
-    fn covers(&self, p: Point) -> bool {
-        self.bounds.contains(p) && self.lines.iter().map(|l| winding(l, p)).sum::<i32>() != 0
+    /// Whether `p` is in the ink of the glyph moved by `d` (non-zero winding over all its
+    /// contours, so counters are not ink).
+    fn covers_at(&self, p: Point, d: kurbo::Vec2) -> bool {
+        (self.bounds + d).contains(p) && self.lines.iter().map(|l| winding_at(l, d, p)).sum::<i32>() != 0
     }
 }
 
@@ -458,40 +458,104 @@ impl GlyphShape {
 /// `limit` are measured exactly; farther apart, some value ≥ `limit` is returned (the
 /// gap between their bounding boxes), which keeps the common case cheap.
 pub fn clearance(a: &GlyphShape, b: &GlyphShape, limit: f64) -> f64 {
-    let (ra, rb) = (a.bounds, b.bounds);
+    clearance_at(a, b, kurbo::Vec2::ZERO, limit)
+}
+
+/// [`clearance`] between `a` and `b` moved by `d`: the same value as with
+/// `b.translated(d)` (each point moved by the same addition), without the copy.
+pub fn clearance_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> f64 {
+    match near_segments(a, b, d, limit) {
+        Near::Far(gap) => gap,
+        Near::Touching => 0.0,
+        Near::Segments(sa, sb) => {
+            // Without crossings, the closest points of two polylines include a vertex. A
+            // segment whose box is `best` or more from the vertex is as far: skipped.
+            let mut best = limit;
+            for (from, to) in [(&sa, &sb), (&sb, &sa)] {
+                for &(p, _) in from.iter() {
+                    for &(r, s) in to.iter() {
+                        if box_distance_at_least(p, r, s, best) {
+                            continue;
+                        }
+                        best = best.min(kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt());
+                    }
+                }
+            }
+            best
+        }
+    }
+}
+
+/// Whether the glyphs `a` and `b` moved by `d` are at least `limit` (> 0) apart:
+/// `clearance_at(a, b, d, limit) >= limit`, decided without measuring every distance
+/// (it stops at the first pair closer than `limit`).
+pub fn apart_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> bool {
+    match near_segments(a, b, d, limit) {
+        Near::Far(gap) => gap >= limit,
+        Near::Touching => 0.0 >= limit,
+        Near::Segments(sa, sb) => {
+            for (from, to) in [(&sa, &sb), (&sb, &sa)] {
+                for &(p, _) in from.iter() {
+                    for &(r, s) in to.iter() {
+                        if box_distance_at_least(p, r, s, limit) {
+                            continue;
+                        }
+                        if kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt() < limit {
+                            return false;
+                        }
+                    }
+                }
+            }
+            true
+        }
+    }
+}
+
+/// Whether `p` lies `dist` or more from the box of segment rs along an axis (and so at
+/// least as far from the segment).
+fn box_distance_at_least(p: Point, r: Point, s: Point, dist: f64) -> bool {
+    p.x - r.x.max(s.x) >= dist || r.x.min(s.x) - p.x >= dist || p.y - r.y.max(s.y) >= dist || r.y.min(s.y) - p.y >= dist
+}
+
+/// What [`clearance_at`] learns before measuring distances.
+enum Near {
+    /// The boxes are this far apart, at least the limit.
+    Far(f64),
+    /// The glyphs cross or one lies in the other's ink.
+    Touching,
+    /// The segments of each glyph near the other's box, which neither cross nor nest.
+    Segments(Vec<(Point, Point)>, Vec<(Point, Point)>),
+}
+
+fn near_segments(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> Near {
+    let (ra, rb) = (a.bounds, b.bounds + d);
     let gap_x = (rb.x0 - ra.x1).max(ra.x0 - rb.x1).max(0.0);
     let gap_y = (rb.y0 - ra.y1).max(ra.y0 - rb.y1).max(0.0);
     let box_gap = gap_x.hypot(gap_y);
     if box_gap >= limit {
-        return box_gap;
+        return Near::Far(box_gap);
     }
     let near = |r: kurbo::Rect| r.inflate(limit, limit);
     let (na, nb) = (near(ra), near(rb));
     let seg_box = |p: Point, q: Point| kurbo::Rect::from_points(p, q);
     let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect();
-    let sb: Vec<(Point, Point)> = b.segments().filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect();
+    let sb: Vec<(Point, Point)> =
+        b.segments().map(|(p, q)| (p + d, q + d)).filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect();
     for &(p, q) in &sa {
         for &(r, s) in &sb {
             if segments_cross(p, q, r, s) {
-                return 0.0;
+                return Near::Touching;
             }
         }
     }
     // No crossing: each contour lies wholly inside or outside the other glyph's ink.
-    let first = |g: &GlyphShape| g.lines.iter().filter_map(|l| l.first().copied()).collect::<Vec<_>>();
-    if first(a).into_iter().any(|p| b.covers(p)) || first(b).into_iter().any(|p| a.covers(p)) {
-        return 0.0;
+    let zero = kurbo::Vec2::ZERO;
+    let first =
+        |g: &GlyphShape, d: kurbo::Vec2| g.lines.iter().filter_map(|l| l.first().map(|&p| p + d)).collect::<Vec<_>>();
+    if first(a, zero).into_iter().any(|p| b.covers_at(p, d)) || first(b, d).into_iter().any(|p| a.covers_at(p, zero)) {
+        return Near::Touching;
     }
-    // Without crossings, the closest points of two polylines include a vertex.
-    let mut best = limit;
-    for (from, to) in [(&sa, &sb), (&sb, &sa)] {
-        for &(p, _) in from.iter() {
-            for &(r, s) in to.iter() {
-                best = best.min(kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt());
-            }
-        }
-    }
-    best
+    Near::Segments(sa, sb)
 }
 
 fn flatten(outline: &Outline, contour: usize) -> FlatContour {
@@ -563,6 +627,23 @@ fn winding(line: &[Point], p: Point) -> i32 {
     let mut w = 0;
     for i in 0..line.len() {
         let (a, b) = (line[i], line[(i + 1) % line.len()]);
+        let side = (b - a).cross(p - a);
+        if a.y <= p.y {
+            if b.y > p.y && side > 0.0 {
+                w += 1;
+            }
+        } else if b.y <= p.y && side < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+/// [`winding`] of the polyline moved by `d` (each point moved by the same addition).
+fn winding_at(line: &[Point], d: kurbo::Vec2, p: Point) -> i32 {
+    let mut w = 0;
+    for i in 0..line.len() {
+        let (a, b) = (line[i] + d, line[(i + 1) % line.len()] + d);
         let side = (b - a).cross(p - a);
         if a.y <= p.y {
             if b.y > p.y && side > 0.0 {

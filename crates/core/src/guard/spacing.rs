@@ -63,14 +63,19 @@ impl Spacing {
         frame: &mut [Point],
         fits: &mut [Option<SimilarityFit>],
     ) {
-        use crate::geometry::clearance;
+        use crate::geometry::apart_at;
         // A glyph's flattened contours lie within the box of its control points (curves
         // within their hulls), so a pair whose control boxes are `need` apart is as far
         // apart: its shapes are flattened only when the boxes come closer.
         let n = point_parts.len();
-        let mut boxes: Vec<Option<kurbo::Rect>> = (0..n).map(|p| control_box(point_parts, frame, p)).collect();
+        let boxes: Vec<Option<kurbo::Rect>> = (0..n).map(|p| control_box(point_parts, frame, p)).collect();
         let mut shapes: Vec<Option<Option<GlyphShape>>> = vec![None; n];
         for (parts, keep) in &self.lines {
+            // Opening pair i moves the glyphs up to i back and those after it forward, so
+            // both glyphs of a later pair move alike: the pairs are measured where the
+            // frame has them, and each glyph is moved once, by the sum of its openings.
+            let mut shift = vec![kurbo::Vec2::ZERO; parts.len()];
+            let mut opened = false;
             for (i, &need) in keep.iter().enumerate() {
                 if need <= 0.0 {
                     continue;
@@ -86,13 +91,13 @@ impl Spacing {
                     }
                 }
                 let (Some(Some(a)), Some(Some(b))) = (&shapes[pa], &shapes[pb]) else { continue };
-                if clearance(a, b, need) >= need {
+                if apart_at(a, b, kurbo::Vec2::ZERO, need) {
                     continue;
                 }
                 let d = b.bounds().center() - a.bounds().center();
                 let u = if d.hypot() > 1e-9 { d / d.hypot() } else { kurbo::Vec2::new(1.0, 0.0) };
                 // Clearance depends only on where the glyphs sit relative to each other.
-                let apart = |s: f64| clearance(a, &b.translated(u * s), need) >= need;
+                let apart = |s: f64| apart_at(a, b, u * s, need);
                 // Not apart within reach: a glyph inside another, which no spacing mends.
                 let (mut lo, mut hi) = (0.0, self.reach);
                 if !apart(hi) {
@@ -107,15 +112,14 @@ impl Spacing {
                     }
                 }
                 let half = u * (0.5 * hi);
-                for (k, &part) in parts.iter().enumerate() {
-                    let t = if k <= i { -half } else { half };
+                for (k, t) in shift.iter_mut().enumerate() {
+                    *t += if k <= i { -half } else { half };
+                }
+                opened = true;
+            }
+            if opened {
+                for (&part, &t) in parts.iter().zip(&shift) {
                     apply_to_part(point_parts, frame, &mut fits[part], part, Affine::translate(t));
-                    if let Some(Some(s)) = &mut shapes[part] {
-                        *s = s.translated(t);
-                    }
-                    if let Some(b) = &mut boxes[part] {
-                        *b = *b + t;
-                    }
                 }
             }
         }
