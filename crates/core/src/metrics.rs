@@ -254,14 +254,32 @@ pub fn flipped_contours(outline: &Outline, frame: &[Point]) -> usize {
 
 /// The contours [`flipped_contours`] counts, by index.
 pub fn flipped_contour_list(outline: &Outline, frame: &[Point]) -> Vec<u32> {
+    flipped_against(outline, &rest_areas(outline), frame)
+}
+
+/// [`flipped_contour_list`] of every frame, with the rest areas measured once.
+pub fn flipped_contour_lists(outline: &Outline, frames: &[Vec<Point>]) -> Vec<Vec<u32>> {
+    let rest = rest_areas(outline);
+    frames.iter().map(|frame| flipped_against(outline, &rest, frame)).collect()
+}
+
+fn rest_areas(outline: &Outline) -> Vec<f64> {
+    (0..outline.contours.len()).map(|c| kurbo::Shape::area(&outline.contour_path(c, &outline.points))).collect()
+}
+
+/// The flipped contours of `frame`, given each contour's rest area.
+fn flipped_against(outline: &Outline, rest: &[f64], frame: &[Point]) -> Vec<u32> {
     if frame.len() != outline.len() {
         return Vec::new();
     }
     (0..outline.contours.len())
         .filter(|&c| {
-            let a0 = kurbo::Shape::area(&outline.contour_path(c, &outline.points));
-            let a1 = kurbo::Shape::area(&outline.contour_path(c, frame));
-            a0.abs() > 1e-12 && (a1 * a0.signum() < 0.1 * a0.abs())
+            let a0 = rest[c];
+            // A contour without rest area is skipped before its frame area is measured.
+            a0.abs() > 1e-12 && {
+                let a1 = kurbo::Shape::area(&outline.contour_path(c, frame));
+                a1 * a0.signum() < 0.1 * a0.abs()
+            }
         })
         .map(|c| c as u32)
         .collect()

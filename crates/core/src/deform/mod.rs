@@ -291,7 +291,7 @@ impl<'a> Deformation<'a> {
             progress(total, total);
         }
         let outline = self.outline;
-        let flipped = self.frames.iter().map(|f| crate::metrics::flipped_contour_list(outline, f)).collect();
+        let flipped = crate::metrics::flipped_contour_lists(outline, &self.frames);
         let defects: Vec<Vec<Defect>> = found.defects;
         Deformed {
             animation: Animation { outline: outline.clone(), frames: self.frames, delays_ms: delays_ms.to_vec() },
