@@ -15,50 +15,6 @@ use kurbo::Point;
 /// Points with a non-finite coordinate have no neighbours and are nobody's neighbour.
 /// Distances are compared as `dx² + dy²` in `f64`, as a brute-force search would.
 pub fn k_nearest(points: &[Point], k: usize) -> Vec<Vec<u32>> {
-    if points.len() <= SCAN_UP_TO {
-        k_nearest_scan(points, k)
-    } else {
-        k_nearest_tree(points, k)
-    }
-}
-
-/// Up to this many points [`k_nearest`] compares every pair: for a glyph's few hundred
-/// points that is faster than building a kd-tree and querying it twice per point.
-const SCAN_UP_TO: usize = 600;
-
-/// [`k_nearest`] by comparing every pair, keeping each point's best `k` in order.
-fn k_nearest_scan(points: &[Point], k: usize) -> Vec<Vec<u32>> {
-    use std::cmp::Ordering;
-    let mut out = vec![Vec::new(); points.len()];
-    let finite: Vec<usize> = (0..points.len()).filter(|&i| points[i].is_finite()).collect();
-    let per_point = k.min(finite.len().saturating_sub(1));
-    if per_point == 0 {
-        return out;
-    }
-    let mut best: Vec<(f64, u32)> = Vec::with_capacity(per_point + 1);
-    for &i in &finite {
-        best.clear();
-        let p = points[i];
-        // Candidates come in increasing index, so one tied with a kept one goes after it.
-        for &g in &finite {
-            if g == i {
-                continue;
-            }
-            let d = dist2(p, points[g]);
-            if best.len() == per_point && d.total_cmp(&best[per_point - 1].0) != Ordering::Less {
-                continue;
-            }
-            let at = best.partition_point(|b| b.0.total_cmp(&d) != Ordering::Greater);
-            best.insert(at, (d, g as u32));
-            best.truncate(per_point);
-        }
-        out[i] = best.iter().map(|&(_, g)| g).collect();
-    }
-    out
-}
-
-/// [`k_nearest`] with a kd-tree.
-fn k_nearest_tree(points: &[Point], k: usize) -> Vec<Vec<u32>> {
     let mut out = vec![Vec::new(); points.len()];
     // Indices into `points` of the points that take part.
     let finite: Vec<usize> = (0..points.len()).filter(|&i| points[i].is_finite()).collect();
@@ -200,10 +156,7 @@ mod tests {
                 pts.push(p);
             }
             for k in [1, 3, 4, 8] {
-                let expected = brute_force(&pts, k);
-                assert_eq!(k_nearest(&pts, k), expected, "n = {n}, k = {k}");
-                assert_eq!(k_nearest_scan(&pts, k), expected, "scan, n = {n}, k = {k}");
-                assert_eq!(k_nearest_tree(&pts, k), expected, "tree, n = {n}, k = {k}");
+                assert_eq!(k_nearest(&pts, k), brute_force(&pts, k), "n = {n}, k = {k}");
             }
         }
     }
