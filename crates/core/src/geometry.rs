@@ -472,8 +472,8 @@ pub fn clearance_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) 
             // segment whose box is `best` or more from the vertex is as far: skipped.
             let mut best = limit;
             for (from, to) in [(&sa, &sb), (&sb, &sa)] {
-                for &(p, _) in from.iter() {
-                    for &(r, s) in to.iter() {
+                for &(p, _) in &from.segs {
+                    for &(r, s) in to.within_x(p.x - limit, p.x + limit) {
                         if box_distance_at_least(p, r, s, best) {
                             continue;
                         }
@@ -495,8 +495,8 @@ pub fn apart_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> b
         Near::Touching => 0.0 >= limit,
         Near::Segments(sa, sb) => {
             for (from, to) in [(&sa, &sb), (&sb, &sa)] {
-                for &(p, _) in from.iter() {
-                    for &(r, s) in to.iter() {
+                for &(p, _) in &from.segs {
+                    for &(r, s) in to.within_x(p.x - limit, p.x + limit) {
                         if box_distance_at_least(p, r, s, limit) {
                             continue;
                         }
@@ -524,7 +524,33 @@ enum Near {
     /// The glyphs cross or one lies in the other's ink.
     Touching,
     /// The segments of each glyph near the other's box, which neither cross nor nest.
-    Segments(Vec<(Point, Point)>, Vec<(Point, Point)>),
+    Segments(SortedSegments, SortedSegments),
+}
+
+/// Segments sorted by their left end, with the widest one's width, so that those whose x
+/// extent meets a range are found by a binary search.
+struct SortedSegments {
+    segs: Vec<(Point, Point)>,
+    width: f64,
+}
+
+impl SortedSegments {
+    fn new(mut segs: Vec<(Point, Point)>) -> Self {
+        segs.sort_unstable_by(|a, b| a.0.x.min(a.1.x).total_cmp(&b.0.x.min(b.1.x)));
+        let width = segs.iter().map(|(p, q)| (p.x - q.x).abs()).fold(0.0, f64::max);
+        SortedSegments { segs, width }
+    }
+
+    /// A run of the segments that holds every one whose x extent meets `[x0, x1]`
+    /// (touching included), and maybe a few more.
+    fn within_x(&self, x0: f64, x1: f64) -> &[(Point, Point)] {
+        let left = |s: &(Point, Point)| s.0.x.min(s.1.x);
+        // A margin far above rounding, so that no segment at the edge is left out.
+        let margin = 1e-9 * (x0.abs() + x1.abs() + self.width) + f64::MIN_POSITIVE;
+        let lo = self.segs.partition_point(|s| left(s) < x0 - self.width - margin);
+        let hi = self.segs.partition_point(|s| left(s) <= x1 + margin);
+        &self.segs[lo..hi.max(lo)]
+    }
 }
 
 fn near_segments(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> Near {
@@ -538,11 +564,13 @@ fn near_segments(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> 
     let near = |r: kurbo::Rect| r.inflate(limit, limit);
     let (na, nb) = (near(ra), near(rb));
     let seg_box = |p: Point, q: Point| kurbo::Rect::from_points(p, q);
-    let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect();
-    let sb: Vec<(Point, Point)> =
-        b.segments().map(|(p, q)| (p + d, q + d)).filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect();
-    for &(p, q) in &sa {
-        for &(r, s) in &sb {
+    let sa = SortedSegments::new(a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect());
+    let sb = SortedSegments::new(
+        b.segments().map(|(p, q)| (p + d, q + d)).filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect(),
+    );
+    // Segments whose x extents do not meet cannot cross.
+    for &(p, q) in &sa.segs {
+        for &(r, s) in sb.within_x(p.x.min(q.x), p.x.max(q.x)) {
             if segments_cross(p, q, r, s) {
                 return Near::Touching;
             }
