@@ -279,10 +279,23 @@ impl GeometryCheck {
                     if p == q {
                         continue;
                     }
-                    chains.push(Seg { contour: c, index: i as u32, len: count as u32, closed, p, q });
+                    chains.push(Seg {
+                        contour: c,
+                        index: i as u32,
+                        len: count as u32,
+                        closed,
+                        p,
+                        q,
+                        y0: p.y.min(q.y),
+                        y1: p.y.max(q.y),
+                    });
                 }
             }
             chains.pairs(|s, t| {
+                // Most pairs met in x lie apart in y: the cheapest test first.
+                if s.y1 < t.y0 || t.y1 < s.y0 {
+                    return;
+                }
                 if s.contour == t.contour {
                     // Neighbouring segments share an end point; that is no crossing.
                     let d = s.index.abs_diff(t.index);
@@ -290,7 +303,7 @@ impl GeometryCheck {
                         return;
                     }
                 }
-                if segments_cross(s.p, s.q, t.p, t.q) {
+                if crosses_properly(s.p, s.q, t.p, t.q) {
                     let key = (s.contour.min(t.contour), s.contour.max(t.contour));
                     *found.entry(key).or_insert(0) += 1;
                 }
@@ -420,6 +433,9 @@ struct Seg {
     closed: bool,
     p: Point,
     q: Point,
+    /// The segment's extent in y.
+    y0: f64,
+    y1: f64,
 }
 
 /// One glyph's flattened contours on a frame, for spacing tests between glyphs.
@@ -687,10 +703,15 @@ fn winding_at(line: &[Point], d: kurbo::Vec2, p: Point) -> i32 {
 /// Whether segments pq and rs cross at a point inside both (touching and collinear
 /// overlaps do not count: they are not folds).
 fn segments_cross(p: Point, q: Point, r: Point, s: Point) -> bool {
-    let orient = |a: Point, b: Point, c: Point| (b - a).cross(c - a);
     if p.y.max(q.y) < r.y.min(s.y) || r.y.max(s.y) < p.y.min(q.y) {
         return false;
     }
+    crosses_properly(p, q, r, s)
+}
+
+/// [`segments_cross`] for segments whose y extents are known to meet.
+fn crosses_properly(p: Point, q: Point, r: Point, s: Point) -> bool {
+    let orient = |a: Point, b: Point, c: Point| (b - a).cross(c - a);
     let (d1, d2) = (orient(r, s, p), orient(r, s, q));
     let (d3, d4) = (orient(p, q, r), orient(p, q, s));
     d1 * d2 < 0.0 && d3 * d4 < 0.0
