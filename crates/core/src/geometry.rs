@@ -279,10 +279,23 @@ impl GeometryCheck {
                     if p == q {
                         continue;
                     }
-                    chains.push(Seg { contour: c, index: i as u32, len: count as u32, closed, p, q });
+                    chains.push(Seg {
+                        contour: c,
+                        index: i as u32,
+                        len: count as u32,
+                        closed,
+                        p,
+                        q,
+                        y0: p.y.min(q.y),
+                        y1: p.y.max(q.y),
+                    });
                 }
             }
             chains.pairs(|s, t| {
+                // Most pairs met in x lie apart in y: the cheapest test first.
+                if s.y1 < t.y0 || t.y1 < s.y0 {
+                    return;
+                }
                 if s.contour == t.contour {
                     // Neighbouring segments share an end point; that is no crossing.
                     let d = s.index.abs_diff(t.index);
@@ -290,7 +303,7 @@ impl GeometryCheck {
                         return;
                     }
                 }
-                if segments_cross(s.p, s.q, t.p, t.q) {
+                if crosses_properly(s.p, s.q, t.p, t.q) {
                     let key = (s.contour.min(t.contour), s.contour.max(t.contour));
                     *found.entry(key).or_insert(0) += 1;
                 }
@@ -420,6 +433,9 @@ struct Seg {
     closed: bool,
     p: Point,
     q: Point,
+    /// The segment's extent in y.
+    y0: f64,
+    y1: f64,
 }
 
 /// One glyph's flattened contours on a frame, for spacing tests between glyphs.
@@ -447,10 +463,10 @@ impl GlyphShape {
         self.lines.iter().filter(|l| l.len() >= 2).flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
     }
 
-    /// Whether `p` is in the glyph's ink (non-zero winding over all its contours, so
-    /// counters are not ink).
-    fn covers(&self, p: Point) -> bool {
-        self.bounds.contains(p) && self.lines.iter().map(|l| winding(l, p)).sum::<i32>() != 0
+    /// Whether `p` is in the ink of the glyph moved by `d` (non-zero winding over all its
+    /// contours, so counters are not ink).
+    fn covers_at(&self, p: Point, d: kurbo::Vec2) -> bool {
+        (self.bounds + d).contains(p) && self.lines.iter().map(|l| winding_at(l, d, p)).sum::<i32>() != 0
     }
 }
 
@@ -458,40 +474,132 @@ impl GlyphShape {
 /// `limit` are measured exactly; farther apart, some value ≥ `limit` is returned (the
 /// gap between their bounding boxes), which keeps the common case cheap.
 pub fn clearance(a: &GlyphShape, b: &GlyphShape, limit: f64) -> f64 {
-    let (ra, rb) = (a.bounds, b.bounds);
+    clearance_at(a, b, kurbo::Vec2::ZERO, limit)
+}
+
+/// [`clearance`] between `a` and `b` moved by `d`: the same value as with
+/// `b.translated(d)` (each point moved by the same addition), without the copy.
+pub fn clearance_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> f64 {
+    match near_segments(a, b, d, limit) {
+        Near::Far(gap) => gap,
+        Near::Touching => 0.0,
+        Near::Segments(sa, sb) => {
+            // Without crossings, the closest points of two polylines include a vertex. A
+            // segment whose box is `best` or more from the vertex is as far: skipped.
+            let mut best = limit;
+            for (from, to) in [(&sa, &sb), (&sb, &sa)] {
+                for &(p, _) in &from.segs {
+                    for &(r, s) in to.within_x(p.x - limit, p.x + limit) {
+                        if box_distance_at_least(p, r, s, best) {
+                            continue;
+                        }
+                        best = best.min(kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt());
+                    }
+                }
+            }
+            best
+        }
+    }
+}
+
+/// Whether the glyphs `a` and `b` moved by `d` are at least `limit` (> 0) apart:
+/// `clearance_at(a, b, d, limit) >= limit`, decided without measuring every distance
+/// (it stops at the first pair closer than `limit`).
+pub fn apart_at(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> bool {
+    match near_segments(a, b, d, limit) {
+        Near::Far(gap) => gap >= limit,
+        Near::Touching => 0.0 >= limit,
+        Near::Segments(sa, sb) => {
+            for (from, to) in [(&sa, &sb), (&sb, &sa)] {
+                for &(p, _) in &from.segs {
+                    for &(r, s) in to.within_x(p.x - limit, p.x + limit) {
+                        if box_distance_at_least(p, r, s, limit) {
+                            continue;
+                        }
+                        if kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt() < limit {
+                            return false;
+                        }
+                    }
+                }
+            }
+            true
+        }
+    }
+}
+
+/// Whether `p` lies `dist` or more from the box of segment rs along an axis (and so at
+/// least as far from the segment).
+fn box_distance_at_least(p: Point, r: Point, s: Point, dist: f64) -> bool {
+    p.x - r.x.max(s.x) >= dist || r.x.min(s.x) - p.x >= dist || p.y - r.y.max(s.y) >= dist || r.y.min(s.y) - p.y >= dist
+}
+
+/// What [`clearance_at`] learns before measuring distances.
+enum Near {
+    /// The boxes are this far apart, at least the limit.
+    Far(f64),
+    /// The glyphs cross or one lies in the other's ink.
+    Touching,
+    /// The segments of each glyph near the other's box, which neither cross nor nest.
+    Segments(SortedSegments, SortedSegments),
+}
+
+/// Segments sorted by their left end, with the widest one's width, so that those whose x
+/// extent meets a range are found by a binary search.
+struct SortedSegments {
+    segs: Vec<(Point, Point)>,
+    width: f64,
+}
+
+impl SortedSegments {
+    fn new(mut segs: Vec<(Point, Point)>) -> Self {
+        segs.sort_unstable_by(|a, b| a.0.x.min(a.1.x).total_cmp(&b.0.x.min(b.1.x)));
+        let width = segs.iter().map(|(p, q)| (p.x - q.x).abs()).fold(0.0, f64::max);
+        SortedSegments { segs, width }
+    }
+
+    /// A run of the segments that holds every one whose x extent meets `[x0, x1]`
+    /// (touching included), and maybe a few more.
+    fn within_x(&self, x0: f64, x1: f64) -> &[(Point, Point)] {
+        let left = |s: &(Point, Point)| s.0.x.min(s.1.x);
+        // A margin far above rounding, so that no segment at the edge is left out.
+        let margin = 1e-9 * (x0.abs() + x1.abs() + self.width) + f64::MIN_POSITIVE;
+        let lo = self.segs.partition_point(|s| left(s) < x0 - self.width - margin);
+        let hi = self.segs.partition_point(|s| left(s) <= x1 + margin);
+        &self.segs[lo..hi.max(lo)]
+    }
+}
+
+fn near_segments(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> Near {
+    let (ra, rb) = (a.bounds, b.bounds + d);
     let gap_x = (rb.x0 - ra.x1).max(ra.x0 - rb.x1).max(0.0);
     let gap_y = (rb.y0 - ra.y1).max(ra.y0 - rb.y1).max(0.0);
     let box_gap = gap_x.hypot(gap_y);
     if box_gap >= limit {
-        return box_gap;
+        return Near::Far(box_gap);
     }
     let near = |r: kurbo::Rect| r.inflate(limit, limit);
     let (na, nb) = (near(ra), near(rb));
     let seg_box = |p: Point, q: Point| kurbo::Rect::from_points(p, q);
-    let sa: Vec<(Point, Point)> = a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect();
-    let sb: Vec<(Point, Point)> = b.segments().filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect();
-    for &(p, q) in &sa {
-        for &(r, s) in &sb {
+    let sa = SortedSegments::new(a.segments().filter(|&(p, q)| seg_box(p, q).overlaps(nb)).collect());
+    let sb = SortedSegments::new(
+        b.segments().map(|(p, q)| (p + d, q + d)).filter(|&(p, q)| seg_box(p, q).overlaps(na)).collect(),
+    );
+    // Segments whose x extents do not meet cannot cross.
+    for &(p, q) in &sa.segs {
+        for &(r, s) in sb.within_x(p.x.min(q.x), p.x.max(q.x)) {
             if segments_cross(p, q, r, s) {
-                return 0.0;
+                return Near::Touching;
             }
         }
     }
     // No crossing: each contour lies wholly inside or outside the other glyph's ink.
-    let first = |g: &GlyphShape| g.lines.iter().filter_map(|l| l.first().copied()).collect::<Vec<_>>();
-    if first(a).into_iter().any(|p| b.covers(p)) || first(b).into_iter().any(|p| a.covers(p)) {
-        return 0.0;
+    let zero = kurbo::Vec2::ZERO;
+    let first =
+        |g: &GlyphShape, d: kurbo::Vec2| g.lines.iter().filter_map(|l| l.first().map(|&p| p + d)).collect::<Vec<_>>();
+    if first(a, zero).into_iter().any(|p| b.covers_at(p, d)) || first(b, d).into_iter().any(|p| a.covers_at(p, zero)) {
+        return Near::Touching;
     }
-    // Without crossings, the closest points of two polylines include a vertex.
-    let mut best = limit;
-    for (from, to) in [(&sa, &sb), (&sb, &sa)] {
-        for &(p, _) in from.iter() {
-            for &(r, s) in to.iter() {
-                best = best.min(kurbo::Line::new(r, s).nearest(p, 0.0).distance_sq.sqrt());
-            }
-        }
-    }
-    best
+    Near::Segments(sa, sb)
 }
 
 fn flatten(outline: &Outline, contour: usize) -> FlatContour {
@@ -575,13 +683,35 @@ fn winding(line: &[Point], p: Point) -> i32 {
     w
 }
 
+/// [`winding`] of the polyline moved by `d` (each point moved by the same addition).
+fn winding_at(line: &[Point], d: kurbo::Vec2, p: Point) -> i32 {
+    let mut w = 0;
+    for i in 0..line.len() {
+        let (a, b) = (line[i] + d, line[(i + 1) % line.len()] + d);
+        let side = (b - a).cross(p - a);
+        if a.y <= p.y {
+            if b.y > p.y && side > 0.0 {
+                w += 1;
+            }
+        } else if b.y <= p.y && side < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
 /// Whether segments pq and rs cross at a point inside both (touching and collinear
 /// overlaps do not count: they are not folds).
 fn segments_cross(p: Point, q: Point, r: Point, s: Point) -> bool {
-    let orient = |a: Point, b: Point, c: Point| (b - a).cross(c - a);
     if p.y.max(q.y) < r.y.min(s.y) || r.y.max(s.y) < p.y.min(q.y) {
         return false;
     }
+    crosses_properly(p, q, r, s)
+}
+
+/// [`segments_cross`] for segments whose y extents are known to meet.
+fn crosses_properly(p: Point, q: Point, r: Point, s: Point) -> bool {
+    let orient = |a: Point, b: Point, c: Point| (b - a).cross(c - a);
     let (d1, d2) = (orient(r, s, p), orient(r, s, q));
     let (d3, d4) = (orient(p, q, r), orient(p, q, s));
     d1 * d2 < 0.0 && d3 * d4 < 0.0
