@@ -1098,7 +1098,7 @@ async function saveNow(quiet) {
   const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || defaultTitle() };
   const p = state.projectId
     ? await api(`/api/projects/${state.projectId}`, { method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) })
-    : await postJson('/api/projects', body);
+    : await busy('Saving…', () => createProject(body));
   state.projectId = p.id;
   $('#title').value = p.title;
   history.replaceState(null, '', `#project=${p.id}`);
@@ -1106,6 +1106,45 @@ async function saveNow(quiet) {
   setDirty(false);
   if (!quiet) toast('Saved.', 'info');
   return p;
+}
+
+// A new project is made through the server's job queue (POST /api/jobs, docs/webapp.md): the
+// busy pill shows the job's percentage and stage from the server, and its Cancel button
+// cancels the job (the server stops it between frames and saves nothing).
+const JOB_POLL_MS = 150;
+async function createProject(body) {
+  let job = await postJson('/api/jobs', body);
+  const cancel = $('#busy-cancel');
+  const onCancel = () => {
+    cancel.disabled = true;
+    $('#busy-text').textContent = 'Cancelling…';
+    api(`/api/jobs/${job.id}`, { method: 'DELETE' }).catch(fail);
+  };
+  cancel.disabled = false;
+  cancel.hidden = false;
+  cancel.addEventListener('click', onCancel);
+  try {
+    for (;;) {
+      if (job.state === 'done') return await api(`/api/projects/${job.project}`);
+      if (job.state === 'failed') throw new ApiError(422, 'job_failed', job.error || 'The server could not make the project.');
+      if (job.state === 'cancelled') {
+        toast('Cancelled: the project was not saved.', 'info');
+        const e = new Error('cancelled');
+        e.name = 'AbortError';
+        throw e;
+      }
+      if (!cancel.disabled) {
+        const stage = job.state === 'queued' ? 'queued' : job.stage;
+        $('#busy-text').textContent = `Saving… ${Math.floor(job.progress)} %${stage ? ` · ${stage}` : ''}`;
+      }
+      stats.jobProgress = [...(stats.jobProgress || []), job.progress];
+      await new Promise((r) => setTimeout(r, JOB_POLL_MS));
+      job = await api(`/api/jobs/${job.id}`);
+    }
+  } finally {
+    cancel.removeEventListener('click', onCancel);
+    cancel.hidden = true;
+  }
 }
 
 async function openProject(id) {
