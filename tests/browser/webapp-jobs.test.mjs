@@ -66,6 +66,13 @@ test('Cancel stops a queued job and saves nothing', { timeout: 120_000 }, async 
   await page.click('#generate');
   await page.waitForSelector('#busy-cancel:not([hidden])', { timeout: 90_000 });
   await page.waitForFunction(() => /Saving… 0 % · queued/.test(document.querySelector('#busy-text').textContent));
+  // The pill covers no main action (issue #20: it used to sit on Generate).
+  const overlap = await page.evaluate(() => {
+    const a = document.querySelector('#busy').getBoundingClientRect();
+    const b = document.querySelector('#generate').getBoundingClientRect();
+    return !(a.right <= b.left || b.right <= a.left || a.bottom <= b.top || b.bottom <= a.top);
+  });
+  assert.equal(overlap, false, 'the busy pill does not cover Generate');
   if (SHOTS) {
     mkdirSync(SHOTS, { recursive: true });
     await page.screenshot({ path: join(SHOTS, 'webapp-job-cancel.png') });
