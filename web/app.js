@@ -57,6 +57,7 @@ function clientOf(canvas, t, x, y) {
 }
 window.wakey = {
   state, stats, autosaveMs: 2000,
+  eta: (job) => eta(job),
   previewing: () => !!inflight || pending || !!localRun || (engine.status === 'loading' && !!state.preview),
   engine: () => ({ status: engine.status, reason: engine.reason, ready: !!engineUsable() }),
   // The server's full preview for the current settings, to compare with the browser's.
@@ -1112,6 +1113,17 @@ async function saveNow(quiet) {
 // busy pill shows the job's percentage and stage from the server, and its Cancel button
 // cancels the job (the server stops it between frames and saves nothing).
 const JOB_POLL_MS = 150;
+/** " · about N s left", from the rate the running job's progress has moved at so far. */
+function eta(job) {
+  if (job.state !== 'running') { eta.since = null; return ''; }
+  const now = performance.now();
+  if (!eta.since || eta.id !== job.id) Object.assign(eta, { id: job.id, since: now, from: job.progress });
+  const done = job.progress - eta.from;
+  const secs = now - eta.since;
+  if (done < 5 || secs < 500) return '';
+  const left = Math.ceil(((100 - job.progress) * secs) / done / 1000);
+  return ` · about ${left} s left`;
+}
 async function createProject(body) {
   let job = await postJson('/api/jobs', body);
   const cancel = $('#busy-cancel');
@@ -1135,7 +1147,7 @@ async function createProject(body) {
       }
       if (!cancel.disabled) {
         const stage = job.state === 'queued' ? 'queued' : job.stage;
-        $('#busy-text').textContent = `Saving… ${Math.floor(job.progress)} %${stage ? ` · ${stage}` : ''}`;
+        $('#busy-text').textContent = `Saving… ${Math.floor(job.progress)} %${stage ? ` · ${stage}` : ''}${eta(job)}`;
       }
       stats.jobProgress = [...(stats.jobProgress || []), job.progress];
       await new Promise((r) => setTimeout(r, JOB_POLL_MS));

@@ -57,6 +57,15 @@ test('Generate saves through a queued job and shows its progress', { timeout: 12
   assert.ok(seen.length >= 1 && seen.every((p, i) => p >= 0 && p <= 100 && (i === 0 || p >= seen[i - 1])), `progress ${seen}`);
   const { projects } = await (await fetch(new URL('/api/projects', url))).json();
   assert.deepEqual(projects.map((p) => p.id), [id]);
+  // The estimate of the time left, from the rate the progress has moved at: none at first,
+  // then 60 % left at 30 % in 0.6 s is about 1.2 s.
+  const [first, later] = await page.evaluate(async () => {
+    const a = window.wakey.eta({ id: 99, state: 'running', progress: 10 });
+    await new Promise((r) => setTimeout(r, 600));
+    return [a, window.wakey.eta({ id: 99, state: 'running', progress: 40 })];
+  });
+  assert.equal(first, '');
+  assert.match(later, /^ · about [1-3] s left$/);
   assert.ok(await page.isHidden('#busy-cancel'));
   await page.close();
 });
