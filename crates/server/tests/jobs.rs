@@ -224,6 +224,38 @@ fn claim_all(stores: &[&Store], jobs: usize, threads: usize) {
     assert_eq!(n, jobs, "every job was taken");
 }
 
+/// An ended job keeps its row but drops its request body (as large as an upload): done,
+/// failed, cancelled while queued. `len` reads a job's stored request length.
+fn ended_jobs_keep_no_request_body(store: &Store, len: impl Fn(i64) -> i64) {
+    let q = store.jobs();
+    let body = json!({"text": "x".repeat(100_000)}).to_string();
+    let failed = q.enqueue_job(&body, 10).unwrap().unwrap();
+    let cancelled = q.enqueue_job(&body, 10).unwrap().unwrap();
+    let done = q.enqueue_job(&body, 10).unwrap().unwrap();
+    let kept = q.enqueue_job(&body, 10).unwrap().unwrap();
+    assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, failed);
+    assert!(q.end_job(failed, "w", JobState::Failed, Some("boom")).unwrap());
+    q.cancel_job(cancelled).unwrap();
+    assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, done);
+    let p = ProjectFields { title: "t", gif: "g", font: "bundled:inter", json: "{}" };
+    assert!(q.finish_job(done, "w", p, 1).unwrap().is_some());
+    assert_eq!(len(failed), 0);
+    assert_eq!(len(cancelled), 0);
+    assert_eq!(len(done), 0);
+    assert_eq!(len(kept), body.len() as i64, "a queued job keeps its request");
+    assert_eq!(q.job(failed).unwrap().unwrap().error.as_deref(), Some("boom"), "the row stays");
+}
+
+#[test]
+fn an_ended_job_keeps_no_request_body() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let db = rusqlite::Connection::open(dir.path().join("wakey.sqlite3")).unwrap();
+    ended_jobs_keep_no_request_body(&store, |id| {
+        db.query_row("SELECT length(request) FROM jobs WHERE id = ?1", [id], |r| r.get(0)).unwrap()
+    });
+}
+
 #[test]
 fn claims_at_once_never_share_a_job() {
     let dir = tempfile::tempdir().unwrap();
@@ -294,6 +326,29 @@ async fn health_is_503_when_the_database_is_gone() {
         (Some(false), Some("unavailable"), Some("ok"))
     );
     assert!(!r.body.windows(8).any(|w| w == b"password"), "no detail of the database is served");
+}
+
+#[test]
+fn an_ended_job_keeps_no_request_body_on_postgres() {
+    let Some(s) = services("an_ended_job_keeps_no_request_body_on_postgres") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open_with(dir.path(), Some(&s.database), Some(&s.storage)).unwrap();
+    let url = s.database.expose().to_string();
+    ended_jobs_keep_no_request_body(&store, |id| {
+        let url = url.clone();
+        std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+            rt.block_on(async {
+                let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls).await.unwrap();
+                tokio::spawn(conn);
+                let row =
+                    client.query_one("SELECT length(request)::BIGINT FROM jobs WHERE id = $1", &[&id]).await.unwrap();
+                row.get::<_, i64>(0)
+            })
+        })
+        .join()
+        .unwrap()
+    });
 }
 
 /// Runs `sql` on the test server's admin database, from a thread of its own.

@@ -159,6 +159,8 @@ pub trait Metadata: Send + Sync {
     fn renew_job(&self, id: i64, owner: &str, lease_ms: i64, progress: f64, stage: &str) -> ApiResult<Option<bool>>;
     /// Saves the job's project and marks the job done, in one transaction, if `owner`
     /// still holds it; returns the project's id, or `None` (nothing saved) when it does not.
+    /// A job that has ended (done, failed or cancelled) keeps its row but not its request
+    /// body (up to the upload limit), which nothing reads again.
     fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>>;
     /// Ends a running job that `owner` holds as `failed` or `cancelled`; false when it
     /// no longer holds it.

@@ -356,7 +356,7 @@ impl Metadata for PgMeta {
                      saved AS (INSERT INTO projects (title, gif, font, json, created_at, updated_at)
                                SELECT $3, $4, $5, $6, $7, $7 FROM held RETURNING id)
                      UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = saved.id,
-                         lease_until = NULL, updated_at = $7
+                         lease_until = NULL, request = '', updated_at = $7
                      FROM saved WHERE jobs.id = $1 RETURNING saved.id",
                     &[&id, &owner, &v[0], &v[1], &v[2], &v[3], &t],
                 )
@@ -369,7 +369,7 @@ impl Metadata for PgMeta {
         let (owner, state, error) = (owner.to_string(), state.as_str(), error.map(str::to_string));
         self.run(move |c| async move {
             let sql = format!(
-                "UPDATE jobs SET state = $3, error = $4, stage = NULL, lease_until = NULL, updated_at = {NOW}
+                "UPDATE jobs SET state = $3, error = $4, stage = NULL, lease_until = NULL, updated_at = {NOW}, request = ''
                  WHERE id = $1 AND owner = $2 AND state = 'running'"
             );
             Ok(c.execute(&sql, &[&id, &owner, &state, &error]).await? > 0)
@@ -380,7 +380,8 @@ impl Metadata for PgMeta {
         self.run(move |c| async move {
             let sql = format!(
                 "UPDATE jobs SET cancel = TRUE, updated_at = {NOW},
-                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END
+                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                     request = CASE WHEN state = 'queued' THEN '' ELSE request END
                  WHERE id = $1 AND state IN ('queued', 'running')"
             );
             c.execute(&sql, &[&id]).await?;

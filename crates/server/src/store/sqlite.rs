@@ -275,7 +275,7 @@ impl Metadata for SqliteMeta {
         let project = tx.last_insert_rowid();
         tx.execute(
             "UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = ?2, lease_until = NULL,
-                 updated_at = ?3 WHERE id = ?1",
+                 request = '', updated_at = ?3 WHERE id = ?1",
             params![id, project, t],
         )?;
         tx.commit()?;
@@ -284,7 +284,7 @@ impl Metadata for SqliteMeta {
 
     fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool> {
         let n = self.conn().execute(
-            "UPDATE jobs SET state = ?3, error = ?4, stage = NULL, lease_until = NULL, updated_at = ?5
+            "UPDATE jobs SET state = ?3, error = ?4, stage = NULL, lease_until = NULL, updated_at = ?5, request = ''
              WHERE id = ?1 AND owner = ?2 AND state = 'running'",
             params![id, owner, state.as_str(), error, super::now()],
         )?;
@@ -296,7 +296,8 @@ impl Metadata for SqliteMeta {
             let conn = self.conn();
             conn.execute(
                 "UPDATE jobs SET cancel = 1, updated_at = ?2,
-                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END
+                     state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                     request = CASE WHEN state = 'queued' THEN '' ELSE request END
                  WHERE id = ?1 AND state IN ('queued', 'running')",
                 params![id, super::now()],
             )?;
