@@ -335,35 +335,39 @@ fn an_ended_job_keeps_no_request_body_on_postgres() {
     let store = Store::open_with(dir.path(), Some(&s.database), Some(&s.storage)).unwrap();
     let url = s.database.expose().to_string();
     ended_jobs_keep_no_request_body(&store, |id| {
-        let url = url.clone();
-        std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-            rt.block_on(async {
-                let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls).await.unwrap();
-                tokio::spawn(conn);
-                let row =
-                    client.query_one("SELECT length(request)::BIGINT FROM jobs WHERE id = $1", &[&id]).await.unwrap();
+        with_postgres(url.clone(), move |c| {
+            Box::pin(async move {
+                let row = c.query_one("SELECT length(request)::BIGINT FROM jobs WHERE id = $1", &[&id]).await.unwrap();
                 row.get::<_, i64>(0)
             })
         })
-        .join()
-        .unwrap()
     });
 }
 
 /// Runs `sql` on the test server's admin database, from a thread of its own.
 fn admin(sql: String) {
     let url = std::env::var("WAKEY_TEST_DATABASE_URL").unwrap();
+    with_postgres(url, |client| Box::pin(async move { client.batch_execute(&sql).await.unwrap() }));
+}
+
+/// Runs `f` with a client of the PostgreSQL database at `url`, on a thread and a runtime of
+/// its own (the tests' stores run theirs).
+fn with_postgres<T: Send + 'static>(
+    url: String,
+    f: impl FnOnce(tokio_postgres::Client) -> std::pin::Pin<Box<dyn std::future::Future<Output = T> + Send>>
+        + Send
+        + 'static,
+) -> T {
     std::thread::spawn(move || {
         let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
         rt.block_on(async {
             let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls).await.unwrap();
             tokio::spawn(conn);
-            client.batch_execute(&sql).await.unwrap();
-        });
+            f(client).await
+        })
     })
     .join()
-    .unwrap();
+    .unwrap()
 }
 
 // ---- two server processes, one killed ----

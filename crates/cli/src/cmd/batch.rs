@@ -251,16 +251,9 @@ pub fn batch(ui: &Ui, a: BatchArgs) -> Result<()> {
     let done = if a.force { HashSet::new() } else { read_done(&a.csv) };
     let (todo, skipped): (Vec<&JobLine>, Vec<&JobLine>) =
         jobs.iter().partition(|j| !(j.output.exists() && done.contains(&fingerprint(j))));
-    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let workers = workers.clamp(1, todo.len().max(1));
+    let workers = worker_count(a.jobs, todo.len());
 
-    let bar = if ui.quiet() { ProgressBar::hidden() } else { ProgressBar::new(todo.len() as u64) };
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message("batch");
+    let bar = batch_bar(ui, todo.len());
     let state_file = Mutex::new(
         std::fs::OpenOptions::new()
             .create(true)
@@ -374,15 +367,8 @@ fn to_store(ui: &Ui, a: &BatchArgs, url: &str, jobs: &[JobLine], base: &Path) ->
         }
     }
     let tmp = tempfile::tempdir().context("cannot make a temporary folder for the outputs")?;
-    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let workers = workers.clamp(1, todo.len().max(1));
-    let bar = if ui.quiet() { ProgressBar::hidden() } else { ProgressBar::new(todo.len() as u64) };
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message("batch");
+    let workers = worker_count(a.jobs, todo.len());
+    let bar = batch_bar(ui, todo.len());
     let next = AtomicUsize::new(0);
     let failures: Mutex<Vec<(usize, String)>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
@@ -429,6 +415,23 @@ fn to_store(ui: &Ui, a: &BatchArgs, url: &str, jobs: &[JobLine], base: &Path) ->
 #[cfg(not(feature = "serve"))]
 fn to_store(_: &Ui, _: &BatchArgs, _: &str, _: &[JobLine], _: &Path) -> Result<()> {
     Err(crate::limits::Usage("--storage needs a build of wakey with the `serve` feature".into()).into())
+}
+
+/// `--jobs`, or one a core, and never more than there are jobs (at least 1).
+fn worker_count(jobs: Option<usize>, todo: usize) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).clamp(1, todo.max(1))
+}
+
+/// The batch's progress bar over `todo` jobs (hidden with `--quiet`).
+fn batch_bar(ui: &Ui, todo: usize) -> ProgressBar {
+    let bar = if ui.quiet() { ProgressBar::hidden() } else { ProgressBar::new(todo as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message("batch");
+    bar
 }
 
 #[cfg(test)]
