@@ -103,13 +103,16 @@ function toast(msg, kind = 'error') {
   const t = $('#toast');
   t.textContent = msg;
   t.className = `toast ${kind}`;
+  t.dataset.at = String(performance.now());
   clearTimeout(toastTimer);
   toastTimer = setTimeout(() => t.classList.add('hidden'), kind === 'error' ? 7000 : 3000);
 }
-/** Hides the toast if it shows a message of this kind (a result replaces a stale error). */
-function clearToast(kind) {
+/** Hides the toast if it shows a message of this kind (a result replaces a stale error)
+ * that was shown before `before` (a preview's start: an error that came later, say from an
+ * upload, is not the preview's to clear). */
+function clearToast(kind, before = Infinity) {
   const t = $('#toast');
-  if (t.classList.contains(kind)) { t.classList.add('hidden'); clearTimeout(toastTimer); }
+  if (t.classList.contains(kind) && Number(t.dataset.at || 0) < before) { t.classList.add('hidden'); clearTimeout(toastTimer); }
 }
 function fail(e) {
   if (e?.name === 'AbortError') return;
@@ -652,7 +655,7 @@ function showPreview(p, started, draft) {
     toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
   }
   state.frame = Math.min(state.frame, p.frames.length - 1);
-  clearToast('error');
+  clearToast('error', started);
   const t0 = performance.now();
   if (!same) { setupSliders(); layout(); }
   redraw();
