@@ -668,19 +668,7 @@ fn signed_area(line: &[Point]) -> f64 {
 
 /// Winding number of the closed polyline around `p` (0 = outside).
 fn winding(line: &[Point], p: Point) -> i32 {
-    let mut w = 0;
-    for i in 0..line.len() {
-        let (a, b) = (line[i], line[(i + 1) % line.len()]);
-        let side = (b - a).cross(p - a);
-        if a.y <= p.y {
-            if b.y > p.y && side > 0.0 {
-                w += 1;
-            }
-        } else if b.y <= p.y && side < 0.0 {
-            w -= 1;
-        }
-    }
-    w
+    winding_at(line, kurbo::Vec2::ZERO, p)
 }
 
 /// [`winding`] of the polyline moved by `d` (each point moved by the same addition).
