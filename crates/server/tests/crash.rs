@@ -8,10 +8,7 @@
 //! `crash_child_server`, which serves only when the environment variable names a data folder.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -19,6 +16,8 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Value};
 
 mod common;
+
+use common::{child, http};
 
 const CHILD_DIR_ENV: &str = "WAKEY_CRASH_TEST_DATA_DIR";
 const CLIENTS: usize = 4;
@@ -42,107 +41,9 @@ fn crash_child_server() {
     wakey_server::serve(config).unwrap();
 }
 
-/// A running server process; killed with SIGKILL when dropped, so a failing test leaves
-/// no server behind.
-struct Server {
-    child: Child,
-    addr: String,
-}
-
-impl Server {
-    fn start(dir: &Path) -> Server {
-        let mut child = Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "crash_child_server", "--ignored", "--nocapture", "--test-threads=1"])
-            .env(CHILD_DIR_ENV, dir)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("start the server process");
-        // `serve` prints its URL as soon as it listens (after the test harness's own words,
-        // possibly on the same line).
-        let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-        let addr = loop {
-            match lines.next() {
-                Some(Ok(line)) => {
-                    if let Some(i) = line.find("http://") {
-                        break line[i + 7..].trim_end_matches('/').trim().to_string();
-                    }
-                }
-                _ => {
-                    let _ = child.kill();
-                    panic!("the server process ended before printing its address");
-                }
-            }
-        };
-        // Keep draining its stdout so that it never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
-        Server { child, addr }
-    }
-
-    /// `kill -9`: no destructor, no flush, no graceful shutdown.
-    fn kill9(mut self) {
-        self.child.kill().expect("SIGKILL the server");
-        self.child.wait().unwrap();
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// A minimal HTTP/1.1 client over `TcpStream`: one request per connection.
-fn http(addr: &str, method: &str, path: &str, body: &[u8], content_type: &str) -> std::io::Result<(u16, Vec<u8>)> {
-    let mut s = TcpStream::connect(addr)?;
-    s.set_read_timeout(Some(Duration::from_secs(60)))?;
-    write!(
-        s,
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n\r\n",
-        body.len()
-    )?;
-    s.write_all(body)?;
-    let mut raw = Vec::new();
-    s.read_to_end(&mut raw)?;
-    let bad = |m: &str| std::io::Error::new(std::io::ErrorKind::InvalidData, m.to_string());
-    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").ok_or_else(|| bad("no end of headers"))?;
-    let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
-    let status: u16 = head.split_whitespace().nth(1).and_then(|c| c.parse().ok()).ok_or_else(|| bad("no status"))?;
-    let mut payload = raw[split + 4..].to_vec();
-    if let Some(len) = head.lines().find_map(|l| l.strip_prefix("content-length:")) {
-        let len: usize = len.trim().parse().map_err(|_| bad("bad content-length"))?;
-        if payload.len() < len {
-            return Err(bad("truncated body"));
-        }
-        payload.truncate(len);
-    } else if head.contains("transfer-encoding: chunked") {
-        payload = dechunk(&payload).ok_or_else(|| bad("bad chunked body"))?;
-    }
-    Ok((status, payload))
-}
-
-fn dechunk(mut b: &[u8]) -> Option<Vec<u8>> {
-    let mut out = Vec::new();
-    loop {
-        let eol = b.windows(2).position(|w| w == b"\r\n")?;
-        let size = usize::from_str_radix(std::str::from_utf8(&b[..eol]).ok()?.split(';').next()?.trim(), 16).ok()?;
-        b = &b[eol + 2..];
-        if size == 0 {
-            return Some(out);
-        }
-        out.extend_from_slice(b.get(..size)?);
-        b = b.get(size + 2..)?;
-    }
-}
-
-fn json_req(addr: &str, method: &str, path: &str, body: &Value) -> std::io::Result<(u16, Value)> {
-    // No body on a GET: the server does not read one, and unread bytes make its close a reset.
-    let body = if body.is_null() { Vec::new() } else { body.to_string().into_bytes() };
-    let (status, bytes) = http(addr, method, path, &body, "application/json")?;
-    let v = serde_json::from_slice(&bytes).unwrap_or(Value::Null);
-    Ok((status, v))
+/// The server process of `kill9_keeps_every_acknowledged_save`, on `dir`.
+fn start_server(dir: &Path) -> child::Server {
+    child::Server::start("crash_child_server", (CHILD_DIR_ENV, dir.as_os_str()))
 }
 
 /// What a client sent in one save.
@@ -193,7 +94,7 @@ fn client_loop(addr: &str, gif: &str, me: usize, round: usize, c: &mut Client, s
         let action = seq % 6;
         if action == 2 {
             let svg = tiny_svg(me, round * 10_000 + seq);
-            match http(addr, "POST", "/api/uploads?name=s.svg", &svg, "image/svg+xml") {
+            match http::request(addr, "POST", "/api/uploads?name=s.svg", &svg, "image/svg+xml") {
                 Ok((201, b)) => {
                     let v: Value = serde_json::from_slice(&b).unwrap();
                     c.uploads.insert(v["id"].as_str().unwrap().to_string(), svg);
@@ -205,7 +106,7 @@ fn client_loop(addr: &str, gif: &str, me: usize, round: usize, c: &mut Client, s
                 Err(_) => return,
             }
         } else if ids.is_empty() || action == 0 || action == 4 {
-            match json_req(addr, "POST", "/api/projects", &body) {
+            match http::json(addr, "POST", "/api/projects", &body) {
                 Ok((201, v)) => {
                     let id = v["id"].as_i64().unwrap();
                     c.projects.insert(id, Expected { acked: content, in_flight: None });
@@ -219,7 +120,7 @@ fn client_loop(addr: &str, gif: &str, me: usize, round: usize, c: &mut Client, s
             }
         } else {
             let id = ids[seq % ids.len()];
-            match json_req(addr, "PUT", &format!("/api/projects/{id}"), &body) {
+            match http::json(addr, "PUT", &format!("/api/projects/{id}"), &body) {
                 Ok((200, v)) => {
                     assert_eq!(v["id"].as_i64(), Some(id));
                     let e = c.projects.get_mut(&id).unwrap();
@@ -256,13 +157,13 @@ fn integrity_check(dir: &Path) {
 /// Every acknowledged save is there and intact; settles in-flight saves to what was stored.
 fn verify(addr: &str, dir: &Path, clients: &mut [Client], gif_frames: u64) {
     integrity_check(dir);
-    let (st, list) = json_req(addr, "GET", "/api/projects?limit=500", &Value::Null).unwrap();
+    let (st, list) = http::json(addr, "GET", "/api/projects?limit=500", &Value::Null).unwrap();
     assert_eq!(st, 200);
     let listed: Vec<i64> = list["projects"].as_array().unwrap().iter().map(|p| p["id"].as_i64().unwrap()).collect();
     for c in clients.iter_mut() {
         for (id, e) in c.projects.iter_mut() {
             assert!(listed.contains(id), "project {id} is listed");
-            let (st, v) = json_req(addr, "GET", &format!("/api/projects/{id}"), &Value::Null).unwrap();
+            let (st, v) = http::json(addr, "GET", &format!("/api/projects/{id}"), &Value::Null).unwrap();
             assert_eq!(st, 200, "acknowledged project {id} is there: {v}");
             let got = Content {
                 title: v["title"].as_str().unwrap().to_string(),
@@ -281,7 +182,7 @@ fn verify(addr: &str, dir: &Path, clients: &mut [Client], gif_frames: u64) {
             e.in_flight = None;
         }
         for (id, bytes) in &c.uploads {
-            let (st, got) = http(addr, "GET", &format!("/api/uploads/{id}"), b"", "text/plain").unwrap();
+            let (st, got) = http::request(addr, "GET", &format!("/api/uploads/{id}"), b"", "text/plain").unwrap();
             assert_eq!(st, 200, "acknowledged upload {id} is there");
             assert_eq!(&got, bytes, "upload {id} is intact");
         }
@@ -301,8 +202,8 @@ fn kill9_keeps_every_acknowledged_save() {
     let started = Instant::now();
     let dir = tempfile::tempdir().unwrap();
     let gif_bytes = common::sample_gif();
-    let mut server = Server::start(dir.path());
-    let (st, up) = http(&server.addr, "POST", "/api/uploads?name=blob.gif", &gif_bytes, "image/gif").unwrap();
+    let mut server = start_server(dir.path());
+    let (st, up) = http::request(&server.addr, "POST", "/api/uploads?name=blob.gif", &gif_bytes, "image/gif").unwrap();
     assert_eq!(st, 201, "{}", String::from_utf8_lossy(&up));
     let up: Value = serde_json::from_slice(&up).unwrap();
     let gif = up["id"].as_str().unwrap().to_string();
@@ -312,7 +213,7 @@ fn kill9_keeps_every_acknowledged_save() {
     for round in 0..ROUNDS {
         // Track the GIF once (it is cached) so that the load is saves, not one long tracking job.
         let (st, p) =
-            json_req(&server.addr, "POST", "/api/preview", &json!({"gif": gif, "text": {"text": "warm"}})).unwrap();
+            http::json(&server.addr, "POST", "/api/preview", &json!({"gif": gif, "text": {"text": "warm"}})).unwrap();
         assert_eq!(st, 200, "{p}");
         let warm = started.elapsed().as_secs_f64();
         let stop = Arc::new(AtomicBool::new(false));
@@ -346,27 +247,29 @@ fn kill9_keeps_every_acknowledged_save() {
             started.elapsed().as_secs_f64()
         );
 
-        server = Server::start(dir.path());
+        server = start_server(dir.path());
         verify(&server.addr, dir.path(), &mut clients, gif_frames);
         // The GIF uploaded before any kill is still there, byte for byte.
-        let (st, got) = http(&server.addr, "GET", &format!("/api/uploads/{gif}"), b"", "text/plain").unwrap();
+        let (st, got) = http::request(&server.addr, "GET", &format!("/api/uploads/{gif}"), b"", "text/plain").unwrap();
         assert_eq!((st, got == gif_bytes), (200, true));
     }
 
     // And it serves normally: health, a preview, a new save that reads back, an export.
     let a = server.addr.clone();
-    let (st, h) = json_req(&a, "GET", "/api/health", &Value::Null).unwrap();
+    let (st, h) = http::json(&a, "GET", "/api/health", &Value::Null).unwrap();
     assert_eq!((st, h["ok"].as_bool()), (200, Some(true)));
-    let (st, p) = json_req(&a, "POST", "/api/preview", &json!({"gif": gif, "text": {"text": "after"}})).unwrap();
+    let (st, p) = http::json(&a, "POST", "/api/preview", &json!({"gif": gif, "text": {"text": "after"}})).unwrap();
     assert_eq!(st, 200, "{p}");
     assert_eq!(p["frames"].as_array().unwrap().len() as u64, gif_frames);
     let (st, v) =
-        json_req(&a, "POST", "/api/projects", &json!({"gif": gif, "title": "last", "text": {"text": "last"}})).unwrap();
+        http::json(&a, "POST", "/api/projects", &json!({"gif": gif, "title": "last", "text": {"text": "last"}}))
+            .unwrap();
     assert_eq!(st, 201, "{v}");
     let id = v["id"].as_i64().unwrap();
-    let (st, v) = json_req(&a, "GET", &format!("/api/projects/{id}"), &Value::Null).unwrap();
+    let (st, v) = http::json(&a, "GET", &format!("/api/projects/{id}"), &Value::Null).unwrap();
     assert_eq!((st, v["title"].as_str()), (200, Some("last")));
-    let (st, g) = http(&a, "GET", &format!("/api/projects/{id}/export?format=gif"), b"", "text/plain").unwrap();
+    let (st, g) =
+        http::request(&a, "GET", &format!("/api/projects/{id}/export?format=gif"), b"", "text/plain").unwrap();
     assert!(st == 200 && g.starts_with(b"GIF89a"), "export answered {st}");
     server.kill9();
 

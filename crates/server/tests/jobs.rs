@@ -12,9 +12,8 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use axum::body::Body;
@@ -397,8 +396,9 @@ fn jobs_child_server() {
     wakey_server::serve(config).unwrap();
 }
 
+/// A replica in its own process, on its own data folder.
 struct Server {
-    child: Child,
+    proc: child::Server,
     addr: String,
     _dir: tempfile::TempDir,
 }
@@ -407,47 +407,18 @@ impl Server {
     fn start(database: &str, storage: &str) -> Server {
         let dir = tempfile::tempdir().unwrap();
         let spec = json!({"dir": dir.path(), "database": database, "storage": storage});
-        let mut child = Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "jobs_child_server", "--ignored", "--nocapture", "--test-threads=1"])
-            .env(CHILD_ENV, spec.to_string())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("start the server process");
-        let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-        let addr = loop {
-            match lines.next() {
-                Some(Ok(line)) => {
-                    if let Some(i) = line.find("http://") {
-                        break line[i + 7..].trim_end_matches('/').trim().to_string();
-                    }
-                }
-                _ => {
-                    let _ = child.kill();
-                    panic!("the server process ended before printing its address");
-                }
-            }
-        };
-        std::thread::spawn(move || for _ in lines {});
-        Server { child, addr, _dir: dir }
+        let proc = child::Server::start("jobs_child_server", (CHILD_ENV, spec.to_string().as_ref()));
+        Server { addr: proc.addr.clone(), proc, _dir: dir }
     }
 
     /// Whether `worker` (a job's `worker` field) names this process.
     fn runs(&self, worker: &Value) -> bool {
-        worker.as_str().is_some_and(|w| w.contains(&format!("-{}-", self.child.id())))
+        worker.as_str().is_some_and(|w| w.contains(&format!("-{}-", self.proc.pid())))
     }
 
     fn signal(&self, sig: &str) {
-        let ok = Command::new("kill").args([sig, &self.child.id().to_string()]).status().unwrap().success();
+        let ok = Command::new("kill").args([sig, &self.proc.pid().to_string()]).status().unwrap().success();
         assert!(ok, "kill {sig}");
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
@@ -510,7 +481,7 @@ fn kill9_of_a_replica_running_a_job_loses_nothing() {
         assert_eq!(before.state, JobState::Running, "{before:?}");
         assert!(a.runs(&json!(before.worker)), "{before:?}");
         a.signal("-KILL");
-        let _ = a.child.wait();
+        a.proc.wait();
         let b = Server::start(&database, &storage);
         // B finishes every job; A's is taken over within the lease plus 5 s.
         let mut done_at = None;

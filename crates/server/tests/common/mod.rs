@@ -234,3 +234,72 @@ pub mod http {
         Ok((status, serde_json::from_slice(&bytes).unwrap_or(Value::Null)))
     }
 }
+
+/// A server in another process, for the tests that kill one with SIGKILL: this test binary run
+/// again with only `test` (an `#[ignore]`d test that calls `wakey_server::serve` on what the
+/// environment names). Killed with SIGKILL when dropped, so a failing test leaves no server.
+pub mod child {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Child, Command, Stdio};
+
+    pub struct Server {
+        child: Child,
+        /// `host:port`, as the server printed it.
+        pub addr: String,
+    }
+
+    impl Server {
+        /// Starts `test` with `env` set and waits until the server prints its URL.
+        pub fn start(test: &str, env: (&str, &std::ffi::OsStr)) -> Server {
+            let mut child = Command::new(std::env::current_exe().unwrap())
+                .args(["--exact", test, "--ignored", "--nocapture", "--test-threads=1"])
+                .env(env.0, env.1)
+                .stdin(Stdio::null())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::inherit())
+                .spawn()
+                .expect("start the server process");
+            // `serve` prints its URL as soon as it listens (after the test harness's own
+            // words, possibly on the same line).
+            let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+            let addr = loop {
+                match lines.next() {
+                    Some(Ok(line)) => {
+                        if let Some(i) = line.find("http://") {
+                            break line[i + 7..].trim_end_matches('/').trim().to_string();
+                        }
+                    }
+                    _ => {
+                        let _ = child.kill();
+                        panic!("the server process ended before printing its address");
+                    }
+                }
+            };
+            // Keep draining its stdout so that it never blocks on a full pipe.
+            std::thread::spawn(move || for _ in lines {});
+            Server { child, addr }
+        }
+
+        pub fn pid(&self) -> u32 {
+            self.child.id()
+        }
+
+        /// Waits for the process to end (after a signal the test sent it).
+        pub fn wait(&mut self) {
+            let _ = self.child.wait();
+        }
+
+        /// `kill -9`: no destructor, no flush, no graceful shutdown.
+        pub fn kill9(mut self) {
+            self.child.kill().expect("SIGKILL the server");
+            self.child.wait().unwrap();
+        }
+    }
+
+    impl Drop for Server {
+        fn drop(&mut self) {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
