@@ -235,12 +235,5 @@ fn system_font(name: &str) -> Result<Font> {
 
 /// The bundled sample: a blob character drawn by code, encoded as a GIF.
 pub fn sample_gif_bytes() -> Result<Vec<u8>> {
-    let sample = wakey_synth::sample_blob();
-    let frames: Vec<wakey::render::Rgba> = sample
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: sample.width, height: sample.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = sample.frames.iter().map(|f| f.delay_ms).collect();
-    Ok(wakey::render::encode_gif(&frames, &delays, &Default::default())?)
+    Ok(wakey::sample::gif()?)
 }

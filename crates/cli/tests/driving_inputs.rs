@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
-use wakey::render::Rgba;
 
 fn wakey() -> Command {
     let mut c = Command::cargo_bin("wakey").unwrap();
@@ -15,10 +14,7 @@ fn wakey() -> Command {
 
 /// The bundled sample (24 frames of 80 ms) as GIF, APNG and WebP, encoded by wakey-render.
 fn sample_in(dir: &Path) -> [(&'static str, PathBuf); 3] {
-    let s = wakey_synth::sample_blob();
-    let frames: Vec<Rgba> =
-        s.frames.iter().map(|f| Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
-    let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
+    let (frames, delays) = wakey::sample::frames();
     let put = |name: &str, bytes: Vec<u8>| {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();

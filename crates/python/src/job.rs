@@ -190,14 +190,7 @@ pub fn with_keypoints(project: &Project, gif: &DecodedGif, frames: Vec<Vec<Point
 
 /// The bundled sample character as GIF bytes (what `wakey sample` writes).
 pub fn sample_gif() -> Result<Vec<u8>> {
-    let s = wakey_synth::sample_blob();
-    let frames: Vec<wakey::render::Rgba> = s
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-    wakey::render::encode_gif(&frames, &delays, &Default::default()).map_err(|e| Error::Other(e.to_string()))
+    wakey::sample::gif().map_err(|e| Error::Other(e.to_string()))
 }
 
 /// Every keyword argument with its default, as JSON: `text`, `font`, then the schema's

@@ -11,16 +11,7 @@ fn driving_gif() -> (Vec<u8>, &'static str) {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/driving/puppy-sticker.gif");
     match std::fs::read(&p) {
         Ok(b) => (b, "puppy-sticker"),
-        Err(_) => {
-            let s = wakey_synth::sample_blob();
-            let frames: Vec<_> = s
-                .frames
-                .iter()
-                .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-                .collect();
-            let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-            (wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap(), "sample-blob")
-        }
+        Err(_) => (wakey::sample::gif().unwrap(), "sample-blob"),
     }
 }
 

@@ -402,10 +402,7 @@ pub struct Exported {
 ///
 /// ```
 /// use wakey::{export_output, Format, OutputSettings};
-/// # let s = wakey_synth::sample_blob();
-/// # let frames: Vec<_> = s.frames.iter().map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
-/// # let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-/// # let gif = wakey::Limits::default().decode_gif(&wakey::render::encode_gif(&frames, &delays, &Default::default())?)?;
+/// # let gif = wakey::Limits::default().decode_gif(&wakey::sample::gif()?)?;
 /// # let mut settings = wakey::Settings::default();
 /// # settings.text.text = "Hi".into();
 /// # let g = wakey::generate(&wakey::Source::bundled_text("inter")?, wakey::Motion::Tracker, &settings, &gif, Default::default())?;
@@ -785,12 +782,8 @@ mod tests {
 
     #[test]
     fn vector_outputs_are_titled_by_text_or_svg_name() {
-        let s = wakey_synth::sample_blob();
-        let frames: Vec<Rgba> =
-            s.frames.iter().map(|f| Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
-        let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
         let path = std::env::temp_dir().join(format!("wakey-title-{}.gif", std::process::id()));
-        std::fs::write(&path, wakey_render::encode_gif(&frames, &delays, &Default::default()).unwrap()).unwrap();
+        std::fs::write(&path, crate::sample::gif().unwrap()).unwrap();
         let mut p = project_of(&path, "Hi");
         std::fs::remove_file(&path).unwrap();
         assert_eq!(title_of(&p), "Hi");

@@ -17,13 +17,7 @@
 //! ```
 //! use wakey::{export, generate, Format, Motion, RunOptions, Settings, Source};
 //!
-//! let s = wakey_synth::sample_blob();
-//! let frames: Vec<_> = s.frames.iter()
-//!     .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-//!     .collect();
-//! let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-//! let gif_bytes = wakey::render::encode_gif(&frames, &delays, &Default::default())?;
-//!
+//! let gif_bytes = wakey::sample::gif()?; // or the bytes of any GIF
 //! let gif = wakey::Limits::default().decode_gif(&gif_bytes)?;
 //! let settings = Settings::from_json(&serde_json::json!({"alpha": 4, "color": "tomato"}))?;
 //! let settings = Settings { text: wakey::TextSettings { text: "Hello".into(), ..settings.text }, ..settings };
@@ -44,6 +38,7 @@ pub mod limits;
 pub mod pipeline;
 pub mod project;
 pub mod quality;
+pub mod sample;
 pub mod settings;
 mod webp_lossy;
 

@@ -18,11 +18,7 @@ use wakey::{generate, Motion, Project, RunOptions, Settings, Source, StyleSettin
 fn project(transparent: bool) -> &'static (Project, DecodedGif) {
     static P: [OnceLock<(Project, DecodedGif)>; 2] = [OnceLock::new(), OnceLock::new()];
     P[transparent as usize].get_or_init(|| {
-        let s = wakey_synth::sample_blob();
-        let frames: Vec<Rgba> =
-            s.frames.iter().map(|f| Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
-        let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-        let bytes = wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap();
+        let bytes = wakey::sample::gif().unwrap();
         let gif = decode_gif(&bytes, &DecodeLimits::default()).unwrap();
         let mut settings = Settings::default();
         settings.text.text = "Hi".into();

@@ -323,14 +323,7 @@ mod tests {
     use wakey::Align;
 
     fn sample_gif() -> Vec<u8> {
-        let s = wakey_synth::sample_blob();
-        let frames: Vec<_> = s
-            .frames
-            .iter()
-            .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-            .collect();
-        let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-        wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap()
+        wakey::sample::gif().unwrap()
     }
 
     fn opts(json: &str) -> Options {

@@ -18,12 +18,7 @@
 //! ```
 //! use wakey_wasm::engine;
 //!
-//! let s = wakey_synth::sample_blob();
-//! let frames: Vec<_> = s.frames.iter()
-//!     .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-//!     .collect();
-//! let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-//! let bytes = wakey::render::encode_gif(&frames, &delays, &Default::default()).unwrap();
+//! let bytes = wakey::sample::gif().unwrap();
 //! let opts = engine::Options::from_json(r#"{"text": "Hi", "maxGlyphLean": 12}"#)?;
 //! let svg = engine::generate(&bytes, &opts, "svg", None)?;
 //! assert!(svg.starts_with(b"<svg"));
