@@ -122,7 +122,9 @@ pub struct TrackReport {
     pub jumps: Vec<Vec<bool>>,
     /// `doubts[f][k]`: whether key point k on frame f deserves a look in the correction view,
     /// and why (frame 0 is never doubtful). The one rule for the app's guidance, calibrated on
-    /// the synthetic families with known truth (`tests/flags.rs`, docs/motion.md).
+    /// the synthetic families with known truth (`tests/flags.rs`, docs/motion.md), its bars
+    /// raised to what is typical of the whole run, so a real character's usual bending and
+    /// changing looks are not flagged on every frame.
     pub doubts: Vec<Vec<Option<Doubt>>>,
     /// The whole character's affine motion per frame, `[a, b, c, d, e, f]`: a frame-1
     /// point (x, y) goes to (a x + b y + e, c x + d y + f).
@@ -134,8 +136,8 @@ pub struct TrackReport {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "reason", rename_all = "kebab-case")]
 pub enum Doubt {
-    /// Its part matches frame 1's appearance badly here (confidence below 0.5): it may be
-    /// lost, and leans on its neighbours.
+    /// Its part matches frame 1's appearance badly here (confidence below 0.5, and below
+    /// what is usual for the run and for this key point): it may be lost.
     LowConfidence {
         /// The key point's confidence on this frame.
         confidence: f32,

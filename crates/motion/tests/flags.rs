@@ -79,7 +79,7 @@ fn run(name: &'static str) -> Run {
                     reasons.0 += 1;
                 }
                 Some(Doubt::Ambiguous { px }) => {
-                    assert!(px.is_finite() && px > 0.0 && conf[f][k] >= 0.5, "{name}: ambiguous, {px} px");
+                    assert!(px.is_finite() && px > 0.0, "{name}: ambiguous, {px} px");
                     reasons.1 += 1;
                 }
                 None => {}

@@ -10,7 +10,8 @@ use super::matcher::{lin_apply, pyramid, templates, Found, Level, Lin, Search, T
 use super::place::{part_regions, place_keypoints};
 use super::tuning::{
     CONFIDENCE_SCALE, CORE, CORE_IN_VIEW, CORE_MARGIN, CORE_RADIUS_MAX, CORE_RADIUS_MIN, CORE_RADIUS_SHARE, CORE_RIM,
-    CORE_TURNS, DOUBT_GAIN, DOUBT_SHARE, DOUBT_SLOPE, JUMP_MIN_PX, JUMP_SHARE, LOW_CONFIDENCE, PART, WHOLE,
+    CORE_TURNS, DOUBT_CONF_DROP, DOUBT_CONF_TYPICAL, DOUBT_GAIN, DOUBT_SHARE, DOUBT_SHARE_OF_TYPICAL, DOUBT_SLOPE,
+    JUMP_MIN_PX, JUMP_SHARE, LOW_CONFIDENCE, PART, WHOLE,
 };
 use super::{check_rim, Doubt, TrackReport, TrackerParams};
 use crate::mask::{estimate_background, foreground_mask_rgba, Mask};
@@ -195,7 +196,7 @@ struct FrameOut {
     points: Vec<Point>,
     conf: Vec<f32>,
     jumps: Vec<bool>,
-    doubts: Vec<Option<Doubt>>,
+    evidence: Vec<Evidence>,
     carry: Carry,
 }
 
@@ -361,21 +362,16 @@ impl<'a> FrameCtx<'a> {
         f64::from((at(&self.glin, pred) - at(&found.lin, found.d)) / r.part_scale[k])
     }
 
-    /// Each key point's doubt, if any: a low confidence first, else an ambiguous match (well
-    /// away from the whole character's prediction, which fits nearly as well; see
-    /// [`DOUBT_SHARE`]). `d`: the displacements after leaning on neighbours; `gain`: each
+    /// Each key point's evidence for its doubt flag ([`doubts_of_run`]): its confidence, how
+    /// far (px) it lies from where the whole character's motion puts it, and how much worse its
+    /// part fits there. `d`: the displacements after leaning on neighbours; `gain`: each
     /// part's [`FrameCtx::gain_over_prediction`].
-    fn doubts(&self, d: &[(f64, f64)], conf: &[f32], gain: &[f64]) -> Vec<Option<Doubt>> {
+    fn evidence(&self, d: &[(f64, f64)], conf: &[f32], gain: &[f64]) -> Vec<Evidence> {
         let r = self.r;
         (0..r.n())
             .map(|k| {
-                if conf[k] < LOW_CONFIDENCE {
-                    return Some(Doubt::LowConfidence { confidence: conf[k] });
-                }
                 let pred = r.carry(self.g, &self.glin, r.kps1[k]);
-                let px = (d[k].0 - pred.0).hypot(d[k].1 - pred.1);
-                let share = px / r.size;
-                (share > DOUBT_SHARE && gain[k] < DOUBT_GAIN + DOUBT_SLOPE * share).then_some(Doubt::Ambiguous { px })
+                Evidence { conf: conf[k], px: (d[k].0 - pred.0).hypot(d[k].1 - pred.1), gain: gain[k] }
             })
             .collect()
     }
@@ -396,13 +392,69 @@ impl<'a> FrameCtx<'a> {
         }
         let d = self.lean_on_neighbours(&d, &conf);
         let jumps = self.jumps(&d);
-        let doubts = self.doubts(&d, &conf, &gain);
+        let evidence = self.evidence(&d, &conf, &gain);
         let mut points: Vec<Point> = r.kps1.iter().zip(&d).map(|(p, dk)| Point::new(p.x + dk.0, p.y + dk.1)).collect();
         if let Some(fit) = &r.fit {
             points = fit.fit(&self.mask, &points, &conf, r.size);
         }
-        FrameOut { points, conf, jumps, doubts, carry: Carry { d, lin: lins, g: self.g, glin: self.glin } }
+        FrameOut { points, conf, jumps, evidence, carry: Carry { d, lin: lins, g: self.g, glin: self.glin } }
     }
+}
+
+/// What one key point's match on one frame says about its doubt ([`doubts_of_run`]).
+struct Evidence {
+    conf: f32,
+    /// Distance (px) from where the whole character's motion puts the key point ...
+    px: f64,
+    /// ... and how much worse its part fits there, in units of its cost against background.
+    gain: f64,
+}
+
+/// The median of `v` (the upper one of an even count), 0 for none.
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Each key point's doubt on the frames after the first (`ev[f − 1]`), judged against what is
+/// typical of this run: a real character changes its looks and bends far more than the
+/// synthetic ones the thresholds were set on, so the whole run's median confidence and
+/// median distance from the whole character's motion set the bars.
+///
+/// **Low confidence**: below [`LOW_CONFIDENCE`], scaled down by the run's median confidence
+/// over [`DOUBT_CONF_TYPICAL`] (when that is lower), and at least [`DOUBT_CONF_DROP`] below
+/// the key point's own median confidence: a part that always matches poorly (a face that
+/// turns) is not flagged on every frame, a part that loses its match is. Else **ambiguous**:
+/// further from the whole character's motion than [`DOUBT_SHARE`] of the character's size
+/// and [`DOUBT_SHARE_OF_TYPICAL`] times the run's median distance, while fitting there worse
+/// by less than `DOUBT_GAIN + DOUBT_SLOPE × distance / size`.
+fn doubts_of_run(ev: &[Vec<Evidence>], size: f64) -> Vec<Vec<Option<Doubt>>> {
+    let size = size.max(1.0);
+    let typical_conf = median(ev.iter().flatten().map(|e| f64::from(e.conf)).collect());
+    let typical_share = median(ev.iter().flatten().map(|e| e.px / size).collect());
+    let low = f64::from(LOW_CONFIDENCE) * (typical_conf / DOUBT_CONF_TYPICAL).min(1.0);
+    let share_min = DOUBT_SHARE.max(DOUBT_SHARE_OF_TYPICAL * typical_share);
+    let n = ev.first().map_or(0, Vec::len);
+    let own: Vec<f64> = (0..n).map(|k| median(ev.iter().map(|f| f64::from(f[k].conf)).collect())).collect();
+    ev.iter()
+        .map(|f| {
+            f.iter()
+                .zip(&own)
+                .map(|(e, &own)| {
+                    let c = f64::from(e.conf);
+                    if c < low && c < own - DOUBT_CONF_DROP {
+                        return Some(Doubt::LowConfidence { confidence: e.conf });
+                    }
+                    let share = e.px / size;
+                    (share > share_min && e.gain < DOUBT_GAIN + DOUBT_SLOPE * share)
+                        .then_some(Doubt::Ambiguous { px: e.px })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Tracks every frame against frame 1, asking `stop()` before each.
@@ -417,7 +469,7 @@ pub(super) fn track(
     let mut frames = vec![r.kps1.clone()];
     let mut confidence = vec![vec![1.0f32; n]];
     let mut jumps = vec![vec![false; n]];
-    let mut doubts = vec![vec![None; n]];
+    let mut evidence = Vec::with_capacity(gif.frames.len());
     let mut global = vec![[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]];
     let mut carry = Carry::still(n);
     for (i, f) in gif.frames[1..].iter().enumerate() {
@@ -429,7 +481,7 @@ pub(super) fn track(
         frames.push(out.points);
         confidence.push(out.conf);
         jumps.push(out.jumps);
-        doubts.push(out.doubts);
+        evidence.push(out.evidence);
         carry = out.carry;
     }
     let tracks = KeypointTracks {
@@ -439,5 +491,7 @@ pub(super) fn track(
         confidence: Some(confidence),
         subject: Some(r.subject),
     };
+    let mut doubts = vec![vec![None; n]];
+    doubts.extend(doubts_of_run(&evidence, r.size));
     Ok((tracks, TrackReport { jumps, doubts, global }))
 }

@@ -130,3 +130,16 @@ pub(super) const DOUBT_SHARE: f64 = 0.04;
 /// distance / size)`, in units of its cost against plain background.
 pub(super) const DOUBT_GAIN: f64 = 0.15;
 pub(super) const DOUBT_SLOPE: f64 = 1.0;
+
+// Set on the 23 driving GIFs (`examples/doubts`), where the bars above flagged 44 % of all
+// points; they leave the synthetic families' flags as they were (their confidences are
+// typically 0.9, their parts close to the whole character's motion).
+
+/// The run's median confidence that counts as typical: below it, the low-confidence bar is
+/// lowered in proportion ...
+pub(super) const DOUBT_CONF_TYPICAL: f64 = 0.9;
+/// ... and a key point must also lie this far below its own median confidence.
+pub(super) const DOUBT_CONF_DROP: f64 = 0.05;
+/// An ambiguous key point also lies this many times further from the whole character's
+/// motion than the run's median key point does.
+pub(super) const DOUBT_SHARE_OF_TYPICAL: f64 = 3.0;
