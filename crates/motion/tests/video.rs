@@ -153,6 +153,27 @@ mod ffmpeg {
         }
     }
 
+    /// Issue #19's bar, "MP4 within 2 px" on average for what `wakey keypoints` gives (the
+    /// built-in key points with the silhouette fit), on the families that meet it. Measured
+    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): translate 0.96, bend 1.46,
+    /// limbs 1.71 px; rotate, scale, squash, jump and the bundled sample do not meet it yet.
+    #[test]
+    fn mp4_key_points_within_2_px_of_the_source_frames() {
+        if !have_ffmpeg() {
+            return;
+        }
+        for fam in ["translate", "bend", "limbs"] {
+            let g = synth(fam);
+            let mp4 = encode(&g, 25, &["-c:v", "libx264", "-crf", "12", "-pix_fmt", "yuv420p", "-f", "mp4"], "mp4");
+            let d = decode_animation_with(&mp4, &DecodeLimits::default(), Some(&FfmpegDecoder::default())).unwrap();
+            let (a, b) = (Tracker::default().keypoints(&g).unwrap(), Tracker::default().keypoints(&d).unwrap());
+            assert_eq!(b.frames.len(), a.frames.len(), "{fam}: every frame of the video");
+            let (worst, mean) = matched_error(&a, &b);
+            println!("{fam}: MP4 key points {mean:.2} px from the source's on average (worst {worst:.1} px)");
+            assert!(mean <= 2.0, "{fam}: MP4 key points {mean} px from the source's on average (bar 2 px)");
+        }
+    }
+
     #[test]
     fn webm_vp9_keeps_its_alpha() {
         if !have_ffmpeg() {
