@@ -32,6 +32,7 @@ const state = {
   gif: null, // {id, name, width, height, frames}
   font: 'bundled:inter',
   kp: null, // {file: key point JSON, doubts (the tracker's flags, null when reopened), colors}
+  shownKey: null, // shapeKey() of the outline on screen, which the hand edits (offsets) belong to
   preview: null,
   off: null, // off-curve flags of preview.outline
   offsets: [], // per frame: null or Float64Array(2M), glyph control point edits
@@ -58,7 +59,7 @@ function clientOf(canvas, t, x, y) {
 window.wakey = {
   state, stats, autosaveMs: 2000,
   eta: (job) => eta(job),
-  previewing: () => !!inflight || pending || !!localRun || (engine.status === 'loading' && !!state.preview),
+  previewing: () => !!inflight || pending || !!localRun || !!warming || (engine.status === 'loading' && !!state.preview),
   engine: () => ({ status: engine.status, reason: engine.reason, ready: !!engineUsable() }),
   // The server's full preview for the current settings, to compare with the browser's.
   serverPreview: () => postJson('/api/preview', requestBody(false)),
@@ -367,6 +368,10 @@ async function drawSample() {
 }
 
 let generating = false;
+/** Generate: one job on the server tracks the GIF when its key points are not known yet
+ * (or their count, placement or detector changed), deforms the text and saves the project
+ * (over the open one, if any), with its percentage and Cancel in the busy pill; the saved
+ * animation is then shown as it is, without running the pipeline again for a preview. */
 async function generate() {
   // One Generate at a time: a double click or Ctrl+Enter meanwhile makes no second project.
   if (generating) return;
@@ -378,23 +383,44 @@ async function generate() {
   $('#generate').disabled = true;
   resetZoom();
   try {
-    await busy('Tracking the GIF…', async () => {
-      const n = Math.round(Number($('#nkeypoints').value) || 10);
-      const rim = Number($('#kprim').value);
-      const detector = $('#detector').value;
-      const retrack = state.params.keypoints !== n || state.params.keypoint_rim !== rim;
-      if (!state.kp || state.kp.detector !== detector || (detector === 'tracker' && retrack)) {
-        state.params.keypoints = n;
-        state.params.keypoint_rim = rim;
-        const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
-        state.kp = { file: tr.keypoints, doubts: tr.doubts || null, colors: tr.colors, detector };
-        state.undo = []; state.redo = [];
-      }
-      loadImages();
-      $('#busy-text').textContent = 'Animating…';
-      await previewNow();
-      await save(true);
-    });
+    const n = Math.round(Number($('#nkeypoints').value) || 10);
+    const rim = Number($('#kprim').value);
+    const detector = $('#detector').value;
+    const retrack = state.params.keypoints !== n || state.params.keypoint_rim !== rim;
+    const track = !state.kp || state.kp.detector !== detector || (detector === 'tracker' && retrack);
+    if (track) {
+      state.params.keypoints = n;
+      state.params.keypoint_rim = rim;
+    }
+    const started = performance.now();
+    // Hand edits belong to the outline on screen: a new text, font or source drops them.
+    const key = shapeKey();
+    if (state.preview && state.shownKey !== key && state.offsets.some(Boolean)) {
+      state.offsets = [];
+      toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
+    }
+    const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || defaultTitle() };
+    if (track) delete body.keypoints;
+    loadImages();
+    while (saving) await saving.catch(() => {});
+    saving = busy('Generating…', () => runJob(body, 'Generating…'));
+    let p;
+    try { p = await saving; } finally { saving = null; }
+    if (track) {
+      state.kp = { file: p.project.keypoints, doubts: null, colors: p.colors, detector };
+      state.undo = []; state.redo = [];
+    }
+    adoptSaved(p);
+    state.preview = null; // the saved animation replaces whatever was shown
+    showPreview({ ...savedPreview(p), computed: 'job' }, started, false);
+    state.shownKey = key;
+    storeThumb(p.id);
+    warmEngine();
+    // The tracker's doubt flags: the server tracked this GIF for the job and answers from
+    // its cache (another server tracks it again).
+    if (track && detector === 'tracker') {
+      await fetchDoubts(n, rim, detector).catch((e) => console.warn('wakey: the doubt flags:', e.message || e));
+    }
     $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
     clearToast('error');
     show('correct');
@@ -402,6 +428,28 @@ async function generate() {
     generating = false;
     $('#generate').disabled = !state.gif;
   }
+}
+
+/** The tracker's flags for the key points shown, from `POST /api/track`. */
+async function fetchDoubts(n, rim, detector) {
+  const file = state.kp?.file;
+  const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
+  if (state.kp?.file !== file) return; // tracked again, or another project, meanwhile
+  state.kp.doubts = tr.doubts || null;
+  state.kp.colors = tr.colors || state.kp.colors;
+  redraw();
+}
+
+/** After a job's project is on screen: the engine takes its outline (`POST /api/outline`,
+ * no tracking or deforming), so that the first change is computed in the browser. */
+let warming = null;
+function warmEngine() {
+  if (engine.status !== 'ready' || engine.ready || warming || !state.gif || !state.kp) return;
+  const key = shapeKey();
+  warming = postJson('/api/outline', requestBody())
+    .then((r) => (r.outline && key === shapeKey() ? adoptEngine({ engine: { outline: r.outline } }, key) : null))
+    .catch((e) => console.warn('wakey: the engine outline:', e.message || e))
+    .finally(() => { warming = null; });
 }
 
 function loadImages() {
@@ -467,6 +515,8 @@ async function loadEngine() {
   // (it was asked without ?engine=1): ask once more, so the engine takes over from here.
   // A reopened project's saved animation needs none: the first change asks for it.
   if (engine.status === 'ready' && state.preview?.computed === 'server' && !engine.ready && !inflight && state.gif) previewNow().catch(fail);
+  // A project a job just made (Generate) takes the outline without a preview.
+  if (state.preview?.computed === 'job') warmEngine();
 }
 
 function engineOff(e) {
@@ -576,6 +626,7 @@ async function localOnce(w) {
     computed: 'browser',
     computedFrames: r.frames,
   }, started, draft);
+  state.shownKey = key;
 }
 
 // While a slider or a key point is being dragged, previews are drafts: in the browser the
@@ -631,6 +682,7 @@ async function previewNow() {
     p.computed = 'server';
     await adoptEngine(p, key);
     showPreview(p, started, draft);
+    state.shownKey = key;
     // Asked while the engine was loading, so it carried no outline: ask again for one.
     if (!q && engine.status === 'ready' && !engine.ready) pending = true;
   } finally {
@@ -679,6 +731,7 @@ function showLatency(e = stats.previews.at(-1)) {
   const what = e.draft ? 'Draft preview' : 'Preview';
   const n = state.preview ? `${state.preview.frames.length} frames, ${state.preview.outline.points} points` : '';
   if (e.computed === 'saved') { el.textContent = `Saved animation (${n}): shown as saved, computed again at the first change${off}`; return; }
+  if (e.computed === 'job') { el.textContent = `Generated and saved: ${(e.roundtrip / 1000).toFixed(1)} s (a server job, ${n})${off}`; return; }
   el.textContent = e.computed === 'browser'
     ? `${what}: ${e.roundtrip.toFixed(0)} ms (in the browser, ${e.frames === 1 ? 'this frame' : n})`
     : `${what}: ${e.roundtrip.toFixed(0)} ms (server ${e.server.toFixed(0)} ms, ${n})${off}`;
@@ -1100,21 +1153,26 @@ async function save(quiet = false) {
 }
 async function saveNow(quiet) {
   const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || defaultTitle() };
-  const p = state.projectId
-    ? await api(`/api/projects/${state.projectId}`, { method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) })
-    : await busy('Saving…', () => createProject(body));
-  state.projectId = p.id;
-  $('#title').value = p.title;
-  history.replaceState(null, '', `#project=${p.id}`);
+  // An autosave of an open project runs without the pill; a new project and Save show it.
+  const p = quiet && state.projectId ? await runJob(body, null) : await busy('Saving…', () => runJob(body, 'Saving…'));
+  adoptSaved(p);
   storeThumb(p.id);
-  setDirty(false);
   if (!quiet) toast('Saved.', 'info');
   return p;
 }
 
-// A new project is made through the server's job queue (POST /api/jobs, docs/webapp.md): the
-// busy pill shows the job's percentage and stage from the server, and its Cancel button
-// cancels the job (the server stops it between frames and saves nothing).
+/** The app's state after project `p` was saved: its id, title, address, nothing unsaved. */
+function adoptSaved(p) {
+  state.projectId = p.id;
+  $('#title').value = p.title;
+  history.replaceState(null, '', `#project=${p.id}`);
+  setDirty(false);
+}
+
+// Projects are made and saved through the server's job queue (POST /api/jobs, with
+// "project": id to save over the open one; docs/webapp.md): the busy pill shows the job's
+// percentage and stage from the server, and its Cancel button cancels the job (the server
+// stops it between frames and saves nothing).
 const JOB_POLL_MS = 150;
 /** " · about N s left", from the rate the running job's progress has moved at so far. */
 function eta(job) {
@@ -1127,8 +1185,18 @@ function eta(job) {
   const left = Math.ceil(((100 - job.progress) * secs) / done / 1000);
   return ` · about ${left} s left`;
 }
-async function createProject(body) {
-  let job = await postJson('/api/jobs', body);
+/** Runs `body` as a job (over the open project, if any) and answers the saved project.
+ * `label`: the busy pill's text before the percentage, or null for no pill (an autosave). */
+async function runJob(body, label) {
+  let job = await postJson('/api/jobs', state.projectId ? { ...body, project: state.projectId } : body);
+  if (label === null) {
+    while (job.state === 'queued' || job.state === 'running') {
+      await new Promise((r) => setTimeout(r, JOB_POLL_MS));
+      job = await api(`/api/jobs/${job.id}`);
+    }
+    if (job.state === 'done') return await api(`/api/projects/${job.project}`);
+    throw new ApiError(422, 'job_failed', job.error || 'The server could not save the project.');
+  }
   const cancel = $('#busy-cancel');
   const onCancel = () => {
     cancel.disabled = true;
@@ -1150,9 +1218,10 @@ async function createProject(body) {
       }
       if (!cancel.disabled) {
         const stage = job.state === 'queued' ? 'queued' : job.stage;
-        $('#busy-text').textContent = `Saving… ${Math.floor(job.progress)} %${stage ? ` · ${stage}` : ''}${eta(job)}`;
+        $('#busy-text').textContent = `${label} ${Math.floor(job.progress)} %${stage ? ` · ${stage}` : ''}${eta(job)}`;
       }
       stats.jobProgress = [...(stats.jobProgress || []), job.progress];
+      stats.jobStages = [...(stats.jobStages || []), job.state === 'queued' ? 'queued' : job.stage];
       await new Promise((r) => setTimeout(r, JOB_POLL_MS));
       job = await api(`/api/jobs/${job.id}`);
     }
@@ -1210,6 +1279,7 @@ async function openProject(id) {
   state.offsets = [];
   state.preview = null; // another project's preview: nothing of it carries over
   showPreview(savedPreview(p), shown, false);
+  state.shownKey = shapeKey();
   const m = state.preview.outline.points;
   for (const o of pr.point_offsets || []) {
     state.offsets[o.frame] ??= new Float64Array(2 * m);

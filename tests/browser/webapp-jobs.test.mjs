@@ -70,11 +70,67 @@ test('Generate saves through a queued job and shows its progress', { timeout: 12
   await page.close();
 });
 
+test('Generate runs the pipeline once, in its job, and later saves go through jobs too', { timeout: 180_000 }, async () => {
+  const { page, url, asked } = await open([], 'c');
+  // Every text the busy pill shows, as it changes.
+  await page.evaluate(() => {
+    window.pill = [];
+    new MutationObserver(() => window.pill.push(document.querySelector('#busy-text').textContent))
+      .observe(document.querySelector('#busy-text'), { childList: true, characterData: true, subtree: true });
+  });
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active', { timeout: 120_000 });
+  const pill = await page.evaluate(() => window.pill);
+  assert.ok(pill.some((t) => /^Generating… \d+ % · (queued|preparing|tracking|deforming|saving)/.test(t)), `the pill's percentage: ${pill}`);
+  const upToJob = asked.slice(0, asked.indexOf('POST /api/jobs') + 1);
+  assert.ok(upToJob.length > 0, `a job: ${asked}`);
+  assert.ok(!upToJob.includes('POST /api/track') && !asked.includes('POST /api/preview'),
+    `the job tracks and deforms; no tracking or preview request runs the pipeline beside it: ${asked}`);
+  const first = await page.evaluate(() => ({
+    id: window.wakey.state.projectId, computed: window.wakey.state.preview.computed,
+    frames: window.wakey.state.preview.frames.length, kp: window.wakey.state.kp.file.keypoints.length,
+    latency: document.querySelector('#latency').textContent,
+  }));
+  assert.equal(first.computed, 'job');
+  assert.ok(first.frames > 1 && first.kp === first.frames, JSON.stringify(first));
+  assert.match(first.latency, /Generated and saved/);
+  // The frames on screen are the saved project's.
+  const saved = await (await fetch(new URL(`/api/projects/${first.id}`, url))).json();
+  const shown = await page.evaluate(() => window.wakey.state.preview.frames.map((f) => Array.from(f)));
+  const d = Math.max(...saved.project.animation.frames.map((f, i) => Math.max(...f.map((q, k) => Math.max(Math.abs(q.x - shown[i][2 * k]), Math.abs(q.y - shown[i][2 * k + 1]))))));
+  assert.ok(d < 1e-9, `shown as saved (${d})`);
+  // Generate again with another text: the same project, saved over through a job.
+  await page.click('#tab-input');
+  await page.fill('#text', 'Queued again');
+  const before = asked.length;
+  await page.click('#generate');
+  await page.waitForFunction(() => window.wakey.state.preview.computed === 'job' && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 120_000 });
+  await page.waitForSelector('#view-correct.active');
+  const again = asked.slice(before);
+  assert.ok(again.includes('POST /api/jobs') && !again.some((a) => a.startsWith('PUT ')), `${again}`);
+  assert.ok(!again.includes('POST /api/track'), `the key points are kept, not tracked again: ${again}`);
+  let { projects } = await (await fetch(new URL('/api/projects', url))).json();
+  assert.deepEqual(projects.map((p) => p.id), [first.id], 'saved over, not beside');
+  const p2 = await (await fetch(new URL(`/api/projects/${first.id}`, url))).json();
+  assert.equal(p2.project.text.text, 'Queued again');
+  // An explicit save after an edit: a job too, with no PUT.
+  const mid = asked.length;
+  await page.click('#tab-refine');
+  await page.click('#save');
+  await page.waitForFunction(() => /Saved\./.test(document.querySelector('#toast').textContent), null, { timeout: 120_000 });
+  const saves = asked.slice(mid);
+  assert.ok(saves.includes('POST /api/jobs') && !saves.some((a) => a.startsWith('PUT ')), `${saves}`);
+  ({ projects } = await (await fetch(new URL('/api/projects', url))).json());
+  assert.equal(projects.length, 1);
+  assert.deepEqual(pageErrors, []);
+  await page.close();
+});
+
 test('Cancel stops a queued job and saves nothing', { timeout: 120_000 }, async () => {
   const { page, url } = await open(['--job-workers', '0'], 'b');
   await page.click('#generate');
   await page.waitForSelector('#busy-cancel:not([hidden])', { timeout: 90_000 });
-  await page.waitForFunction(() => /Saving… 0 % · queued/.test(document.querySelector('#busy-text').textContent));
+  await page.waitForFunction(() => /Generating… 0 % · queued/.test(document.querySelector('#busy-text').textContent));
   // The pill covers no main action (issue #20: it used to sit on Generate).
   const overlap = await page.evaluate(() => {
     const a = document.querySelector('#busy').getBoundingClientRect();

@@ -50,25 +50,28 @@ impl Ui {
         s
     }
 
-    /// The pipeline's progress as a spinner while tracking and a bar while deforming.
+    /// The pipeline's progress as a bar while tracking and one while deforming.
     pub fn progress(&self) -> Reporter<'_> {
-        Reporter { ui: self, spinner: None, bar: None }
+        Reporter { ui: self, tracking: None, bar: None }
     }
 }
 
-/// Turns [`wakey::Progress`] reports into a spinner and a bar.
+/// Turns [`wakey::Progress`] reports into bars.
 pub struct Reporter<'a> {
     ui: &'a Ui,
-    spinner: Option<ProgressBar>,
+    tracking: Option<ProgressBar>,
     bar: Option<ProgressBar>,
 }
 
 impl Reporter<'_> {
     pub fn report(&mut self, stage: Progress, done: usize, total: usize) {
         match stage {
-            Progress::Tracking if done < total => self.spinner = Some(self.ui.spinner("tracking")),
+            Progress::Tracking if done < total => {
+                let bar = self.tracking.get_or_insert_with(|| self.ui.bar(total as u64, "tracking"));
+                bar.set_position(done as u64);
+            }
             Progress::Tracking => {
-                if let Some(s) = self.spinner.take() {
+                if let Some(s) = self.tracking.take() {
                     s.finish_and_clear();
                 }
             }
@@ -83,7 +86,7 @@ impl Reporter<'_> {
 
 impl Drop for Reporter<'_> {
     fn drop(&mut self) {
-        for b in [self.spinner.take(), self.bar.take()].into_iter().flatten() {
+        for b in [self.tracking.take(), self.bar.take()].into_iter().flatten() {
             b.finish_and_clear();
         }
     }

@@ -46,6 +46,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/uploads/{id}/frames/{n}", get(upload_frame))
         .route("/api/track", axum::routing::post(track))
         .route("/api/preview", axum::routing::post(preview))
+        .route("/api/outline", axum::routing::post(outline))
         .route("/api/projects", get(list_projects).post(create_project))
         .route("/api/projects/{id}", get(get_project).put(update_project).delete(delete_project))
         .route("/api/projects/{id}/export", get(export_project))
@@ -369,7 +370,9 @@ fn tracked(s: &AppState, gif_id: &str, params: &Params) -> ApiResult<Arc<Tracked
     let start = Instant::now();
     let clock = crate::jobs::clock(start);
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
-    let (tracks, report) = wakey::track(&gif, params, &budget)?;
+    let (tracks, report) = wakey::track_reporting(&gif, params, &budget, &mut |d, t| {
+        crate::jobs::report(wakey::Progress::Tracking, d, t)
+    })?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps, doubts: report.doubts });
     s.tracks.put(key, t.clone());
     Ok(t)
@@ -441,6 +444,10 @@ pub(crate) struct GenerateRequest {
     /// on its rendered rest state (as `wakey animate --detector fomm`).
     #[serde(default)]
     detector: Detector,
+    /// Jobs only (`POST /api/jobs`): the saved project to save over (the web app's save of
+    /// an open project); a new project when absent.
+    #[serde(default)]
+    project: Option<i64>,
 }
 
 /// The shape a job animates. `text` uses the request's `text`; the others ignore it.
@@ -635,21 +642,15 @@ fn settings_of(req: &GenerateRequest) -> ApiResult<Settings> {
     Ok(settings)
 }
 
-fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> ApiResult<Generated> {
-    let settings = settings_of(req)?;
-    if matches!(req.source, Source::Text) {
-        check_text(s, &settings.text.text)?;
-    }
-    if req.detector == Detector::Fomm && s.fomm.is_none() {
-        return Err(detect::not_configured());
-    }
-    let gif = load_gif(s, &req.gif)?;
-    let fonts = resolve_font(s, &req.font)?;
-    let t0 = Instant::now();
-    // The per-job time limit for the deformation (tracking has its own, in `tracked`).
-    let clock = crate::jobs::clock(t0);
-    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
-    let source = match &req.source {
+/// What a request animates, shaped (cached by text settings and font), within `budget`.
+fn source_of(
+    s: &AppState,
+    req: &GenerateRequest,
+    settings: &Settings,
+    fonts: &(Vec<Font>, FontRef),
+    budget: &wakey::Budget<'_>,
+) -> ApiResult<wakey::Source> {
+    Ok(match &req.source {
         Source::Text => {
             // Shaping is the same for every slider move: cache it by text settings and font.
             let key =
@@ -658,7 +659,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
                 Some(o) => o,
                 None => {
                     let job = Job { text: settings.text.clone(), params: settings.params.clone() };
-                    let o = Arc::new(job.shape(&fonts.0, &budget)?);
+                    let o = Arc::new(job.shape(&fonts.0, budget)?);
                     s.outlines.put(key, o.clone());
                     o
                 }
@@ -674,14 +675,37 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
             let upload = s.store.upload(svg)?;
             wakey::Source::Outline { outline: svg_shape(s, svg)?, reference: FontRef::svg(&upload.name) }
         }
-    };
-    let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
-    let rest = match (&source, req.detector) {
+    })
+}
+
+/// The rest outline the app's WebAssembly engine deforms again for new parameters (before
+/// densification), where it can: not with a detector, nor a word cloud moved rigidly.
+fn engine_outline(source: &wakey::Source, detector: Detector) -> Option<Arc<Outline>> {
+    match (source, detector) {
         (_, Detector::Fomm) => None,
         (wakey::Source::Outline { outline, .. }, _) => Some(outline.clone()),
         (wakey::Source::WordCloud { cloud, deform_glyphs: true, .. }, _) => Some(Arc::new(cloud.outline.clone())),
         _ => None,
-    };
+    }
+}
+
+fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> ApiResult<Generated> {
+    let settings = settings_of(req)?;
+    if matches!(req.source, Source::Text) {
+        check_text(s, &settings.text.text)?;
+    }
+    if req.detector == Detector::Fomm && s.fomm.is_none() {
+        return Err(detect::not_configured());
+    }
+    let gif = load_gif(s, &req.gif)?;
+    let fonts = resolve_font(s, &req.font)?;
+    let t0 = Instant::now();
+    // The per-job time limit for the deformation (tracking has its own, in `tracked`).
+    let clock = crate::jobs::clock(t0);
+    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
+    let source = source_of(s, req, &settings, &fonts, &budget)?;
+    let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
+    let rest = engine_outline(&source, req.detector);
     let corrected = match &req.keypoints {
         Some(file) => Some(wakey::pipeline::keypoints_for(file.clone(), &gif)?),
         None => None,
@@ -782,6 +806,28 @@ async fn preview(
 #[derive(Deserialize)]
 struct PreviewQuery {
     engine: Option<u8>,
+}
+
+/// `POST /api/outline`: the rest outline the app's engine deforms (`{"outline": …}`, `null`
+/// where the engine cannot take this source), from a preview's body, without tracking or
+/// deforming: after a project made by a job the app takes its engine outline from here, so
+/// the first edit is computed in the browser and the pipeline is not run again for it.
+async fn outline(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection>) -> ApiResult<Json<Value>> {
+    let Json(req) = body?;
+    let st = s.clone();
+    s.pool
+        .run(move || {
+            let settings = settings_of(&req)?;
+            if matches!(req.source, Source::Text) {
+                check_text(&st, &settings.text.text)?;
+            }
+            let fonts = resolve_font(&st, &req.font)?;
+            let clock = crate::jobs::clock(Instant::now());
+            let budget = wakey::Budget::new(st.config.limits.job(), Some(&clock));
+            let source = source_of(&st, &req, &settings, &fonts, &budget)?;
+            Ok(Json(json!({ "outline": engine_outline(&source, req.detector).as_deref() })))
+        })
+        .await
 }
 
 // ---- projects ----
@@ -979,13 +1025,18 @@ impl GenerateRequest {
     pub(crate) fn gif(&self) -> &str {
         &self.gif
     }
+
+    /// The project a job saves over, if any.
+    pub(crate) fn project(&self) -> Option<i64> {
+        self.project
+    }
 }
 
 /// A queued job's work: the project `POST /api/projects` would save, not saved yet (the
 /// job queue saves it in one transaction with the job's end).
 pub(crate) fn job_project(s: &AppState, req: &GenerateRequest) -> ApiResult<crate::jobs::NewProject> {
     let (title, json) = build_project(s, req)?;
-    Ok(crate::jobs::NewProject { title, gif: req.gif.clone(), font: req.font.clone(), json })
+    Ok(crate::jobs::NewProject { title, gif: req.gif.clone(), font: req.font.clone(), json, over: req.project })
 }
 
 /// Quick database work, off the async threads but outside the job queue.

@@ -87,9 +87,9 @@ pub(crate) fn clock(start: Instant) -> impl Fn() -> Duration {
     }
 }
 
-/// The pipeline's progress callback: on a job, its percentage. The server's tracking and
-/// shaping (stage `preparing`) report no steps, so the shares are fixed: 0 until the
-/// deformation reports its frames (30–95 %), then saving and 100 %.
+/// The pipeline's progress callback: on a job, its percentage. Shaping (stage `preparing`)
+/// reports no steps; tracking reports its frames (0–30 %, when the job tracks the GIF), the
+/// deformation its frames (30–95 %), then saving and 100 %.
 pub(crate) fn report(stage: wakey::Progress, done: usize, total: usize) {
     CURRENT.with(|c| {
         if let Some(j) = c.borrow().as_ref() {
@@ -237,7 +237,7 @@ fn run(s: &Arc<AppState>, job: crate::store::Claimed) {
         _ if running.stop.load(Ordering::Relaxed) => q.end_job(job.id, owner, JobState::Cancelled, None).map(|_| ()),
         Ok(p) => {
             let fields = ProjectFields { title: &p.title, gif: &p.gif, font: &p.font, json: &p.json };
-            q.finish_job(job.id, owner, fields, crate::store::now()).map(|_| ())
+            q.finish_job(job.id, owner, p.over, fields, crate::store::now()).map(|_| ())
         }
         Err(e) => q.end_job(job.id, owner, JobState::Failed, Some(&e.message)).map(|_| ()),
     };
@@ -257,6 +257,8 @@ pub(crate) struct NewProject {
     pub gif: String,
     pub font: String,
     pub json: String,
+    /// The saved project it replaces, or `None` for a new one.
+    pub over: Option<i64>,
 }
 
 fn job_json(j: &JobRow) -> Value {
@@ -265,7 +267,8 @@ fn job_json(j: &JobRow) -> Value {
     v
 }
 
-/// `POST /api/jobs`: a generation's body (as `POST /api/projects`), queued; 202 with the job.
+/// `POST /api/jobs`: a generation's body (as `POST /api/projects`, with `"project": id` to
+/// save over that project as `PUT /api/projects/{id}` does), queued; 202 with the job.
 pub(crate) async fn create(
     State(s): State<Arc<AppState>>,
     body: Result<Json<Value>, JsonRejection>,
@@ -275,8 +278,11 @@ pub(crate) async fn create(
         serde_json::from_value(body.clone()).map_err(|e| ApiError::invalid(format!("the job: {e}")))?;
     let st = s.clone();
     let job = crate::api::blocking(move || {
-        // A job naming a GIF that is not there fails now, not later on a worker.
+        // A job naming a GIF or a project that is not there fails now, not later on a worker.
         st.store.upload(req.gif())?;
+        if let Some(id) = req.project() {
+            st.store.project(id)?;
+        }
         let id =
             st.store.jobs().enqueue_job(&body.to_string(), st.config.max_queued_jobs)?.ok_or_else(ApiError::busy)?;
         st.jobs.wake();

@@ -205,6 +205,30 @@ async fn key_points_towards_the_rim_are_tracked_apart_and_checked() {
     assert!(r.status.is_client_error(), "{}", r.status);
 }
 
+/// `POST /api/outline` gives the engine's rest outline, as a preview with `?engine=1` does,
+/// without tracking or deforming; none for a word cloud moved rigidly; the body's errors
+/// are a preview's.
+#[tokio::test]
+async fn the_engine_outline_comes_without_a_preview() {
+    let app = app();
+    let id = gif_id(&app).await;
+    let req = json!({"gif": id, "text": {"text": "Hi there"}, "font": "bundled:akronim"});
+    let r = post_json(&app, Method::POST, "/api/outline", &req).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    let o = r.json();
+    let p = post_json(&app, Method::POST, "/api/preview?engine=1", &req).await.json();
+    assert!(o["outline"]["points"].as_array().is_some_and(|a| a.len() > 100), "{}", o["outline"]);
+    assert_eq!(o["outline"], p["engine"]["outline"]);
+    let cloud = json!({"gif": id, "source": {"kind": "wordcloud", "words": "one two two three"}});
+    let r = post_json(&app, Method::POST, "/api/outline", &cloud).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    assert!(r.json()["outline"].is_null());
+    let r = post_json(&app, Method::POST, "/api/outline", &json!({"gif": id, "text": {"text": "  "}})).await;
+    assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
+    let r = post_json(&app, Method::POST, "/api/outline", &json!({"gif": id, "font": "bundled:nope"})).await;
+    assert!(r.status.is_client_error(), "{}", r.status);
+}
+
 #[tokio::test]
 async fn preview_follows_edited_keypoints() {
     let app = app();

@@ -21,7 +21,7 @@ use axum::http::{Method, Request, StatusCode};
 use common::shared::services;
 use common::*;
 use serde_json::{json, Value};
-use wakey_server::store::{JobState, ProjectFields, StorageUrl, Store};
+use wakey_server::store::{Finished, JobState, ProjectFields, StorageUrl, Store};
 use wakey_server::{AppState, Config};
 
 async fn delete(app: &App, uri: &str) -> Resp {
@@ -88,6 +88,33 @@ async fn a_queued_job_runs_and_saves_its_project_once() {
     // The synchronous route is unchanged beside the queue.
     let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": gif, "text": {"text": "Sync"}})).await;
     assert_eq!(r.status, StatusCode::CREATED);
+}
+
+/// `"project": id` in a job's body saves over that project (the web app's saves of an open
+/// project go through the queue, with progress): same id, new fields, no second project.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_with_a_project_saves_over_it() {
+    let app = jobs_app(|_| {});
+    app.state.start_jobs();
+    let gif = gif_id(&app).await;
+    let r =
+        post_json(&app, Method::POST, "/api/jobs", &json!({"gif": gif, "title": "one", "text": {"text": "One"}})).await;
+    let (v, _) = wait_job(&app, r.json()["id"].as_i64().unwrap(), Duration::from_secs(120), ended).await;
+    let pid = v["project"].as_i64().expect("saved");
+    let before = get(&app, &format!("/api/projects/{pid}")).await.json();
+    let body = json!({"gif": gif, "title": "two", "text": {"text": "Two"}, "project": pid});
+    let r = post_json(&app, Method::POST, "/api/jobs", &body).await;
+    assert_eq!(r.status, StatusCode::ACCEPTED, "{}", String::from_utf8_lossy(&r.body));
+    let (v, seen) = wait_job(&app, r.json()["id"].as_i64().unwrap(), Duration::from_secs(120), ended).await;
+    assert_eq!((v["state"].as_str(), v["project"].as_i64()), (Some("done"), Some(pid)), "{v}");
+    assert!(seen.windows(2).all(|w| w[0] <= w[1]), "progress never goes back: {seen:?}");
+    let after = get(&app, &format!("/api/projects/{pid}")).await.json();
+    assert_eq!((after["title"].as_str(), after["project"]["text"]["text"].as_str()), (Some("two"), Some("Two")));
+    assert_eq!(after["created_at"], before["created_at"]);
+    assert_eq!(get(&app, "/api/projects").await.json()["projects"].as_array().unwrap().len(), 1);
+    // Over a project that is not there: refused at once.
+    let body = json!({"gif": gif, "text": {"text": "x"}, "project": pid + 100});
+    assert_eq!(post_json(&app, Method::POST, "/api/jobs", &body).await.status, StatusCode::NOT_FOUND);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -188,7 +215,7 @@ async fn an_expired_lease_is_taken_over_and_the_late_server_saves_nothing() {
     // The first server wakes up late: it may neither renew nor save.
     assert_eq!(q.renew_job(id, "dead", 300, 50.0, "deforming").unwrap(), None);
     let p = ProjectFields { title: "late", gif: &gif, font: "bundled:inter", json: "{}" };
-    assert_eq!(q.finish_job(id, "dead", p, 1).unwrap(), None);
+    assert_eq!(q.finish_job(id, "dead", None, p, 1).unwrap(), Finished::Lost);
     assert!(!q.end_job(id, "dead", JobState::Failed, Some("late")).unwrap());
     let projects = get(&app, "/api/projects").await.json();
     assert_eq!(projects["projects"].as_array().unwrap().len(), 1, "saved once: {projects}");
@@ -237,12 +264,55 @@ fn ended_jobs_keep_no_request_body(store: &Store, len: impl Fn(i64) -> i64) {
     q.cancel_job(cancelled).unwrap();
     assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, done);
     let p = ProjectFields { title: "t", gif: "g", font: "bundled:inter", json: "{}" };
-    assert!(q.finish_job(done, "w", p, 1).unwrap().is_some());
+    assert!(matches!(q.finish_job(done, "w", None, p, 1).unwrap(), Finished::Saved(_)));
     assert_eq!(len(failed), 0);
     assert_eq!(len(cancelled), 0);
     assert_eq!(len(done), 0);
     assert_eq!(len(kept), body.len() as i64, "a queued job keeps its request");
     assert_eq!(q.job(failed).unwrap().unwrap().error.as_deref(), Some("boom"), "the row stays");
+}
+
+/// A job that saves over an open project (the web app's saves) replaces that project's
+/// fields and keeps its id; over a project deleted meanwhile it saves nothing and fails
+/// with a message that says so; a server that lost the job saves over nothing.
+fn a_job_saves_over_its_project(store: &Store) {
+    let q = store.jobs();
+    let first = ProjectFields { title: "first", gif: "g", font: "bundled:inter", json: r#"{"v":1}"# };
+    let project = store.create_project(first.title, first.gif, first.font, first.json).unwrap();
+    let job = q.enqueue_job("{}", 10).unwrap().unwrap();
+    assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, job);
+    let second = ProjectFields { title: "second", gif: "g2", font: "bundled:akronim", json: r#"{"v":2}"# };
+    assert_eq!(q.finish_job(job, "other", Some(project.id), second, 5).unwrap(), Finished::Lost);
+    assert_eq!(store.project(project.id).unwrap().0.title, "first", "a lost job saves nothing");
+    assert_eq!(q.finish_job(job, "w", Some(project.id), second, 5).unwrap(), Finished::Saved(project.id));
+    let (row, json) = store.project(project.id).unwrap();
+    assert_eq!((row.title.as_str(), row.gif.as_str(), json.as_str()), ("second", "g2", r#"{"v":2}"#));
+    assert_eq!(row.created_at, project.created_at);
+    let done = q.job(job).unwrap().unwrap();
+    assert_eq!((done.state, done.project), (JobState::Done, Some(project.id)));
+    assert_eq!(store.projects(10).unwrap().len(), 1, "saved over, not beside");
+    // Over a project deleted while the job ran.
+    let job = q.enqueue_job("{}", 10).unwrap().unwrap();
+    assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, job);
+    store.delete_project(project.id).unwrap();
+    assert_eq!(q.finish_job(job, "w", Some(project.id), second, 6).unwrap(), Finished::Gone);
+    let failed = q.job(job).unwrap().unwrap();
+    assert_eq!(failed.state, JobState::Failed);
+    assert!(failed.error.as_deref().unwrap_or("").contains("was deleted"), "{:?}", failed.error);
+    assert!(store.projects(10).unwrap().is_empty(), "nothing saved");
+}
+
+#[test]
+fn a_job_saves_over_its_project_on_sqlite() {
+    let dir = tempfile::tempdir().unwrap();
+    a_job_saves_over_its_project(&Store::open(dir.path()).unwrap());
+}
+
+#[test]
+fn a_job_saves_over_its_project_on_postgres() {
+    let Some(s) = services("a_job_saves_over_its_project_on_postgres") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    a_job_saves_over_its_project(&Store::open_with(dir.path(), Some(&s.database), Some(&s.storage)).unwrap());
 }
 
 #[test]

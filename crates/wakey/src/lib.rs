@@ -53,7 +53,9 @@ pub use wakey_text as text;
 pub use error::{Error, Limit, LimitExceeded};
 pub use export::{export, export_output, export_with, Composition, ExportOptions, Exported, Format};
 pub use limits::{Budget, Limits};
-pub use pipeline::{generate, gif_delays, track, Generated, Job, Motion, Progress, RunOptions, Source, TextMotion};
+pub use pipeline::{
+    generate, gif_delays, track, track_reporting, Generated, Job, Motion, Progress, RunOptions, Source, TextMotion,
+};
 pub use project::{apply_point_offsets, FontRef, GifRef, PointOffset, Project};
 pub use settings::{OutputSettings, Param, ParamError, Params, Settings, StyleSettings, TextSettings, PARAMS};
 pub use wakey_text::Align;

@@ -109,7 +109,8 @@ pub trait TextMotion {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Progress {
-    /// Tracking key points (reported as 0 of 1 when it starts and 1 of 1 when done).
+    /// Tracking key points: the built-in tracker reports its frames (`done` of the GIF's
+    /// frames); a detector reports 0 of 1 when it starts and 1 of 1 when done.
     Tracking,
     /// Deforming the outline, frame by frame.
     Deforming,
@@ -194,12 +195,7 @@ pub fn generate(
     };
     // The GIF's key points (kept in the project) and, for a detector, the text's own.
     let (tracks, text_motion) = match motion {
-        Motion::Tracker => {
-            progress(Progress::Tracking, 0, 1);
-            let t = job.track(gif, budget)?.0;
-            progress(Progress::Tracking, 1, 1);
-            (t, None)
-        }
+        Motion::Tracker => (job.track_reporting(gif, budget, &mut |d, t| progress(Progress::Tracking, d, t))?.0, None),
         Motion::Keypoints(t) => (FileKeypoints(t).keypoints(gif)?, None),
         Motion::Detector { detector, driving } => {
             progress(Progress::Tracking, 0, 1);
@@ -237,6 +233,17 @@ pub fn generate(
 /// key point views (`wakey keypoints`, the web app's correction view) call this.
 pub fn track(gif: &DecodedGif, params: &Params, budget: &Budget<'_>) -> Result<(KeypointTracks, TrackReport), Error> {
     Job { text: TextSettings::default(), params: params.clone() }.track(gif, budget)
+}
+
+/// [`track`] that reports its frames as it goes: `progress(done, total)`, `total` being
+/// the GIF's frame count (the server's job progress, a CLI's bar).
+pub fn track_reporting(
+    gif: &DecodedGif,
+    params: &Params,
+    budget: &Budget<'_>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(KeypointTracks, TrackReport), Error> {
+    Job { text: TextSettings::default(), params: params.clone() }.track_reporting(gif, budget, progress)
 }
 
 /// Key points from a key point file, checked and fitted to the GIF.
@@ -278,6 +285,17 @@ impl Job {
     /// Tracks key points on the GIF with the built-in tracker; the GIF is checked against
     /// the size limits and the time limit before every frame.
     pub fn track(&self, gif: &DecodedGif, budget: &Budget<'_>) -> Result<(KeypointTracks, TrackReport), Error> {
+        self.track_reporting(gif, budget, &mut |_, _| {})
+    }
+
+    /// [`Job::track`] that reports `progress(done, total)` before each of the GIF's `total`
+    /// frames and once more when done (`total` of `total`).
+    pub fn track_reporting(
+        &self,
+        gif: &DecodedGif,
+        budget: &Budget<'_>,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<(KeypointTracks, TrackReport), Error> {
         self.validate()?;
         budget.limits.check_gif(gif)?;
         budget.check_time_during("tracking")?;
@@ -288,8 +306,17 @@ impl Job {
                 rim: self.params.keypoint_rim,
             },
         };
-        let stop = || budget.out_of_time();
-        tracker.track_until(gif, &stop).map_err(|e| budget.stage_error(e))
+        // The tracker asks `stop` once before each frame: that is where its frames are counted.
+        let total = gif.frames.len();
+        let (done, report) = (std::cell::Cell::new(0), std::cell::RefCell::new(&mut *progress));
+        let stop = || {
+            (report.borrow_mut())(done.get().min(total), total);
+            done.set(done.get() + 1);
+            budget.out_of_time()
+        };
+        let tracked = tracker.track_until(gif, &stop).map_err(|e| budget.stage_error(e))?;
+        progress(total, total);
+        Ok(tracked)
     }
 
     /// Aligns the outline to the key points and optimises it on every frame;

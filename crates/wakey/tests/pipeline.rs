@@ -143,3 +143,32 @@ fn every_driving_gif_animates() {
         assert!(r.animation.frames.iter().flatten().all(|p| p.x.is_finite() && p.y.is_finite()), "{}", path.display());
     }
 }
+
+/// Tracking reports its frames as it goes (the server's job percentage and the CLI's bar),
+/// in order, ending at all of them; `generate` passes them on as `Progress::Tracking`.
+#[test]
+fn tracking_reports_every_frame_in_order() {
+    let gif = decode_gif(&wakey::sample::gif().unwrap(), &DecodeLimits::default()).unwrap();
+    let n = gif.frames.len();
+    let mut seen = Vec::new();
+    let budget = Budget::unlimited();
+    let (tracks, _) =
+        wakey::track_reporting(&gif, &Settings::default().params, &budget, &mut |d, t| seen.push((d, t))).unwrap();
+    assert_eq!(tracks.frame_count(), n);
+    assert!(seen.iter().all(|&(_, t)| t == n), "{seen:?}");
+    assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "in order: {seen:?}");
+    assert_eq!(seen.last(), Some(&(n, n)));
+    assert!(seen.len() >= n, "a report per frame: {} of {n}", seen.len());
+    let mut stages = Vec::new();
+    let mut progress = |s: wakey::Progress, d: usize, t: usize| stages.push((s, d, t));
+    let opts = RunOptions { progress: Some(&mut progress), ..RunOptions::default() };
+    let source = Source::Text {
+        fonts: vec![wakey::text::bundled::sans()],
+        font: wakey::FontRef::bundled("inter", "Inter".into()),
+    };
+    let mut settings = Settings::default();
+    settings.text.text = "Hi".into();
+    wakey::generate(&source, Motion::Tracker, &settings, &gif, opts).unwrap();
+    let tracking: Vec<_> = stages.iter().filter(|s| s.0 == wakey::Progress::Tracking).collect();
+    assert!(tracking.len() >= n && tracking.last().is_some_and(|s| (s.1, s.2) == (n, n)), "{tracking:?}");
+}

@@ -158,16 +158,35 @@ pub trait Metadata: Send + Sync {
     /// the job (it was taken over).
     fn renew_job(&self, id: i64, owner: &str, lease_ms: i64, progress: f64, stage: &str) -> ApiResult<Option<bool>>;
     /// Saves the job's project and marks the job done, in one transaction, if `owner`
-    /// still holds it; returns the project's id, or `None` (nothing saved) when it does not.
-    /// A job that has ended (done, failed or cancelled) keeps its row but not its request
-    /// body (up to the upload limit), which nothing reads again.
-    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>>;
+    /// still holds it: as a new project, or over project `over` (a save of an open
+    /// project). [`Finished::Lost`] (nothing saved) when `owner` no longer holds the job;
+    /// [`Finished::Gone`] (nothing saved, the job failed) when project `over` was deleted
+    /// meanwhile. A job that has ended (done, failed or cancelled) keeps its row but not
+    /// its request body (up to the upload limit), which nothing reads again.
+    fn finish_job(&self, id: i64, owner: &str, over: Option<i64>, p: ProjectFields<'_>, t: i64) -> ApiResult<Finished>;
     /// Ends a running job that `owner` holds as `failed` or `cancelled`; false when it
     /// no longer holds it.
     fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool>;
     /// Asks a job to stop: a queued one is cancelled at once, a running one is marked so
     /// that its worker stops; a finished one is left as it is. The job after, if any.
     fn cancel_job(&self, id: i64) -> ApiResult<Option<JobRow>>;
+}
+
+/// How [`Metadata::finish_job`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Finished {
+    /// The project is saved under this id, and the job is done.
+    Saved(i64),
+    /// The caller no longer held the job (another server took it over): nothing saved.
+    Lost,
+    /// The project the job was to save over was deleted meanwhile: nothing saved, and the
+    /// job failed with a message that says so.
+    Gone,
+}
+
+/// What a job that saves over a deleted project fails with.
+pub fn gone_message(project: i64) -> String {
+    format!("project {project} was deleted while the job ran: nothing was saved")
 }
 
 /// Where a job is.

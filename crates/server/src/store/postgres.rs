@@ -10,7 +10,7 @@ use tokio_postgres::{Client, NoTls, Row};
 
 use super::runtime::Rt;
 use super::{
-    too_new, Claimed, DatabaseUrl, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload,
+    too_new, Claimed, DatabaseUrl, Finished, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload,
     POSTGRES_MIGRATIONS,
 };
 use crate::error::{ApiError, ApiResult};
@@ -343,25 +343,54 @@ impl Metadata for PgMeta {
         })
     }
 
-    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>> {
+    fn finish_job(&self, id: i64, owner: &str, over: Option<i64>, p: ProjectFields<'_>, t: i64) -> ApiResult<Finished> {
         let owner = owner.to_string();
         let v = [p.title, p.gif, p.font, p.json].map(str::to_string);
         self.run(move |c| async move {
             // One statement, so one transaction: the job row is locked while it is checked,
-            // and the project is inserted only while this server still holds the job. A
+            // and the project is saved only while this server still holds the job. A
             // server that lost its lease saves nothing, so a job is saved once.
-            let row = c
-                .query_opt(
-                    "WITH held AS (SELECT id FROM jobs WHERE id = $1 AND owner = $2 AND state = 'running' FOR UPDATE),
-                     saved AS (INSERT INTO projects (title, gif, font, json, created_at, updated_at)
-                               SELECT $3, $4, $5, $6, $7, $7 FROM held RETURNING id)
-                     UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = saved.id,
-                         lease_until = NULL, request = '', updated_at = $7
-                     FROM saved WHERE jobs.id = $1 RETURNING saved.id",
-                    &[&id, &owner, &v[0], &v[1], &v[2], &v[3], &t],
+            let saved = match over {
+                None => {
+                    c.query_opt(
+                        "WITH held AS (SELECT id FROM jobs WHERE id = $1 AND owner = $2 AND state = 'running' FOR UPDATE),
+                         saved AS (INSERT INTO projects (title, gif, font, json, created_at, updated_at)
+                                   SELECT $3, $4, $5, $6, $7, $7 FROM held RETURNING id)
+                         UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = saved.id,
+                             lease_until = NULL, request = '', updated_at = $7
+                         FROM saved WHERE jobs.id = $1 RETURNING saved.id",
+                        &[&id, &owner, &v[0], &v[1], &v[2], &v[3], &t],
+                    )
+                    .await?
+                }
+                Some(project) => {
+                    c.query_opt(
+                        "WITH held AS (SELECT id FROM jobs WHERE id = $1 AND owner = $2 AND state = 'running' FOR UPDATE),
+                         saved AS (UPDATE projects SET title = $3, gif = $4, font = $5, json = $6, updated_at = $7
+                                   WHERE id = $8 AND EXISTS (SELECT 1 FROM held) RETURNING id)
+                         UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = saved.id,
+                             lease_until = NULL, request = '', updated_at = $7
+                         FROM saved WHERE jobs.id = $1 RETURNING saved.id",
+                        &[&id, &owner, &v[0], &v[1], &v[2], &v[3], &t, &project],
+                    )
+                    .await?
+                }
+            };
+            if let Some(r) = saved {
+                return Ok(Finished::Saved(r.get(0)));
+            }
+            let Some(project) = over else { return Ok(Finished::Lost) };
+            // Not saved: either the job was lost, or the project is gone (then the job fails).
+            let failed = c
+                .execute(
+                    "UPDATE jobs SET state = 'failed', error = $3, stage = NULL, lease_until = NULL, request = '',
+                         updated_at = $4
+                     WHERE id = $1 AND owner = $2 AND state = 'running'
+                       AND NOT EXISTS (SELECT 1 FROM projects WHERE id = $5)",
+                    &[&id, &owner, &super::gone_message(project), &t, &project],
                 )
                 .await?;
-            Ok(row.map(|r| r.get(0)))
+            Ok(if failed > 0 { Finished::Gone } else { Finished::Lost })
         })
     }
 

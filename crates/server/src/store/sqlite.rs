@@ -5,7 +5,9 @@ use std::sync::Mutex;
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
-use super::{too_new, Claimed, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload, SQLITE_MIGRATIONS};
+use super::{
+    too_new, Claimed, Finished, JobRow, JobState, Kind, Metadata, ProjectFields, ProjectRow, Upload, SQLITE_MIGRATIONS,
+};
 use crate::error::ApiResult;
 
 /// The default metadata store: one SQLite file (the data folder's `wakey.sqlite3`).
@@ -255,7 +257,7 @@ impl Metadata for SqliteMeta {
             .optional()?)
     }
 
-    fn finish_job(&self, id: i64, owner: &str, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>> {
+    fn finish_job(&self, id: i64, owner: &str, over: Option<i64>, p: ProjectFields<'_>, t: i64) -> ApiResult<Finished> {
         let mut conn = self.conn();
         let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
         let held: Option<i64> = tx
@@ -266,20 +268,40 @@ impl Metadata for SqliteMeta {
             )
             .optional()?;
         if held.is_none() {
-            return Ok(None);
+            return Ok(Finished::Lost);
         }
-        tx.execute(
-            "INSERT INTO projects (title, gif, font, json, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?5)",
-            params![p.title, p.gif, p.font, p.json, t],
-        )?;
-        let project = tx.last_insert_rowid();
+        let project = match over {
+            None => {
+                tx.execute(
+                    "INSERT INTO projects (title, gif, font, json, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?5)",
+                    params![p.title, p.gif, p.font, p.json, t],
+                )?;
+                tx.last_insert_rowid()
+            }
+            Some(project) => {
+                let n = tx.execute(
+                    "UPDATE projects SET title = ?2, gif = ?3, font = ?4, json = ?5, updated_at = ?6 WHERE id = ?1",
+                    params![project, p.title, p.gif, p.font, p.json, t],
+                )?;
+                if n == 0 {
+                    tx.execute(
+                        "UPDATE jobs SET state = 'failed', error = ?2, stage = NULL, lease_until = NULL, request = '',
+                             updated_at = ?3 WHERE id = ?1",
+                        params![id, super::gone_message(project), t],
+                    )?;
+                    tx.commit()?;
+                    return Ok(Finished::Gone);
+                }
+                project
+            }
+        };
         tx.execute(
             "UPDATE jobs SET state = 'done', progress = 100, stage = NULL, project_id = ?2, lease_until = NULL,
                  request = '', updated_at = ?3 WHERE id = ?1",
             params![id, project, t],
         )?;
         tx.commit()?;
-        Ok(Some(project))
+        Ok(Finished::Saved(project))
     }
 
     fn end_job(&self, id: i64, owner: &str, state: JobState, error: Option<&str>) -> ApiResult<bool> {
