@@ -31,7 +31,7 @@ const state = {
   svg: null, // the SVG upload, in SVG mode
   gif: null, // {id, name, width, height, frames}
   font: 'bundled:inter',
-  kp: null, // {file: key point JSON, doubts (the tracker's flags, null when reopened), colors}
+  kp: null, // {file: key point JSON, doubts (the tracker's flags; null for a project saved without them), colors}
   shownKey: null, // shapeKey() of the outline on screen, which the hand edits (offsets) belong to
   preview: null,
   off: null, // off-curve flags of preview.outline
@@ -399,15 +399,16 @@ async function generate() {
       state.offsets = [];
       toast('The outline changed (text or densification), so the glyph point edits were cleared.', 'info');
     }
-    const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || defaultTitle() };
-    if (track) delete body.keypoints;
+    const body = saveBody();
+    // Tracked by the job, which keeps the tracker's doubt flags with the project itself.
+    if (track) { delete body.keypoints; delete body.doubts; }
     loadImages();
     while (saving) await saving.catch(() => {});
     saving = busy('Generating…', () => runJob(body, 'Generating…'));
     let p;
     try { p = await saving; } finally { saving = null; }
     if (track) {
-      state.kp = { file: p.project.keypoints, doubts: null, colors: p.colors, detector };
+      state.kp = { file: p.project.keypoints, doubts: p.project.doubts || null, colors: p.colors, detector };
       state.undo = []; state.redo = [];
     }
     adoptSaved(p);
@@ -416,11 +417,6 @@ async function generate() {
     state.shownKey = key;
     storeThumb(p.id);
     warmEngine();
-    // The tracker's doubt flags: the server tracked this GIF for the job and answers from
-    // its cache (another server tracks it again).
-    if (track && detector === 'tracker') {
-      await fetchDoubts(n, rim, detector).catch((e) => console.warn('wakey: the doubt flags:', e.message || e));
-    }
     $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
     clearToast('error');
     show('correct');
@@ -428,16 +424,6 @@ async function generate() {
     generating = false;
     $('#generate').disabled = !state.gif;
   }
-}
-
-/** The tracker's flags for the key points shown, from `POST /api/track`. */
-async function fetchDoubts(n, rim, detector) {
-  const file = state.kp?.file;
-  const tr = await postJson('/api/track', { gif: state.gif.id, keypoints: n, keypoint_rim: rim, detector });
-  if (state.kp?.file !== file) return; // tracked again, or another project, meanwhile
-  state.kp.doubts = tr.doubts || null;
-  state.kp.colors = tr.colors || state.kp.colors;
-  redraw();
 }
 
 /** After a job's project is on screen: the engine takes its outline (`POST /api/outline`,
@@ -1151,8 +1137,16 @@ async function save(quiet = false) {
   saving = saveNow(quiet);
   try { return await saving; } finally { saving = null; }
 }
+/** What a save sends: the settings, the key points and the tracker's doubt flags for them
+ * (kept with the project, so that reopening it shows them), the hand edits and the title. */
+function saveBody() {
+  return {
+    ...requestBody(), doubts: state.kp?.doubts || undefined, point_offsets: offsetList(),
+    title: $('#title').value.trim() || defaultTitle(),
+  };
+}
 async function saveNow(quiet) {
-  const body = { ...requestBody(), point_offsets: offsetList(), title: $('#title').value.trim() || defaultTitle() };
+  const body = saveBody();
   // An autosave of an open project runs without the pill; a new project and Save show it.
   const p = quiet && state.projectId ? await runJob(body, null) : await busy('Saving…', () => runJob(body, 'Saving…'));
   adoptSaved(p);
@@ -1270,7 +1264,7 @@ async function openProject(id) {
   setPlacement(state.params.keypoint_rim ?? 0.2);
   syncControls();
   selectGif({ id: p.gif, name: pr.gif.name || 'GIF', width: pr.gif.width, height: pr.gif.height, frames: pr.gif.frames });
-  state.kp = { file: pr.keypoints, doubts: null, colors: p.colors };
+  state.kp = { file: pr.keypoints, doubts: pr.doubts || null, colors: p.colors };
   state.undo = []; state.redo = [];
   loadImages();
   // The saved animation is shown as it is: the pipeline runs again only when something
@@ -1378,7 +1372,7 @@ function requestOf(p) {
   const pr = p.project;
   return {
     gif: p.gif, text: pr.text, font: p.font, params: pr.params, style: pr.style,
-    keypoints: pr.keypoints, point_offsets: pr.point_offsets || [], source: pr.source || { kind: 'text' }, title: p.title,
+    keypoints: pr.keypoints, doubts: pr.doubts, point_offsets: pr.point_offsets || [], source: pr.source || { kind: 'text' }, title: p.title,
   };
 }
 

@@ -252,12 +252,13 @@ export function drawParts(ctx, outline, pts, t, color) {
 
 /** Why key point k on frame f deserves a look, or null: the tracker's doubt flag
  * (`/api/track`'s `doubts`, one rule, calibrated in crates/motion/tests/flags.rs), as
- * `{reason: 'low-confidence', confidence}` or `{reason: 'ambiguous', px}`. A reopened project
- * keeps its confidences but not the flags: there, the low-confidence half of the rule. */
+ * `{reason: 'low-confidence', confidence}` or `{reason: 'ambiguous', px}`; a saved project
+ * keeps them. A project saved without them (before they were kept) has its confidences
+ * only: there, a confidence below 0.5, marked `approximate`. */
 export function doubtOf(kp, f, k) {
   if (kp.doubts) return kp.doubts[f]?.[k] || null;
   const c = kp.file.confidence?.[f]?.[k];
-  return c !== undefined && c < LOW_CONFIDENCE ? { reason: 'low-confidence', confidence: c } : null;
+  return c !== undefined && c < LOW_CONFIDENCE ? { reason: 'low-confidence', confidence: c, approximate: true } : null;
 }
 
 /** Whether key point k on frame f deserves a look (see doubtOf). */
@@ -275,9 +276,10 @@ export function doubtText(d) {
     };
   }
   const c = d.confidence !== undefined ? ` (${Number(d.confidence).toFixed(2)})` : '';
+  const approx = d.approximate ? ' (Approximate: this project was saved before projects kept the tracker\'s flags, so only a confidence below 0.5 is shown.)' : '';
   return {
     short: `low confidence${c}`,
-    long: `Low confidence${c}: this part of the character looks unlike it does on frame 1 here, so the point may be lost (it leans on its neighbours). Drag it to where it belongs.`,
+    long: `Low confidence${c}: this part of the character looks unlike it does on frame 1 here, so the point may be lost (it leans on its neighbours). Drag it to where it belongs.${approx}`,
   };
 }
 

@@ -194,9 +194,13 @@ test('reopening shows the saved animation at once; the pipeline runs again only 
     return {
       computed: s.preview.computed, frames: s.preview.frames.map((f, g) => Array.from(f, (v, i) => v + (s.offsets[g]?.[i] || 0))),
       offsets: s.offsets.filter(Boolean).length, ink, latency: document.querySelector('#latency').textContent,
+      doubts: s.kp.doubts,
     };
   });
   assert.equal(shown.computed, 'saved');
+  // The tracker's doubt flags came back with the project, as saved.
+  assert.ok(Array.isArray(shown.doubts) && shown.doubts.length === saved.keypoints.keypoints.length, 'the flags are kept');
+  assert.deepEqual(shown.doubts, saved.doubts);
   assert.equal(shown.frames.length, saved.animation.frames.length);
   let worst = 0;
   saved.animation.frames.forEach((f, g) => f.forEach((q, j) => {

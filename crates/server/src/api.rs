@@ -312,8 +312,11 @@ pub(crate) struct Tracked {
     tracks: KeypointTracks,
     jumps: Vec<Vec<bool>>,
     /// The tracker's doubt flags with their reasons (the correction view's guidance).
-    doubts: Vec<Vec<Option<wakey::motion::Doubt>>>,
+    doubts: Doubts,
 }
+
+/// The tracker's doubt flags, per frame and key point.
+type Doubts = Vec<Vec<Option<wakey::motion::Doubt>>>;
 
 #[derive(Deserialize)]
 struct TrackRequest {
@@ -444,6 +447,11 @@ pub(crate) struct GenerateRequest {
     /// on its rendered rest state (as `wakey animate --detector fomm`).
     #[serde(default)]
     detector: Detector,
+    /// The tracker's doubt flags for `keypoints` (as `/api/track` gave them), kept with a
+    /// saved project so that reopening it shows them; a generation that tracks the GIF
+    /// itself keeps its own.
+    #[serde(default)]
+    doubts: Option<Doubts>,
     /// Jobs only (`POST /api/jobs`): the saved project to save over (the web app's save of
     /// an open project); a new project when absent.
     #[serde(default)]
@@ -613,6 +621,8 @@ struct Generated {
     /// The rest outline deformed (before densification), when the browser can deform it
     /// again itself: text, SVG and glyph-deformed word clouds driven by key points.
     rest: Option<Arc<Outline>>,
+    /// The tracker's doubt flags, when the generation tracked the GIF itself.
+    doubts: Option<Doubts>,
     shape_ms: f64,
     deform_ms: f64,
 }
@@ -710,6 +720,8 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         Some(file) => Some(wakey::pipeline::keypoints_for(file.clone(), &gif)?),
         None => None,
     };
+    // The tracker's flags, when this generation tracked the GIF.
+    let mut doubts = None;
     let motion = match (req.detector, &s.fomm, corrected) {
         (Detector::Fomm, Some(f), driving) => {
             let driving = match driving {
@@ -719,7 +731,11 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
             Motion::Detector { detector: f, driving: Some(driving) }
         }
         (_, _, Some(t)) => Motion::Keypoints(t),
-        (_, _, None) => Motion::Keypoints(tracked(s, &req.gif, &settings.params)?.tracks.clone()),
+        (_, _, None) => {
+            let t = tracked(s, &req.gif, &settings.params)?;
+            doubts = Some(t.doubts.clone());
+            Motion::Keypoints(t.tracks.clone())
+        }
     };
     let t1 = Instant::now();
     let g = wakey::generate(
@@ -729,7 +745,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         &gif,
         RunOptions { budget, progress: Some(&mut crate::jobs::report), gif_name },
     )?;
-    Ok(Generated { gif, g, rest, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
+    Ok(Generated { gif, g, rest, doubts, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
 }
 
 fn rgba_css(c: [u8; 4]) -> String {
@@ -834,7 +850,8 @@ async fn outline(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection
 
 fn build_project(s: &AppState, req: &GenerateRequest) -> ApiResult<(String, String)> {
     let upload = s.store.upload(&req.gif)?;
-    let mut project = generate(s, req, Some(upload.name))?.g.project;
+    let g = generate(s, req, Some(upload.name))?;
+    let mut project = g.g.project;
     apply_point_offsets(&mut project.animation, &req.point_offsets)?;
     project.point_offsets = req.point_offsets.clone();
     let title = req
@@ -843,14 +860,37 @@ fn build_project(s: &AppState, req: &GenerateRequest) -> ApiResult<(String, Stri
         .map(clean_title)
         .filter(|t| !t.is_empty())
         .unwrap_or_else(|| clean_title(&project.text.text));
+    let doubts = match (&req.doubts, g.doubts) {
+        (Some(d), _) => Some(check_doubts(d, &project.keypoints)?.clone()),
+        (None, d) => d,
+    };
     let mut json = project.to_json();
-    if !matches!(req.source, Source::Text) {
-        // The app reopens a word cloud or SVG project from this; project files ignore it.
+    // What the app reopens a project with beside the project file, which ignores them: a
+    // word cloud's or an SVG's source, and the tracker's doubt flags.
+    let source = !matches!(req.source, Source::Text);
+    if source || doubts.is_some() {
         let mut v: Value = serde_json::from_str(&json).map_err(|e| ApiError::internal(e.to_string()))?;
-        v["source"] = serde_json::to_value(&req.source).map_err(|e| ApiError::internal(e.to_string()))?;
+        if source {
+            v["source"] = serde_json::to_value(&req.source).map_err(|e| ApiError::internal(e.to_string()))?;
+        }
+        if let Some(d) = doubts {
+            v["doubts"] = serde_json::to_value(d).map_err(|e| ApiError::internal(e.to_string()))?;
+        }
         json = v.to_string();
     }
     Ok((title, json))
+}
+
+/// Doubt flags sent with a save: one row per frame of the key points, one entry per point.
+fn check_doubts<'a>(d: &'a Doubts, kp: &KeypointFile) -> ApiResult<&'a Doubts> {
+    let (frames, points) = (kp.keypoints.len(), kp.keypoints.first().map_or(0, Vec::len));
+    if d.len() != frames || d.iter().any(|row| row.len() != points) {
+        return Err(ApiError::invalid(format!(
+            "doubts: one row of {points} per frame of the key points ({frames} frames), not {} rows",
+            d.len()
+        )));
+    }
+    Ok(d)
 }
 
 fn clean_title(t: &str) -> String {

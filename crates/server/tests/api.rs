@@ -403,7 +403,48 @@ async fn bad_project_edits_are_refused() {
     assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
     let r = post_json(&app, Method::PUT, "/api/projects/424242", &json!({"gif": id, "text": {"text": "Hi"}})).await;
     assert_eq!(r.status, StatusCode::NOT_FOUND);
+    // Doubt flags that do not fit the key points (one frame, or not a flag).
+    for doubts in [json!([[null]]), json!([[{"reason": "nope"}]])] {
+        let r = post_json(
+            &app,
+            Method::POST,
+            "/api/projects",
+            &json!({"gif": id, "text": {"text": "Hi"}, "doubts": doubts}),
+        )
+        .await;
+        assert!(r.status.is_client_error(), "{}: {}", r.status, String::from_utf8_lossy(&r.body));
+    }
     assert!(get(&app, "/api/projects").await.json()["projects"].as_array().unwrap().is_empty());
+}
+
+/// A saved project keeps the tracker's doubt flags: its own when the save tracked the GIF,
+/// else those sent with it (as the app's later saves send them back).
+#[tokio::test]
+async fn a_project_keeps_the_trackers_doubt_flags() {
+    let app = app();
+    let id = gif_id(&app).await;
+    let tr = post_json(&app, Method::POST, "/api/track", &json!({"gif": id})).await.json();
+    let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": id, "text": {"text": "Hi"}})).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&r.body));
+    let p = r.json();
+    assert_eq!(p["project"]["doubts"], tr["doubts"], "the tracker's own");
+    assert!(
+        tr["doubts"].as_array().unwrap().iter().flat_map(|row| row.as_array().unwrap()).any(|d| !d.is_null()),
+        "the sample has doubts"
+    );
+    // Sent back with corrected key points: kept as sent.
+    let mut doubts = tr["doubts"].clone();
+    doubts[0][0] = json!({"reason": "ambiguous", "px": 7.5});
+    let body = json!({"gif": id, "text": {"text": "Hi"}, "keypoints": tr["keypoints"], "doubts": doubts});
+    let pid = p["id"].as_i64().unwrap();
+    let r = post_json(&app, Method::PUT, &format!("/api/projects/{pid}"), &body).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    let again = get(&app, &format!("/api/projects/{pid}")).await.json();
+    assert_eq!(again["project"]["doubts"], doubts);
+    // Key points given without flags: none kept.
+    let body = json!({"gif": id, "text": {"text": "Hi"}, "keypoints": tr["keypoints"]});
+    let r = post_json(&app, Method::POST, "/api/projects", &body).await;
+    assert!(r.json()["project"].get("doubts").is_none(), "{}", r.json()["project"]["doubts"]);
 }
 
 #[tokio::test]
