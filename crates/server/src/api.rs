@@ -46,6 +46,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/uploads/{id}/frames/{n}", get(upload_frame))
         .route("/api/track", axum::routing::post(track))
         .route("/api/preview", axum::routing::post(preview))
+        .route("/api/outline", axum::routing::post(outline))
         .route("/api/projects", get(list_projects).post(create_project))
         .route("/api/projects/{id}", get(get_project).put(update_project).delete(delete_project))
         .route("/api/projects/{id}/export", get(export_project))
@@ -311,8 +312,11 @@ pub(crate) struct Tracked {
     tracks: KeypointTracks,
     jumps: Vec<Vec<bool>>,
     /// The tracker's doubt flags with their reasons (the correction view's guidance).
-    doubts: Vec<Vec<Option<wakey::motion::Doubt>>>,
+    doubts: Doubts,
 }
+
+/// The tracker's doubt flags, per frame and key point.
+type Doubts = Vec<Vec<Option<wakey::motion::Doubt>>>;
 
 #[derive(Deserialize)]
 struct TrackRequest {
@@ -369,7 +373,9 @@ fn tracked(s: &AppState, gif_id: &str, params: &Params) -> ApiResult<Arc<Tracked
     let start = Instant::now();
     let clock = crate::jobs::clock(start);
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
-    let (tracks, report) = wakey::track(&gif, params, &budget)?;
+    let (tracks, report) = wakey::track_reporting(&gif, params, &budget, &mut |d, t| {
+        crate::jobs::report(wakey::Progress::Tracking, d, t)
+    })?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps, doubts: report.doubts });
     s.tracks.put(key, t.clone());
     Ok(t)
@@ -441,6 +447,15 @@ pub(crate) struct GenerateRequest {
     /// on its rendered rest state (as `wakey animate --detector fomm`).
     #[serde(default)]
     detector: Detector,
+    /// The tracker's doubt flags for `keypoints` (as `/api/track` gave them), kept with a
+    /// saved project so that reopening it shows them; a generation that tracks the GIF
+    /// itself keeps its own.
+    #[serde(default)]
+    doubts: Option<Doubts>,
+    /// Jobs only (`POST /api/jobs`): the saved project to save over (the web app's save of
+    /// an open project); a new project when absent.
+    #[serde(default)]
+    project: Option<i64>,
 }
 
 /// The shape a job animates. `text` uses the request's `text`; the others ignore it.
@@ -606,6 +621,8 @@ struct Generated {
     /// The rest outline deformed (before densification), when the browser can deform it
     /// again itself: text, SVG and glyph-deformed word clouds driven by key points.
     rest: Option<Arc<Outline>>,
+    /// The tracker's doubt flags, when the generation tracked the GIF itself.
+    doubts: Option<Doubts>,
     shape_ms: f64,
     deform_ms: f64,
 }
@@ -635,21 +652,15 @@ fn settings_of(req: &GenerateRequest) -> ApiResult<Settings> {
     Ok(settings)
 }
 
-fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> ApiResult<Generated> {
-    let settings = settings_of(req)?;
-    if matches!(req.source, Source::Text) {
-        check_text(s, &settings.text.text)?;
-    }
-    if req.detector == Detector::Fomm && s.fomm.is_none() {
-        return Err(detect::not_configured());
-    }
-    let gif = load_gif(s, &req.gif)?;
-    let fonts = resolve_font(s, &req.font)?;
-    let t0 = Instant::now();
-    // The per-job time limit for the deformation (tracking has its own, in `tracked`).
-    let clock = crate::jobs::clock(t0);
-    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
-    let source = match &req.source {
+/// What a request animates, shaped (cached by text settings and font), within `budget`.
+fn source_of(
+    s: &AppState,
+    req: &GenerateRequest,
+    settings: &Settings,
+    fonts: &(Vec<Font>, FontRef),
+    budget: &wakey::Budget<'_>,
+) -> ApiResult<wakey::Source> {
+    Ok(match &req.source {
         Source::Text => {
             // Shaping is the same for every slider move: cache it by text settings and font.
             let key =
@@ -658,7 +669,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
                 Some(o) => o,
                 None => {
                     let job = Job { text: settings.text.clone(), params: settings.params.clone() };
-                    let o = Arc::new(job.shape(&fonts.0, &budget)?);
+                    let o = Arc::new(job.shape(&fonts.0, budget)?);
                     s.outlines.put(key, o.clone());
                     o
                 }
@@ -674,18 +685,43 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
             let upload = s.store.upload(svg)?;
             wakey::Source::Outline { outline: svg_shape(s, svg)?, reference: FontRef::svg(&upload.name) }
         }
-    };
-    let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
-    let rest = match (&source, req.detector) {
+    })
+}
+
+/// The rest outline the app's WebAssembly engine deforms again for new parameters (before
+/// densification), where it can: not with a detector, nor a word cloud moved rigidly.
+fn engine_outline(source: &wakey::Source, detector: Detector) -> Option<Arc<Outline>> {
+    match (source, detector) {
         (_, Detector::Fomm) => None,
         (wakey::Source::Outline { outline, .. }, _) => Some(outline.clone()),
         (wakey::Source::WordCloud { cloud, deform_glyphs: true, .. }, _) => Some(Arc::new(cloud.outline.clone())),
         _ => None,
-    };
+    }
+}
+
+fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> ApiResult<Generated> {
+    let settings = settings_of(req)?;
+    if matches!(req.source, Source::Text) {
+        check_text(s, &settings.text.text)?;
+    }
+    if req.detector == Detector::Fomm && s.fomm.is_none() {
+        return Err(detect::not_configured());
+    }
+    let gif = load_gif(s, &req.gif)?;
+    let fonts = resolve_font(s, &req.font)?;
+    let t0 = Instant::now();
+    // The per-job time limit for the deformation (tracking has its own, in `tracked`).
+    let clock = crate::jobs::clock(t0);
+    let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
+    let source = source_of(s, req, &settings, &fonts, &budget)?;
+    let shape_ms = t0.elapsed().as_secs_f64() * 1000.0;
+    let rest = engine_outline(&source, req.detector);
     let corrected = match &req.keypoints {
         Some(file) => Some(wakey::pipeline::keypoints_for(file.clone(), &gif)?),
         None => None,
     };
+    // The tracker's flags, when this generation tracked the GIF.
+    let mut doubts = None;
     let motion = match (req.detector, &s.fomm, corrected) {
         (Detector::Fomm, Some(f), driving) => {
             let driving = match driving {
@@ -695,7 +731,11 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
             Motion::Detector { detector: f, driving: Some(driving) }
         }
         (_, _, Some(t)) => Motion::Keypoints(t),
-        (_, _, None) => Motion::Keypoints(tracked(s, &req.gif, &settings.params)?.tracks.clone()),
+        (_, _, None) => {
+            let t = tracked(s, &req.gif, &settings.params)?;
+            doubts = Some(t.doubts.clone());
+            Motion::Keypoints(t.tracks.clone())
+        }
     };
     let t1 = Instant::now();
     let g = wakey::generate(
@@ -705,7 +745,7 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         &gif,
         RunOptions { budget, progress: Some(&mut crate::jobs::report), gif_name },
     )?;
-    Ok(Generated { gif, g, rest, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
+    Ok(Generated { gif, g, rest, doubts, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
 }
 
 fn rgba_css(c: [u8; 4]) -> String {
@@ -784,11 +824,34 @@ struct PreviewQuery {
     engine: Option<u8>,
 }
 
+/// `POST /api/outline`: the rest outline the app's engine deforms (`{"outline": …}`, `null`
+/// where the engine cannot take this source), from a preview's body, without tracking or
+/// deforming: after a project made by a job the app takes its engine outline from here, so
+/// the first edit is computed in the browser and the pipeline is not run again for it.
+async fn outline(State(s): St, body: Result<Json<GenerateRequest>, JsonRejection>) -> ApiResult<Json<Value>> {
+    let Json(req) = body?;
+    let st = s.clone();
+    s.pool
+        .run(move || {
+            let settings = settings_of(&req)?;
+            if matches!(req.source, Source::Text) {
+                check_text(&st, &settings.text.text)?;
+            }
+            let fonts = resolve_font(&st, &req.font)?;
+            let clock = crate::jobs::clock(Instant::now());
+            let budget = wakey::Budget::new(st.config.limits.job(), Some(&clock));
+            let source = source_of(&st, &req, &settings, &fonts, &budget)?;
+            Ok(Json(json!({ "outline": engine_outline(&source, req.detector).as_deref() })))
+        })
+        .await
+}
+
 // ---- projects ----
 
 fn build_project(s: &AppState, req: &GenerateRequest) -> ApiResult<(String, String)> {
     let upload = s.store.upload(&req.gif)?;
-    let mut project = generate(s, req, Some(upload.name))?.g.project;
+    let g = generate(s, req, Some(upload.name))?;
+    let mut project = g.g.project;
     apply_point_offsets(&mut project.animation, &req.point_offsets)?;
     project.point_offsets = req.point_offsets.clone();
     let title = req
@@ -797,14 +860,37 @@ fn build_project(s: &AppState, req: &GenerateRequest) -> ApiResult<(String, Stri
         .map(clean_title)
         .filter(|t| !t.is_empty())
         .unwrap_or_else(|| clean_title(&project.text.text));
+    let doubts = match (&req.doubts, g.doubts) {
+        (Some(d), _) => Some(check_doubts(d, &project.keypoints)?.clone()),
+        (None, d) => d,
+    };
     let mut json = project.to_json();
-    if !matches!(req.source, Source::Text) {
-        // The app reopens a word cloud or SVG project from this; project files ignore it.
+    // What the app reopens a project with beside the project file, which ignores them: a
+    // word cloud's or an SVG's source, and the tracker's doubt flags.
+    let source = !matches!(req.source, Source::Text);
+    if source || doubts.is_some() {
         let mut v: Value = serde_json::from_str(&json).map_err(|e| ApiError::internal(e.to_string()))?;
-        v["source"] = serde_json::to_value(&req.source).map_err(|e| ApiError::internal(e.to_string()))?;
+        if source {
+            v["source"] = serde_json::to_value(&req.source).map_err(|e| ApiError::internal(e.to_string()))?;
+        }
+        if let Some(d) = doubts {
+            v["doubts"] = serde_json::to_value(d).map_err(|e| ApiError::internal(e.to_string()))?;
+        }
         json = v.to_string();
     }
     Ok((title, json))
+}
+
+/// Doubt flags sent with a save: one row per frame of the key points, one entry per point.
+fn check_doubts<'a>(d: &'a Doubts, kp: &KeypointFile) -> ApiResult<&'a Doubts> {
+    let (frames, points) = (kp.keypoints.len(), kp.keypoints.first().map_or(0, Vec::len));
+    if d.len() != frames || d.iter().any(|row| row.len() != points) {
+        return Err(ApiError::invalid(format!(
+            "doubts: one row of {points} per frame of the key points ({frames} frames), not {} rows",
+            d.len()
+        )));
+    }
+    Ok(d)
 }
 
 fn clean_title(t: &str) -> String {
@@ -979,13 +1065,18 @@ impl GenerateRequest {
     pub(crate) fn gif(&self) -> &str {
         &self.gif
     }
+
+    /// The project a job saves over, if any.
+    pub(crate) fn project(&self) -> Option<i64> {
+        self.project
+    }
 }
 
 /// A queued job's work: the project `POST /api/projects` would save, not saved yet (the
 /// job queue saves it in one transaction with the job's end).
 pub(crate) fn job_project(s: &AppState, req: &GenerateRequest) -> ApiResult<crate::jobs::NewProject> {
     let (title, json) = build_project(s, req)?;
-    Ok(crate::jobs::NewProject { title, gif: req.gif.clone(), font: req.font.clone(), json })
+    Ok(crate::jobs::NewProject { title, gif: req.gif.clone(), font: req.font.clone(), json, over: req.project })
 }
 
 /// Quick database work, off the async threads but outside the job queue.

@@ -205,6 +205,30 @@ async fn key_points_towards_the_rim_are_tracked_apart_and_checked() {
     assert!(r.status.is_client_error(), "{}", r.status);
 }
 
+/// `POST /api/outline` gives the engine's rest outline, as a preview with `?engine=1` does,
+/// without tracking or deforming; none for a word cloud moved rigidly; the body's errors
+/// are a preview's.
+#[tokio::test]
+async fn the_engine_outline_comes_without_a_preview() {
+    let app = app();
+    let id = gif_id(&app).await;
+    let req = json!({"gif": id, "text": {"text": "Hi there"}, "font": "bundled:akronim"});
+    let r = post_json(&app, Method::POST, "/api/outline", &req).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    let o = r.json();
+    let p = post_json(&app, Method::POST, "/api/preview?engine=1", &req).await.json();
+    assert!(o["outline"]["points"].as_array().is_some_and(|a| a.len() > 100), "{}", o["outline"]);
+    assert_eq!(o["outline"], p["engine"]["outline"]);
+    let cloud = json!({"gif": id, "source": {"kind": "wordcloud", "words": "one two two three"}});
+    let r = post_json(&app, Method::POST, "/api/outline", &cloud).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    assert!(r.json()["outline"].is_null());
+    let r = post_json(&app, Method::POST, "/api/outline", &json!({"gif": id, "text": {"text": "  "}})).await;
+    assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
+    let r = post_json(&app, Method::POST, "/api/outline", &json!({"gif": id, "font": "bundled:nope"})).await;
+    assert!(r.status.is_client_error(), "{}", r.status);
+}
+
 #[tokio::test]
 async fn preview_follows_edited_keypoints() {
     let app = app();
@@ -379,7 +403,48 @@ async fn bad_project_edits_are_refused() {
     assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
     let r = post_json(&app, Method::PUT, "/api/projects/424242", &json!({"gif": id, "text": {"text": "Hi"}})).await;
     assert_eq!(r.status, StatusCode::NOT_FOUND);
+    // Doubt flags that do not fit the key points (one frame, or not a flag).
+    for doubts in [json!([[null]]), json!([[{"reason": "nope"}]])] {
+        let r = post_json(
+            &app,
+            Method::POST,
+            "/api/projects",
+            &json!({"gif": id, "text": {"text": "Hi"}, "doubts": doubts}),
+        )
+        .await;
+        assert!(r.status.is_client_error(), "{}: {}", r.status, String::from_utf8_lossy(&r.body));
+    }
     assert!(get(&app, "/api/projects").await.json()["projects"].as_array().unwrap().is_empty());
+}
+
+/// A saved project keeps the tracker's doubt flags: its own when the save tracked the GIF,
+/// else those sent with it (as the app's later saves send them back).
+#[tokio::test]
+async fn a_project_keeps_the_trackers_doubt_flags() {
+    let app = app();
+    let id = gif_id(&app).await;
+    let tr = post_json(&app, Method::POST, "/api/track", &json!({"gif": id})).await.json();
+    let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": id, "text": {"text": "Hi"}})).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&r.body));
+    let p = r.json();
+    assert_eq!(p["project"]["doubts"], tr["doubts"], "the tracker's own");
+    assert!(
+        tr["doubts"].as_array().unwrap().iter().flat_map(|row| row.as_array().unwrap()).any(|d| !d.is_null()),
+        "the sample has doubts"
+    );
+    // Sent back with corrected key points: kept as sent.
+    let mut doubts = tr["doubts"].clone();
+    doubts[0][0] = json!({"reason": "ambiguous", "px": 7.5});
+    let body = json!({"gif": id, "text": {"text": "Hi"}, "keypoints": tr["keypoints"], "doubts": doubts});
+    let pid = p["id"].as_i64().unwrap();
+    let r = post_json(&app, Method::PUT, &format!("/api/projects/{pid}"), &body).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    let again = get(&app, &format!("/api/projects/{pid}")).await.json();
+    assert_eq!(again["project"]["doubts"], doubts);
+    // Key points given without flags: none kept.
+    let body = json!({"gif": id, "text": {"text": "Hi"}, "keypoints": tr["keypoints"]});
+    let r = post_json(&app, Method::POST, "/api/projects", &body).await;
+    assert!(r.json()["project"].get("doubts").is_none(), "{}", r.json()["project"]["doubts"]);
 }
 
 #[tokio::test]
