@@ -374,7 +374,7 @@ fn tracked(s: &AppState, gif_id: &str, params: &Params) -> ApiResult<Arc<Tracked
     let clock = crate::jobs::clock(start);
     let budget = wakey::Budget::new(s.config.limits.job(), Some(&clock));
     let (tracks, report) = wakey::track_reporting(&gif, params, &budget, &mut |d, t| {
-        crate::jobs::report(wakey::Progress::Tracking, d, t)
+        crate::jobs::report(wakey::Progress::Tracking, d, t);
     })?;
     let t = Arc::new(Tracked { tracks, jumps: report.jumps, doubts: report.doubts });
     s.tracks.put(key, t.clone());
