@@ -378,7 +378,9 @@ impl Chains {
     }
 
     /// Calls `f` once for every pair of segments from different chains whose x extents
-    /// meet (touching included): every pair that may cross properly.
+    /// meet (touching included), in either order, except pairs that lie apart in y from
+    /// the other's chain: every pair that may cross properly. `f` must not depend on the
+    /// order of its two segments.
     fn pairs(&mut self, mut f: impl FnMut(&Seg, &Seg)) {
         self.close();
         // The chains by their boxes' left edge, so that each chain meets only those that
@@ -401,8 +403,13 @@ impl Chains {
                 if ba[0] > bb[2] || bb[0] > ba[2] || ba[1] > bb[3] || bb[1] > ba[3] {
                     continue;
                 }
-                let (a, b) = (&self.segs[ra.clone()], &self.segs[rb.clone()]);
                 let (lo, hi) = (ba[0].max(bb[0]), ba[2].min(bb[2]));
+                // The walk goes along the chain taller in y, skipping its segments outside
+                // the other's extent in y (they meet none of its segments, which lie in its
+                // box); `f` is symmetric in its two segments.
+                let (ra, rb, bb) = if ba[3] - ba[1] >= bb[3] - bb[1] { (ra, rb, bb) } else { (rb, ra, ba) };
+                let (a, b) = (&self.segs[ra.clone()], &self.segs[rb.clone()]);
+                let (ylo, yhi) = (bb[1], bb[3]);
                 // Both chains' segments have non-decreasing x extents along the chain.
                 let mut j0 = b.partition_point(|t| t.q.x < lo);
                 for s in &a[a.partition_point(|s| s.q.x < lo)..] {
@@ -411,6 +418,9 @@ impl Chains {
                     }
                     while j0 < b.len() && b[j0].q.x < s.p.x {
                         j0 += 1;
+                    }
+                    if s.y1 < ylo || s.y0 > yhi {
+                        continue;
                     }
                     for t in &b[j0..] {
                         if t.p.x > s.q.x {
