@@ -52,7 +52,7 @@ pub use kurbo::{Point, Rect, Vec2};
 
 pub use align::MotionMode;
 pub use animation::Animation;
-pub use deform::{deform, deform_until, DeformParams, Deformed};
+pub use deform::{deform, deform_cached, deform_until, DeformParams, Deformed, SolverCache};
 pub use error::CoreError;
 pub use keypoints::KeypointTracks;
 pub use outline::{Contour, FillRule, LineCap, LineJoin, Outline, Part, Stroke, Verb};

@@ -38,7 +38,8 @@ pub use crate::guard::line::line_offsets;
 pub use params::*;
 
 use nodes::{contour_edges, Nodes};
-use solve::{Blocks, Solution};
+pub use solve::SolverCache;
+use solve::{Blocks, BlocksKey, Solution};
 
 /// What the deformation produced, with the intermediate key points the views show.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,6 +89,40 @@ pub fn deform_until(
     progress: &mut dyn FnMut(usize, usize),
     stop: &dyn Fn() -> bool,
 ) -> Result<Deformed, CoreError> {
+    run(outline, tracks, delays_ms, params, text_anchors, progress, stop, None)
+}
+
+/// [`deform_until`] that takes its per-glyph solvers from `cache` when an earlier
+/// deformation of the same outline, solve parameters and frame count left them there,
+/// and leaves its own there for the next: the re-solve after an edit (a dragged key
+/// point, a guard setting) factorises again only the frames whose targets changed. The
+/// result agrees with [`deform_until`]'s to the joint solve's tolerance; see
+/// [`SolverCache`] for its bounds.
+#[allow(clippy::too_many_arguments, reason = "deform_until's arguments and the cache")]
+pub fn deform_cached(
+    outline: &Outline,
+    tracks: &KeypointTracks,
+    delays_ms: &[u32],
+    params: &DeformParams,
+    text_anchors: Option<&[Point]>,
+    progress: &mut dyn FnMut(usize, usize),
+    stop: &dyn Fn() -> bool,
+    cache: &mut SolverCache,
+) -> Result<Deformed, CoreError> {
+    run(outline, tracks, delays_ms, params, text_anchors, progress, stop, Some(cache))
+}
+
+#[allow(clippy::too_many_arguments, reason = "deform_cached's arguments")]
+fn run(
+    outline: &Outline,
+    tracks: &KeypointTracks,
+    delays_ms: &[u32],
+    params: &DeformParams,
+    text_anchors: Option<&[Point]>,
+    progress: &mut dyn FnMut(usize, usize),
+    stop: &dyn Fn() -> bool,
+    mut cache: Option<&mut SolverCache>,
+) -> Result<Deformed, CoreError> {
     params.validate()?;
     outline.validate()?;
     tracks.validate()?;
@@ -105,17 +140,23 @@ pub fn deform_until(
     };
     let mut d = Deformation::new(outline, params, stop);
     d.align(tracks, text_anchors)?;
-    let mut solution = d.solve(progress)?;
+    let (mut solution, key) = d.solve(progress, cache.as_deref_mut())?;
     let mut found = d.check();
     if params.guard && params.alpha > 0.0 && found.any() {
-        // Glyphs with nothing found are never solved again: their factors can go.
-        solution.release_settled(&found.settled(&d.cx));
+        // Glyphs with nothing found are never solved again: their factors can go,
+        // unless a cache keeps them for the next deformation.
+        if cache.is_none() {
+            solution.release_settled(&found.settled(&d.cx));
+        }
         d.stiffen(&mut solution, &mut found)?;
     }
     if params.guard && found.any() {
         d.blend(&mut found);
     }
     d.fix()?;
+    if let Some((cache, key)) = cache.zip(key) {
+        cache.put(key, solution.into_blocks());
+    }
     Ok(d.finish(found, delays_ms, progress))
 }
 
@@ -210,16 +251,16 @@ impl<'a> Deformation<'a> {
     }
 
     /// The position optimisation of every frame; the control points follow their nodes.
-    fn solve(&mut self, progress: &mut dyn FnMut(usize, usize)) -> Result<Solution, CoreError> {
+    /// With a `cache`, the blocks come from it when it kept them for this outline and
+    /// these parameters; the key to put them back under comes with the solution.
+    fn solve(
+        &mut self,
+        progress: &mut dyn FnMut(usize, usize),
+        cache: Option<&mut SolverCache>,
+    ) -> Result<(Solution, Option<BlocksKey>), CoreError> {
         let params = self.params;
         let nodes = &self.nodes;
         let lap_params = LaplacianParams { alpha: params.alpha, exponent: params.e, neighbors: params.neighbors };
-        let neighbourhoods = if params.couple_glyphs {
-            neighbors::k_nearest(&nodes.rest, params.neighbors)
-        } else {
-            let edges = contour_edges(self.outline, &nodes.of_point);
-            neighbors::structured(&nodes.rest, &nodes.parts, &edges, params.neighbors, false)
-        };
         let joint = self.joint();
         let temporal = TemporalParams {
             smoothness: if joint { params.smoothness } else { 0.0 },
@@ -227,16 +268,32 @@ impl<'a> Deformation<'a> {
             // Relative mode promises that frame 1 is the rest shape.
             pin_first: params.mode == crate::MotionMode::Relative,
         };
-        let blocks = Blocks::new(
-            &nodes.rest,
-            (!params.couple_glyphs).then_some(&nodes.parts[..]),
-            self.outline.parts.len(),
-            neighbourhoods,
-            lap_params,
-            self.targets.len(),
-            joint,
-            temporal,
-        )?;
+        let frames = self.targets.len();
+        let key = cache
+            .is_some()
+            .then(|| BlocksKey::new(self.outline, lap_params, params.couple_glyphs, frames, joint, temporal));
+        let kept = cache.zip(key.as_ref()).and_then(|(c, k)| c.take(k));
+        let blocks = match kept {
+            Some(blocks) => blocks,
+            None => {
+                let neighbourhoods = if params.couple_glyphs {
+                    neighbors::k_nearest(&nodes.rest, params.neighbors)
+                } else {
+                    let edges = contour_edges(self.outline, &nodes.of_point);
+                    neighbors::structured(&nodes.rest, &nodes.parts, &edges, params.neighbors, false)
+                };
+                Blocks::new(
+                    &nodes.rest,
+                    (!params.couple_glyphs).then_some(&nodes.parts[..]),
+                    self.outline.parts.len(),
+                    neighbourhoods,
+                    lap_params,
+                    frames,
+                    joint,
+                    temporal,
+                )?
+            }
+        };
         if joint {
             self.stopped("the joint solve")?;
         }
@@ -245,7 +302,7 @@ impl<'a> Deformation<'a> {
         self.frames = solution.solved.iter().map(|s| self.nodes.scatter(s)).collect();
         let (cx, outline) = (&self.cx, self.outline);
         self.fits = self.frames.iter().map(|f| cx.fitter.fit_all(outline, f)).collect();
-        Ok(solution)
+        Ok((solution, key))
     }
 
     /// What the checking guards find on the solved frames.

@@ -10,7 +10,7 @@
 use kurbo::Point;
 
 use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
-use crate::CoreError;
+use crate::{Contour, CoreError, Outline};
 
 /// The blocks of one deformation, with each block's per-frame stiffness.
 pub(crate) struct Blocks {
@@ -109,6 +109,23 @@ impl Blocks {
             });
         }
         Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts: (0..part_count as u32).collect() })
+    }
+
+    /// Ready for a new deformation of the same outline and parameters: no stiffness,
+    /// every block to be solved and reported. The solvers keep their rest data and their
+    /// last per-frame factors and solution, so frames whose targets did not change are
+    /// not factorised again and the joint solve starts from the last solution.
+    fn reset(&mut self) {
+        for b in &mut self.blocks {
+            b.stiffness.fill(1.0);
+            b.dirty.fill(false);
+            b.solved = false;
+        }
+    }
+
+    /// Nodes times frames: what the kept per-frame data grows with.
+    fn node_frames(&self) -> usize {
+        self.block_of.len() * self.frames
     }
 
     /// Multiplies α at `node` on frame `f` by `factor` for the next [`resolve`](Self::resolve).
@@ -259,5 +276,154 @@ impl Solution {
     /// the parts whose solution may have changed there.
     pub(crate) fn resolve(&mut self, stop: &dyn Fn(&str) -> Result<(), CoreError>) -> Result<Vec<Vec<u32>>, CoreError> {
         self.blocks.resolve(&self.targets, &mut self.solved, stop)
+    }
+
+    /// The blocks, for a [`SolverCache`].
+    pub(crate) fn into_blocks(self) -> Blocks {
+        self.blocks
+    }
+}
+
+/// What a deformation's blocks depend on: the outline's points and contours, and the
+/// solve's parameters. Equal keys make equal blocks.
+#[derive(PartialEq)]
+pub(crate) struct BlocksKey {
+    points: Vec<Point>,
+    contours: Vec<Contour>,
+    parts: usize,
+    laplacian: LaplacianParams,
+    couple_glyphs: bool,
+    frames: usize,
+    joint: bool,
+    temporal: TemporalParams,
+}
+
+impl BlocksKey {
+    pub(crate) fn new(
+        outline: &Outline,
+        laplacian: LaplacianParams,
+        couple_glyphs: bool,
+        frames: usize,
+        joint: bool,
+        temporal: TemporalParams,
+    ) -> Self {
+        BlocksKey {
+            points: outline.points.clone(),
+            contours: outline.contours.clone(),
+            parts: outline.parts.len(),
+            laplacian,
+            couple_glyphs,
+            frames,
+            joint,
+            temporal,
+        }
+    }
+}
+
+/// Per-glyph solvers kept from one deformation to the next (an app's previews after an
+/// edit): each glyph's neighbourhoods, rest Laplacian, pattern and symbolic factor, and
+/// its last per-frame factors and solution. A deformation of the same outline with the
+/// same solve parameters and frame count takes them ([`crate::deform::deform_cached`]):
+/// it factorises again only the frames whose targets changed (a dragged key point moves
+/// one frame's), and its joint solve starts from the last solution, so its result
+/// agrees with an uncached one to the solve's tolerance (not bit for bit).
+///
+/// Bounded: at most `max_entries` deformations, and at most `max_node_frames` nodes
+/// times frames in all (the kept data is about 200 bytes per node and frame); the
+/// oldest entry goes first, and a deformation larger than the bound is not kept.
+pub struct SolverCache {
+    entries: Vec<(BlocksKey, Blocks)>,
+    max_entries: usize,
+    max_node_frames: usize,
+    /// Deformations that took their solvers from the cache.
+    hits: usize,
+}
+
+impl SolverCache {
+    /// The bounds of [`SolverCache::default`]: 4 entries, 400,000 node-frames in all
+    /// (about 80 MB; "Hello\nrobot" in Akronim on 8 frames is 19,000).
+    pub const DEFAULT_ENTRIES: usize = 4;
+    /// See [`SolverCache::DEFAULT_ENTRIES`].
+    pub const DEFAULT_NODE_FRAMES: usize = 400_000;
+
+    /// An empty cache with these bounds.
+    pub const fn new(max_entries: usize, max_node_frames: usize) -> Self {
+        SolverCache { entries: Vec::new(), max_entries, max_node_frames, hits: 0 }
+    }
+
+    /// Deformations kept.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether none is kept.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Deformations that took their solvers from this cache (and from those merged into it).
+    pub fn hits(&self) -> usize {
+        self.hits
+    }
+
+    /// Drops every entry.
+    pub fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// Moves every entry out into a new cache with the same bounds, leaving this one
+    /// empty: a shared cache lends its entries to one deformation without being locked
+    /// while it runs, and [`merge`](Self::merge)s them back after.
+    pub fn take_all(&mut self) -> SolverCache {
+        SolverCache { entries: std::mem::take(&mut self.entries), hits: 0, ..*self }
+    }
+
+    /// Moves `other`'s entries into this cache (newest last), within this cache's bounds,
+    /// and adds its hits to this one's.
+    pub fn merge(&mut self, other: SolverCache) {
+        self.hits += other.hits;
+        for (key, blocks) in other.entries {
+            self.put(key, blocks);
+        }
+    }
+
+    /// The blocks kept for `key`, taken out of the cache and reset for a new deformation.
+    pub(crate) fn take(&mut self, key: &BlocksKey) -> Option<Blocks> {
+        let at = self.entries.iter().position(|(k, _)| k == key)?;
+        let (_, mut blocks) = self.entries.remove(at);
+        blocks.reset();
+        self.hits += 1;
+        Some(blocks)
+    }
+
+    /// Keeps `blocks` under `key` (replacing an equal key's), dropping the oldest entries
+    /// beyond the bounds.
+    pub(crate) fn put(&mut self, key: BlocksKey, blocks: Blocks) {
+        self.entries.retain(|(k, _)| *k != key);
+        if blocks.node_frames() > self.max_node_frames || self.max_entries == 0 {
+            return;
+        }
+        self.entries.push((key, blocks));
+        let total = |e: &[(BlocksKey, Blocks)]| e.iter().map(|(_, b)| b.node_frames()).sum::<usize>();
+        while self.entries.len() > self.max_entries || total(&self.entries) > self.max_node_frames {
+            self.entries.remove(0);
+        }
+    }
+}
+
+impl Default for SolverCache {
+    fn default() -> Self {
+        SolverCache::new(Self::DEFAULT_ENTRIES, Self::DEFAULT_NODE_FRAMES)
+    }
+}
+
+impl std::fmt::Debug for SolverCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SolverCache")
+            .field("entries", &self.entries.len())
+            .field("max_entries", &self.max_entries)
+            .field("max_node_frames", &self.max_node_frames)
+            .field("hits", &self.hits)
+            .finish()
     }
 }

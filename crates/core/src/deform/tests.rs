@@ -167,3 +167,130 @@ fn the_legibility_guard_caps_glyph_distortion() {
         }
     }
 }
+
+/// Two torn rings side by side (two glyphs, so two blocks), and the largest distance
+/// between two deformations' frames.
+fn two_rings() -> (Outline, KeypointTracks) {
+    let (mut outline, tracks) = torn_ring();
+    let n = outline.points.len() as u32;
+    let shifted: Vec<Point> = outline.points.iter().map(|p| Point::new(p.x + 30.0, p.y)).collect();
+    outline.points.extend(shifted);
+    let more: Vec<Contour> =
+        outline.contours.iter().map(|c| Contour { part: 1, first_point: c.first_point + n, ..c.clone() }).collect();
+    outline.contours.extend(more);
+    outline.parts.push(Part { text: "o".into(), ..Part::default() });
+    outline.layout_box = kurbo::Rect::new(0.0, 0.0, 50.0, 20.0);
+    (outline, tracks)
+}
+
+fn largest_distance(a: &Deformed, b: &Deformed) -> f64 {
+    assert_eq!(a.animation.frames.len(), b.animation.frames.len());
+    a.animation
+        .frames
+        .iter()
+        .flatten()
+        .zip(b.animation.frames.iter().flatten())
+        .map(|(p, q)| (*p - *q).hypot())
+        .fold(0.0, f64::max)
+}
+
+fn cached(outline: &Outline, tracks: &KeypointTracks, params: &DeformParams, cache: &mut SolverCache) -> Deformed {
+    let delays = vec![100; tracks.frame_count()];
+    deform_cached(outline, tracks, &delays, params, None, &mut |_, _| {}, &|| false, cache).unwrap()
+}
+
+#[test]
+fn a_cached_deformation_after_an_edit_agrees_with_an_uncached_one() {
+    let (outline, tracks) = two_rings();
+    // Amplitude 2 tears the rings, so that the guard stiffens frames the next deformation
+    // must solve again without that stiffness.
+    for smoothness in [0.0, DEFAULT_SMOOTHNESS] {
+        let params = DeformParams { smoothness, amplitude: 2.0, ..DeformParams::default() };
+        let mut cache = SolverCache::default();
+        let first = cached(&outline, &tracks, &params, &mut cache);
+        assert_eq!((cache.len(), cache.hits()), (1, 0));
+        let delays = vec![100; tracks.frame_count()];
+        let plain = deform(&outline, &tracks, &delays, &params, None, &mut |_, _| {}).unwrap();
+        assert_eq!(first.animation, plain.animation, "a cold cache changes nothing");
+        assert!(plain.guard_rounds > 0, "the guard should have stiffened some frames");
+        // Drags of the moving key point on one frame, then back where it was.
+        let mut edited = tracks.clone();
+        for dx in [35.0, 30.0, 0.0] {
+            edited.frames[1][4] = Point::new(50.0 + dx, 50.0);
+            let hits = cache.hits();
+            let c = cached(&outline, &edited, &params, &mut cache);
+            assert_eq!(cache.hits(), hits + 1, "the same outline and parameters should hit");
+            let u = deform(&outline, &edited, &delays, &params, None, &mut |_, _| {}).unwrap();
+            let dev = largest_distance(&c, &u);
+            assert!(dev < 1e-4, "smoothness {smoothness}, dx {dx}: cached result {dev} units away");
+            assert_eq!(c.defects, u.defects);
+            assert_eq!(c.guard_rounds, u.guard_rounds);
+            // The edit moved the result: the cache did not hand back the last one.
+            assert!(largest_distance(&c, &first) > 0.01);
+        }
+    }
+}
+
+#[test]
+fn a_changed_outline_or_solve_parameter_misses_the_cache() {
+    let (outline, tracks) = two_rings();
+    let params = DeformParams::default();
+    let mut cache = SolverCache::new(8, usize::MAX);
+    cached(&outline, &tracks, &params, &mut cache);
+    let delays = vec![100; tracks.frame_count()];
+    let mut moved = outline.clone();
+    moved.points[2].x += 1.0;
+    let mut fewer = tracks.clone();
+    fewer.frames.pop();
+    let stiffer = DeformParams { alpha: params.alpha * 2.0, ..params };
+    let coupled = DeformParams { couple_glyphs: true, ..params };
+    for (o, t, p) in [
+        (&moved, &tracks, &params),
+        (&outline, &fewer, &params),
+        (&outline, &tracks, &stiffer),
+        (&outline, &tracks, &coupled),
+    ] {
+        let c = cached(o, t, p, &mut cache);
+        assert_eq!(cache.hits(), 0, "{p:?}");
+        let d = &delays[..t.frame_count()];
+        let u = deform(o, t, d, p, None, &mut |_, _| {}).unwrap();
+        assert_eq!(c.animation, u.animation);
+    }
+    // Guard settings are not the solve's: they share its solvers.
+    let unguarded = DeformParams { guard: false, ..params };
+    cached(&outline, &tracks, &unguarded, &mut cache);
+    assert_eq!(cache.hits(), 1);
+}
+
+#[test]
+fn the_cache_keeps_within_its_bounds() {
+    let (outline, tracks) = two_rings();
+    let params = DeformParams::default();
+    let shifted = |dx: f64| {
+        let mut o = outline.clone();
+        o.points.iter_mut().for_each(|p| p.x += dx);
+        o
+    };
+    let outlines: Vec<Outline> = (0..3).map(|i| shifted(i as f64)).collect();
+    let mut two = SolverCache::new(2, usize::MAX);
+    for o in &outlines {
+        cached(o, &tracks, &params, &mut two);
+    }
+    assert_eq!((two.len(), two.hits()), (2, 0));
+    // The oldest went first: the newest two hit, the first misses.
+    cached(&outlines[2], &tracks, &params, &mut two);
+    cached(&outlines[1], &tracks, &params, &mut two);
+    assert_eq!(two.hits(), 2);
+    cached(&outlines[0], &tracks, &params, &mut two);
+    assert_eq!((two.len(), two.hits()), (2, 2));
+    // A deformation larger than the node-frame bound is not kept.
+    let mut tiny = SolverCache::new(4, 10);
+    cached(&outline, &tracks, &params, &mut tiny);
+    assert!(tiny.is_empty());
+    // Lent out and merged back, entries and hits are kept.
+    let mut lent = two.take_all();
+    assert!(two.is_empty());
+    cached(&outlines[0], &tracks, &params, &mut lent);
+    two.merge(lent);
+    assert_eq!((two.len(), two.hits()), (2, 3));
+}
