@@ -698,12 +698,13 @@ fn generate(s: &AppState, req: &GenerateRequest, gif_name: Option<String>) -> Ap
         (_, _, None) => Motion::Keypoints(tracked(s, &req.gif, &settings.params)?.tracks.clone()),
     };
     let t1 = Instant::now();
-    let g = wakey::generate(
+    let g = wakey::pipeline::generate_cached(
         &source,
         motion,
         &settings,
         &gif,
         RunOptions { budget, progress: Some(&mut crate::jobs::report), gif_name },
+        &s.solvers,
     )?;
     Ok(Generated { gif, g, rest, shape_ms, deform_ms: t1.elapsed().as_secs_f64() * 1000.0 })
 }

@@ -267,6 +267,10 @@ pub struct AppState {
     pub(crate) fomm_tracks: Cache<String, Arc<api::Tracked>>,
     /// This server's side of the job queue.
     pub(crate) jobs: jobs::Jobs,
+    /// The last deformations' per-glyph solvers, so that a preview after a dragged key
+    /// point or a guard setting factorises only the frames that changed (bounded: see
+    /// `SolverCache::default`).
+    pub(crate) solvers: Mutex<wakey::core::SolverCache>,
 }
 
 impl AppState {
@@ -290,6 +294,7 @@ impl AppState {
             fomm,
             fomm_tracks: Cache::new(8),
             jobs,
+            solvers: Default::default(),
         }))
     }
 

@@ -5,6 +5,9 @@
 //! [`generate`] once; [`Job`]'s three stages (shape, track, deform) are there for tools
 //! that time or fuzz one stage.
 
+use std::sync::Mutex;
+
+use wakey_core::deform::{deform_cached, SolverCache};
 use wakey_core::{Deformed, KeypointTracks, Outline, Point};
 use wakey_motion::{DecodedGif, FileKeypoints, KeypointSource, TrackReport, Tracker, TrackerParams};
 use wakey_shapes::wordcloud::{self, Cloud};
@@ -171,7 +174,36 @@ pub fn generate(
     motion: Motion<'_>,
     settings: &Settings,
     gif: &DecodedGif,
+    opts: RunOptions<'_>,
+) -> Result<Generated, Error> {
+    generate_with(source, motion, settings, gif, opts, None)
+}
+
+/// [`generate`] whose deformation takes its per-glyph solvers from `solvers` when an
+/// earlier one of the same outline, solve parameters and frame count left them there,
+/// and leaves its own there (see [`SolverCache`]): an app's preview after a dragged key
+/// point or a guard setting factorises again only the frames that changed. The result
+/// agrees with [`generate`]'s to the solve's tolerance. The cache is locked only to lend
+/// its entries out and take them back, not while the deformation runs; a deformation
+/// that runs meanwhile finds it empty.
+pub fn generate_cached(
+    source: &Source,
+    motion: Motion<'_>,
+    settings: &Settings,
+    gif: &DecodedGif,
+    opts: RunOptions<'_>,
+    solvers: &Mutex<SolverCache>,
+) -> Result<Generated, Error> {
+    generate_with(source, motion, settings, gif, opts, Some(solvers))
+}
+
+fn generate_with(
+    source: &Source,
+    motion: Motion<'_>,
+    settings: &Settings,
+    gif: &DecodedGif,
     mut opts: RunOptions<'_>,
+    solvers: Option<&Mutex<SolverCache>>,
 ) -> Result<Generated, Error> {
     settings.validate()?;
     let budget = &opts.budget;
@@ -224,9 +256,9 @@ pub fn generate(
     }
     let d = match &text_motion {
         Some((text_tracks, anchors)) => {
-            job.deform(&outline, text_tracks, &delays, Some(anchors), budget, &mut progress)?
+            job.deform_with(&outline, text_tracks, &delays, Some(anchors), budget, &mut progress, solvers)?
         }
-        None => job.deform(&outline, &tracks, &delays, None, budget, &mut progress)?,
+        None => job.deform_with(&outline, &tracks, &delays, None, budget, &mut progress, solvers)?,
     };
     let Deformed { animation, text_keypoints, flipped, .. } = d;
     let project = Project::new(&settings, reference, GifRef::of(gif, opts.gif_name.take()), &tracks, animation);
@@ -303,23 +335,95 @@ impl Job {
         budget: &Budget<'_>,
         progress: &mut dyn FnMut(Progress, usize, usize),
     ) -> Result<Deformed, Error> {
+        self.deform_with(outline, tracks, delays_ms, text_anchors, budget, progress, None)
+    }
+
+    /// [`Job::deform`] through a shared [`SolverCache`], as [`generate_cached`] deforms.
+    #[allow(clippy::too_many_arguments, reason = "Job::deform's arguments and the cache")]
+    pub fn deform_cached(
+        &self,
+        outline: &Outline,
+        tracks: &KeypointTracks,
+        delays_ms: &[u32],
+        text_anchors: Option<&[Point]>,
+        budget: &Budget<'_>,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+        solvers: &Mutex<SolverCache>,
+    ) -> Result<Deformed, Error> {
+        self.deform_with(outline, tracks, delays_ms, text_anchors, budget, progress, Some(solvers))
+    }
+
+    #[allow(clippy::too_many_arguments, reason = "Job::deform_cached's arguments")]
+    fn deform_with(
+        &self,
+        outline: &Outline,
+        tracks: &KeypointTracks,
+        delays_ms: &[u32],
+        text_anchors: Option<&[Point]>,
+        budget: &Budget<'_>,
+        progress: &mut dyn FnMut(Progress, usize, usize),
+        solvers: Option<&Mutex<SolverCache>>,
+    ) -> Result<Deformed, Error> {
         self.validate()?;
         budget.check_time_during("deforming")?;
         let stop = || budget.out_of_time();
-        wakey_core::deform_until(
-            outline,
-            tracks,
-            delays_ms,
-            &self.params.deform,
-            text_anchors,
-            &mut |d, t| progress(Progress::Deforming, d, t),
-            &stop,
-        )
-        .map_err(|e| budget.stage_error(e))
+        let params = &self.params.deform;
+        let mut progress = |d, t| progress(Progress::Deforming, d, t);
+        let deformed = match solvers {
+            None => wakey_core::deform_until(outline, tracks, delays_ms, params, text_anchors, &mut progress, &stop),
+            Some(shared) => {
+                // Only take_all and merge run under the lock, so a panic cannot leave it
+                // half changed: a poisoned lock's cache is still whole.
+                let lock = || shared.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                let mut lent = lock().take_all();
+                let d =
+                    deform_cached(outline, tracks, delays_ms, params, text_anchors, &mut progress, &stop, &mut lent);
+                lock().merge(lent);
+                d
+            }
+        };
+        deformed.map_err(|e| budget.stage_error(e))
     }
 }
 
 /// Each frame's delay in milliseconds.
 pub fn gif_delays(gif: &DecodedGif) -> Vec<u32> {
     gif.frames.iter().map(|f| f.delay_ms).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A drag of one key point on one frame, previewed through a shared cache, agrees with
+    /// the uncached pipeline, and the second preview takes its solvers from the cache.
+    #[test]
+    fn a_cached_preview_after_a_drag_agrees_with_generate() {
+        let gif = crate::Limits::default().decode_gif(&crate::sample::gif().unwrap()).unwrap();
+        let mut settings = Settings::default();
+        settings.text.text = "Hi".into();
+        let source = Source::bundled_text("inter").unwrap();
+        let tracks = track(&gif, &settings.params, &Budget::unlimited()).unwrap().0;
+        let solvers = Mutex::new(SolverCache::default());
+        let opts = || RunOptions { budget: Budget::unlimited(), ..RunOptions::default() };
+        generate_cached(&source, Motion::Keypoints(tracks.clone()), &settings, &gif, opts(), &solvers).unwrap();
+        // One guard at a time: two in one expression would deadlock.
+        let state = || {
+            let c = solvers.lock().unwrap();
+            (c.len(), c.hits())
+        };
+        assert_eq!(state(), (1, 0));
+        let mut dragged = tracks;
+        let mid = dragged.frame_count() / 2;
+        dragged.frames[mid][0].x += 3.0;
+        let cached =
+            generate_cached(&source, Motion::Keypoints(dragged.clone()), &settings, &gif, opts(), &solvers).unwrap();
+        assert_eq!(state(), (1, 1));
+        let plain = generate(&source, Motion::Keypoints(dragged), &settings, &gif, opts()).unwrap();
+        let (a, b) = (&cached.project.animation.frames, &plain.project.animation.frames);
+        assert_eq!(a.len(), b.len());
+        let dev = a.iter().flatten().zip(b.iter().flatten()).map(|(p, q)| (*p - *q).hypot()).fold(0.0, f64::max);
+        assert!(dev < 1e-3, "the cached preview is {dev} units from generate's");
+        assert_eq!(cached.flipped, plain.flipped);
+    }
 }
