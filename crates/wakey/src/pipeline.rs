@@ -154,13 +154,7 @@ pub struct Generated {
 /// use wakey::{generate, Format, Motion, RunOptions, Settings, Source};
 ///
 /// // A driving GIF: here the bundled sample character, drawn by code.
-/// let s = wakey_synth::sample_blob();
-/// let frames: Vec<_> = s.frames.iter()
-///     .map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() })
-///     .collect();
-/// let delays: Vec<u32> = s.frames.iter().map(|f| f.delay_ms).collect();
-/// let bytes = wakey::render::encode_gif(&frames, &delays, &Default::default())?;
-/// let gif = wakey::Limits::default().decode_gif(&bytes)?;
+/// let gif = wakey::Limits::default().decode_gif(&wakey::sample::gif()?)?;
 /// let mut settings = Settings::default();
 /// settings.text.text = "Hi".into();
 /// settings.set("alpha", serde_json::json!(3)).unwrap();
