@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use wakey::core::deform::line_offsets;
 use wakey::core::geometry::GeometryCheck;
 use wakey::core::metrics::{flipped_contours, motion_correlation, motion_ratio, shape_distortion, temporal_jerk};
 use wakey::core::{DeformParams, KeypointTracks, Outline};
@@ -64,6 +65,8 @@ struct Stats {
     /// Glyph IoU against the rest glyph after the best similarity: mean and worst.
     iou: f64,
     worst_iou: f64,
+    /// The largest [`line_offsets`] over every glyph and frame, in line heights.
+    line_offset: f64,
 }
 
 fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point>>) {
@@ -96,6 +99,7 @@ fn run(case: &Case, params: &DeformParams) -> (Stats, Vec<Vec<wakey::core::Point
         },
         iou: 0.0,
         worst_iou: 1.0,
+        line_offset: max_line_offset(&a.outline, &a.frames),
     };
     let ious: Vec<f64> = a.frames.iter().flat_map(|f| shape_iou(&a.outline, f)).collect();
     let stats = Stats {
@@ -120,6 +124,7 @@ fn mean(v: &[Stats]) -> Stats {
         s.invalid += x.invalid / n;
         s.iou += x.iou / n;
         s.worst_iou = s.worst_iou.min(x.worst_iou);
+        s.line_offset = s.line_offset.max(x.line_offset);
     }
     s
 }
@@ -155,13 +160,18 @@ fn settings() -> Vec<(String, DeformParams)> {
         ));
         v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
         v.push((
-            "default + line clamp (0.06, 12°)".into(),
-            DeformParams { amplitude: amp, max_glyph_offset: 0.06, max_glyph_turn: 12.0, ..DeformParams::default() },
+            "default without the line guard (the default before)".into(),
+            DeformParams { amplitude: amp, max_glyph_offset: 0.0, ..DeformParams::default() },
         ));
         v.push((
             "default + turn clamp (15°)".into(),
             DeformParams { amplitude: amp, max_glyph_turn: 15.0, ..DeformParams::default() },
         ));
+    }
+    // WAKEY_ROWS="default;paper": only these rows.
+    if let Ok(rows) = std::env::var("WAKEY_ROWS") {
+        let keep: Vec<&str> = rows.split(';').collect();
+        v.retain(|(name, _)| keep.contains(&name.as_str()));
     }
     v
 }
@@ -178,13 +188,13 @@ fn measure() {
         return;
     }
     println!("{} cases ({} texts)", all.len(), texts.len());
-    println!("| setting | distortion mean | worst | flipped % | invalid frames % | glyph IoU mean | worst | jerk | motion ratio | motion corr | ms/frame |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| setting | distortion mean | worst | flipped % | invalid frames % | glyph IoU mean | worst | jerk | motion ratio | motion corr | max line offset | ms/frame |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, p) in settings() {
         let stats: Vec<Stats> = all.iter().map(|c| run(c, &p).0).collect();
         let m = mean(&stats);
         println!(
-            "| {name} | {:.4} | {:.4} | {:.2} | {:.2} | {:.4} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} |",
+            "| {name} | {:.4} | {:.4} | {:.2} | {:.2} | {:.4} | {:.3} | {:.3} | {:.4} | {:.4} | {:.3} | {:.2} |",
             m.distortion,
             m.worst_distortion,
             100.0 * m.flipped,
@@ -194,6 +204,7 @@ fn measure() {
             m.jerk,
             m.ratio,
             m.corr,
+            m.line_offset,
             m.ms_per_frame
         );
     }
@@ -224,4 +235,40 @@ fn default_smoothing_cuts_jerk_and_keeps_motion() {
     }
     assert!(jerk_ratio <= 0.7, "jerk only down to {:.0} %", 100.0 * jerk_ratio);
     assert!(motion_ratio_drop <= 0.05, "motion down by {:.1} %", 100.0 * motion_ratio_drop);
+}
+
+/// The largest [`line_offsets`] over every glyph and frame of `frames`.
+fn max_line_offset(outline: &Outline, frames: &[Vec<wakey::core::Point>]) -> f64 {
+    frames.iter().flat_map(|f| line_offsets(outline, f)).flatten().fold(0.0, f64::max)
+}
+
+/// Issue #16's case: "Hello\nrobot" in Akronim on the walking robot (8 frames of the
+/// synthetic `limbs` character, key points tracked as the web app tracks them, as the
+/// server's preview benchmark does). The issue saw the second "o" of "robot" drop about
+/// 0.3 line heights below its word on frame 4; by default every glyph stays within 0.15
+/// line heights of its line (with today's tracker and solve the case stays within 0.08
+/// without the line guard too, so `crates/core/tests/line_guard.rs` has the cases that
+/// leave it).
+#[test]
+fn hello_robot_in_akronim_on_the_walking_robot_stays_on_its_lines() {
+    let s = wakey_synth::family("limbs").expect("synthetic family");
+    let n = s.frames.len();
+    let picked: Vec<_> = (0..8).map(|i| &s.frames[i * n / 8]).collect();
+    let rgba: Vec<wakey::render::Rgba> =
+        picked.iter().map(|f| wakey::render::Rgba { width: s.width, height: s.height, data: f.rgba.clone() }).collect();
+    let delays: Vec<u32> = picked.iter().map(|f| f.delay_ms).collect();
+    let bytes = wakey::render::encode_gif(&rgba, &delays, &Default::default()).expect("GIF");
+    let gif = decode_gif(&bytes, &DecodeLimits::default()).expect("decode");
+    let tracks = Job::new("x").track(&gif, &wakey::Budget::unlimited()).expect("track").0;
+    let delays = wakey::pipeline::gif_delays(&gif);
+    let text = "Hello\nrobot";
+    let outline = Job::new(text).shape(&[wakey::text::bundled::akronim()], &wakey::Budget::unlimited()).expect("shape");
+    let case = Case { name: "robot".into(), text, outline, tracks, delays };
+    let (_, frames) = run(&case, &DeformParams::default());
+    let guarded = max_line_offset(&case.outline, &frames);
+    let off = DeformParams { max_glyph_offset: 0.0, ..DeformParams::default() };
+    let (_, frames) = run(&case, &off);
+    let unguarded = max_line_offset(&case.outline, &frames);
+    eprintln!("worst line offset: {unguarded:.3} line heights without the line guard, {guarded:.3} with it");
+    assert!(guarded <= 0.15 + 1e-3, "a glyph is {guarded:.3} line heights off its line");
 }

@@ -57,16 +57,18 @@ pub struct DeformParams {
     /// a crouch that shrinks an "l" to a tick and swells the "o" next to it leaves both
     /// readable. 0 = off.
     pub max_glyph_scale: f64,
-    /// Legibility guard (with `guard` on): the most a glyph may leave the line its word
-    /// forms on a frame, in line heights, along the line (spacing) and across it
-    /// (baseline). The line is the similarity transform the glyphs of a text line
-    /// follow, fitted robustly and linearly along it, so tilts, stretches and smooth
-    /// bends pass; a glyph that drops below its neighbours or drifts away from them is
-    /// moved back to the bound on the alignment's targets, before the joint solve
-    /// smooths them. 0 = off.
+    /// Line guard (with `guard` on): the most a glyph may leave the line its word forms on
+    /// a frame, across it (its baseline), in line heights, as
+    /// [`crate::deform::line_offsets`] measures it. The line is the similarity transform
+    /// the glyphs of a text line follow, fitted robustly and linearly along it, so tilts,
+    /// stretches and smooth bends pass; where a glyph drops below its neighbours or rises
+    /// above them, its row bends back towards its line as a whole until the worst glyph is
+    /// on the bound, on the solved frames, so the bound holds on every frame. Spacing along
+    /// the line is the spacing guard's (`min_glyph_gap`). 0 = off.
     pub max_glyph_offset: f64,
-    /// Legibility guard (with `guard` on): the most a glyph may turn against its line
-    /// (above), in degrees. 0 = off.
+    /// Line guard (with `guard` on): the most a glyph may turn against its line (above),
+    /// in degrees; it acts on the alignment's targets too, so the solve smooths the turns
+    /// it corrects. 0 = off.
     pub max_glyph_turn: f64,
     /// Spacing guard (with `guard` on): the clearance neighbouring glyphs of a line keep
     /// on every frame, in line heights (or their rest clearance, if that is smaller). Where
@@ -97,11 +99,13 @@ pub const DEFAULT_MAX_DISTORTION: f64 = 0.12;
 /// Default [`DeformParams::max_glyph_scale`]: a glyph may be at most 1.3× larger or
 /// smaller than the word's median glyph on any frame.
 pub const DEFAULT_MAX_GLYPH_SCALE: f64 = 1.3;
-/// Default [`DeformParams::max_glyph_offset`]: off. At 0.06 line heights (with a 12°
-/// turn) it read no measurably better by OCR on the 69 legibility runs and added 7 %
-/// temporal jerk (docs/deformation.md), so it is opt-in.
-pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.0;
-/// Default [`DeformParams::max_glyph_turn`], in degrees: off, as the offset.
+/// Default [`DeformParams::max_glyph_offset`], in line heights: glyphs stay on their line
+/// (issue #16). On the 69 study runs it raised the jerk by 0.3 % and kept the motion
+/// within 0.1 point of the default without it (docs/deformation.md, "The default line
+/// guard").
+pub const DEFAULT_MAX_GLYPH_OFFSET: f64 = 0.15;
+/// Default [`DeformParams::max_glyph_turn`], in degrees: off (at 15° it read no measurably
+/// better by OCR on the 69 legibility runs, docs/deformation.md).
 pub const DEFAULT_MAX_GLYPH_TURN: f64 = 0.0;
 /// Default [`DeformParams::max_glyph_lean`], in degrees. On the 69 legibility runs it
 /// read better in 3 runs and worse in 2, and raised the mean worst frame from 0.909 to

@@ -1,13 +1,14 @@
 //! The line guard ([`crate::DeformParams::max_glyph_offset`] and
-//! [`crate::DeformParams::max_glyph_turn`]): a glyph that leaves the line its row draws
-//! on a frame (drops, drifts, turns, or grows against it) is moved back to the bounds on
-//! the alignment's targets, before the joint solve smooths them.
+//! [`crate::DeformParams::max_glyph_turn`]): where a glyph leaves the line its row draws
+//! on a frame (drops or rises across it, turns, or grows against it), the row bends back
+//! towards its line until the glyph is on the bounds. It acts on the solved frames, so the
+//! bounds hold on every frame; with a turn bound, also on the alignment's targets first.
 
 use kurbo::{Affine, Point};
 
 use super::{apply_to_part, Guard, GuardCx, Phase};
 use crate::deform::nodes::PartPoints;
-use crate::deform::rows::{fitted, robust_lines, text_rows, Rows};
+use crate::deform::rows::{fitted, robust_lines, text_rows, Rows, LINE_WINDOW};
 use crate::metrics::{SimilarityFit, SimilarityFitter};
 use crate::{DeformParams, Outline};
 
@@ -21,16 +22,21 @@ pub(crate) struct LineClamp {
     max_turn: f64,
     /// ln of the most a glyph may grow or shrink against its line (0 = off).
     max_log_scale: f64,
+    /// On the alignment's targets (before the solve) or on the solved frames.
+    phase: Phase,
 }
 
 impl LineClamp {
-    pub(crate) fn new(outline: &Outline, params: &DeformParams) -> Self {
+    /// The clamp of `params`' bounds, acting in `phase` ([`Phase::Targets`] or
+    /// [`Phase::Fixed`]).
+    pub(crate) fn new(outline: &Outline, params: &DeformParams, phase: Phase) -> Self {
         let h = outline.line_height();
         LineClamp {
             lines: text_rows(outline),
             max_offset: params.max_glyph_offset * h,
             max_turn: params.max_glyph_turn.to_radians(),
             max_log_scale: if params.max_glyph_scale >= 1.0 { params.max_glyph_scale.ln() } else { 0.0 },
+            phase,
         }
     }
 
@@ -40,40 +46,63 @@ impl LineClamp {
         self.max_offset > 0.0 || self.max_turn > 0.0
     }
 
-    /// Moves and turns each glyph that leaves its line by more than the bounds back onto
-    /// them. The line is fitted to the glyphs' similarity coefficients, linear in each
-    /// glyph's rest position along the line, so a word may tilt, stretch, shrink and bend
-    /// smoothly; only a glyph's own departure from it is bounded. Two passes, as the line
-    /// is fitted to the glyphs it then corrects.
+    /// Brings every glyph within the bounds of its line. The line is fitted to the glyphs'
+    /// similarity coefficients, linear in each glyph's rest position along the line, so a
+    /// word may tilt, stretch, shrink and bend smoothly; only the glyphs' departures from
+    /// it are bounded.
+    ///
+    /// Where a row's worst glyph is over a bound by the factor `over`, every glyph of the
+    /// row (of the glyphs within two line windows on a long row) has its departure from its
+    /// line scaled by `1 / over`, in the similarity's coefficients: the row bends back
+    /// towards its line as a whole, so its shape stays and the glyphs keep their order. The
+    /// line is a Theil–Sen fit, equivariant under exactly that (the departures of a row that
+    /// one window covers shrink, the line stays put), so the worst glyph lands on the bound;
+    /// a clamp of the offending glyph alone would drag the line after it and leave the
+    /// glyph over the bound. The factor is a continuous function of the motion, so the
+    /// correction adds no pops. A few passes settle long rows, whose windows overlap.
     pub(crate) fn clamp(&self, point_parts: &PartPoints, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {
         if !self.is_on() {
             return;
         }
-        // Two passes, each correcting every glyph against lines drawn from the fits
-        // before it: the robust line ignores the glyph it corrects, so one pass nearly
-        // settles it, and the correction stays a continuous function of the motion
-        // (no choice of which glyph goes first, which would pop between frames).
-        for _ in 0..2 {
-            for line in &self.lines {
+        for line in &self.lines {
+            for _ in 0..LINE_PASSES {
                 let glyphs = fitted(line, fits);
                 // A line through two glyphs is theirs: it needs three to tell.
                 if glyphs.len() < 3 {
-                    continue;
+                    break;
                 }
-                for (line_t, &(part, c, t)) in robust_lines(&glyphs).into_iter().zip(&glyphs) {
-                    if let Some(fix) = self.correction(line_t, c, t) {
-                        apply_to_part(point_parts, frame, &mut fits[part], part, fix);
+                let lines = robust_lines(&glyphs);
+                let over: Vec<f64> = lines.iter().zip(&glyphs).map(|(l, &(_, c, t))| self.over(*l, c, t)).collect();
+                if over.iter().all(|&o| o <= 1.0 + OVER_SLACK) {
+                    break;
+                }
+                let n = glyphs.len();
+                for (g, (line_t, &(part, _, t))) in lines.iter().zip(&glyphs).enumerate() {
+                    let near = g.saturating_sub(2 * LINE_WINDOW)..(g + 2 * LINE_WINDOW + 1).min(n);
+                    let worst = over[near].iter().copied().fold(1.0, f64::max);
+                    if worst <= 1.0 {
+                        continue;
                     }
+                    // The target similarity: the line plus the departure scaled by 1 / worst.
+                    let k = 1.0 / worst;
+                    let (l, tc) = (line_t.as_coeffs(), t.as_coeffs());
+                    let target = Affine::new(std::array::from_fn(|i| l[i] + k * (tc[i] - l[i])));
+                    if target.determinant().abs() < 1e-18 || t.determinant().abs() < 1e-18 {
+                        continue;
+                    }
+                    apply_to_part(point_parts, frame, &mut fits[part], part, target * t.inverse());
                 }
             }
         }
     }
 
-    /// For a glyph of rest centre `c` and fit `t` against its line `line_t`: the
-    /// similarity that brings it back within the bounds; `None` when it is within them.
-    fn correction(&self, line_t: Affine, c: Point, t: Affine) -> Option<Affine> {
+    /// How far over its bounds a glyph of rest centre `c` and fit `t` is against its line
+    /// `line_t`: the largest of its offset across the line (what [`line_offsets`]
+    /// measures; along the line, spacing is the spacing guard's), its turn and its log
+    /// scale, each over its bound (≤ 1: within them; 0 for a degenerate line).
+    fn over(&self, line_t: Affine, c: Point, t: Affine) -> f64 {
         if line_t.determinant().abs() < 1e-18 {
-            return None;
+            return 0.0;
         }
         // The glyph against its line, in rest units: D = L⁻¹ T.
         let d = line_t.inverse() * t;
@@ -82,23 +111,15 @@ impl LineClamp {
         let offset = (d * c) - c;
         let log_scale = dc[0].hypot(dc[1]).ln();
         let ratio = |v: f64, m: f64| if m > 0.0 { v.abs() / m } else { 0.0 };
-        let over = ratio(turn, self.max_turn)
-            .max(ratio(offset.x, self.max_offset))
-            .max(ratio(offset.y, self.max_offset))
-            .max(ratio(log_scale, self.max_log_scale));
-        if over <= 1.0 {
-            return None;
-        }
-        let clamp = |v: f64, m: f64| if m > 0.0 { v.clamp(-m, m) } else { v };
-        let turn2 = clamp(turn, self.max_turn);
-        let offset2 = kurbo::Vec2::new(clamp(offset.x, self.max_offset), clamp(offset.y, self.max_offset));
-        let scale2 = clamp(log_scale, self.max_log_scale).exp();
-        // D' takes the bounded turn, scale and offset, about c.
-        let a = Affine::rotate(turn2) * Affine::scale(scale2);
-        let d2 = Affine::translate(c.to_vec2() + offset2) * a * Affine::translate(-c.to_vec2());
-        Some(line_t * d2 * t.inverse())
+        ratio(turn, self.max_turn).max(ratio(offset.y, self.max_offset)).max(ratio(log_scale, self.max_log_scale))
     }
 }
+
+/// Most passes of [`LineClamp::clamp`] over a row; one settles a row of up to
+/// 2 × [`LINE_WINDOW`] + 1 glyphs.
+const LINE_PASSES: usize = 4;
+/// How far over a bound a glyph may stay after a pass (rounding).
+const OVER_SLACK: f64 = 1e-6;
 
 impl Guard for LineClamp {
     fn name(&self) -> &'static str {
@@ -106,7 +127,7 @@ impl Guard for LineClamp {
     }
 
     fn phase(&self) -> Phase {
-        Phase::Targets
+        self.phase
     }
 
     fn fix(&self, cx: &GuardCx<'_>, frame: &mut [Point], fits: &mut [Option<SimilarityFit>]) {

@@ -4,14 +4,15 @@
 //! A guard acts in one [`Phase`]:
 //!
 //! - [`Phase::Targets`]: it corrects the alignment's targets of every frame before the
-//!   solve, so that the joint solve smooths what it changes ([`line::LineClamp`]);
+//!   solve, so that the joint solve smooths what it changes ([`line::LineClamp`] with a
+//!   turn bound);
 //! - [`Phase::Checked`]: it finds problems on a solved frame ([`Finding`]s). The rounds
 //!   stiffen the contours they name and solve those glyphs again, then blend what is still
 //!   wrong towards the glyph's rigid fit ([`geometry::Geometry`],
 //!   [`distortion::Distortion`]);
 //! - [`Phase::Fixed`]: it corrects each solved frame directly, after the rounds, in the
 //!   order of [`Guards::new`] ([`scale::GlyphScale`], [`lean::Lean`],
-//!   [`spacing::Spacing`]).
+//!   [`spacing::Spacing`], [`line::LineClamp`]).
 //!
 //! Adding a guard takes a file here with a type that implements [`Guard`], and one line
 //! in [`Guards::new`] that adds it when its parameter (in
@@ -135,9 +136,14 @@ impl Guards {
         if params.guard {
             let outline = cx.outline;
             let many = outline.parts.len() > 1;
-            let line = line::LineClamp::new(outline, params);
-            if many && line.is_on() {
-                all.push(Box::new(line));
+            // The line guard acts on the solved frames (after the spacing guard, below), so
+            // its bounds hold on every frame. On the targets as well it raised the jerk of
+            // the 69 study runs by 0.6 % more (docs/deformation.md); a turn bound acts there
+            // too, so that the solve smooths the turns it corrects.
+            let line = line::LineClamp::new(outline, params, Phase::Fixed);
+            let line_on = many && line.is_on();
+            if line_on && params.max_glyph_turn > 0.0 {
+                all.push(Box::new(line::LineClamp::new(outline, params, Phase::Targets)));
             }
             if params.max_distortion > 0.0 {
                 all.push(Box::new(distortion::Distortion { cap: params.max_distortion }));
@@ -150,6 +156,9 @@ impl Guards {
             }
             if many && params.min_glyph_gap > 0.0 {
                 all.push(Box::new(spacing::Spacing::new(cx, params.min_glyph_gap)));
+            }
+            if line_on {
+                all.push(Box::new(line));
             }
         }
         let mut guards = Guards { targets: Vec::new(), checks: Vec::new(), fixes: Vec::new() };

@@ -216,7 +216,7 @@ fn line_offsets_measure_a_dropped_glyph() {
 fn a_glyph_that_leaves_its_line_is_brought_back_and_a_tilted_word_is_not() {
     let outline = row_of_squares(5);
     let params = DeformParams { max_glyph_offset: 0.05, max_glyph_turn: 5.0, ..DeformParams::default() };
-    let layout = LineClamp::new(&outline, &params);
+    let layout = LineClamp::new(&outline, &params, Phase::Targets);
     let fitter = SimilarityFitter::new(&outline);
     let parts = PartPoints::of(&outline);
     // The whole word turned by 20°, scaled by 1.5 and moved: a line, left alone.
@@ -251,4 +251,53 @@ fn a_glyph_that_leaves_its_line_is_brought_back_and_a_tilted_word_is_not() {
     // Its neighbours hardly moved (they follow the line the dropped glyph pulled).
     let moved = (0..8).map(|i| (frame[i] - outline.points[i]).hypot()).fold(0.0, f64::max);
     assert!(moved < 1.5, "{moved}");
+}
+
+#[test]
+fn a_bent_row_is_brought_within_the_bound_of_its_own_line() {
+    // Seven squares on an arc (line height 20): glyph g lifted by (g − 3)², up to 9,
+    // so the arc's ends are 0.25 line heights off the line the row draws. A clamp of the
+    // offending glyphs alone drags the line after them; the row's departures shrink as one.
+    let outline = row_of_squares(7);
+    let params = DeformParams { max_glyph_offset: 0.1, ..DeformParams::default() };
+    let clamp = LineClamp::new(&outline, &params, Phase::Targets);
+    let fitter = SimilarityFitter::new(&outline);
+    let parts = PartPoints::of(&outline);
+    let arc = |lift: f64| {
+        let mut frame = outline.points.clone();
+        for (i, q) in frame.iter_mut().enumerate() {
+            let g = (i / 4) as f64;
+            q.y -= lift * (g - 3.0).powi(2);
+        }
+        frame
+    };
+    let mut frame = arc(1.0);
+    let worst = |f: &[Point]| line_offsets(&outline, f).into_iter().flatten().fold(0.0, f64::max);
+    assert!(worst(&frame) > 0.2, "{}", worst(&frame));
+    let mut fits = fitter.fit_all(&outline, &frame);
+    clamp.clamp(&parts, &mut frame, &mut fits);
+    let after = worst(&frame);
+    assert!(after <= 0.1 + 1e-6, "{after}");
+    assert!(after > 0.1 - 1e-3, "to the bound, not flattened further: {after}");
+    // Shapes kept, glyphs in order, the fits kept exact.
+    for (g, fit) in fits.iter().enumerate() {
+        let direct = fitter.fit(&outline, g, &frame).unwrap();
+        assert!(direct.residual < 1e-9);
+        let (a, b) = (fit.unwrap().transform.as_coeffs(), direct.transform.as_coeffs());
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9));
+    }
+    let xs: Vec<f64> = (0..7).map(|g| frame[4 * g].x).collect();
+    assert!(xs.windows(2).all(|w| w[1] > w[0] + 20.0), "{xs:?}");
+    // Continuous in the motion: a slightly larger arc ends slightly elsewhere, no jump.
+    let mut frame2 = arc(1.002);
+    let mut fits2 = fitter.fit_all(&outline, &frame2);
+    clamp.clamp(&parts, &mut frame2, &mut fits2);
+    let moved = frame.iter().zip(&frame2).map(|(a, b)| (*a - *b).hypot()).fold(0.0, f64::max);
+    assert!(moved < 0.05, "{moved}");
+    // A bend within the bound is left alone.
+    let mut small = arc(0.3);
+    let before = small.clone();
+    let mut fits = fitter.fit_all(&outline, &small);
+    clamp.clamp(&parts, &mut small, &mut fits);
+    assert_eq!(small, before);
 }
