@@ -190,6 +190,7 @@ fn measure() {
     println!("{} cases ({} texts)", all.len(), texts.len());
     println!("| setting | distortion mean | worst | flipped % | invalid frames % | glyph IoU mean | worst | jerk | motion ratio | motion corr | max line offset | ms/frame |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut over_lines = Vec::new();
     for (name, p) in settings() {
         let stats: Vec<Stats> = all.iter().map(|c| run(c, &p).0).collect();
         let m = mean(&stats);
@@ -207,6 +208,17 @@ fn measure() {
             m.line_offset,
             m.ms_per_frame
         );
+        let bound = wakey::core::deform::DEFAULT_MAX_GLYPH_OFFSET;
+        let over: Vec<String> = all
+            .iter()
+            .zip(&stats)
+            .filter(|(_, s)| s.line_offset > bound + 1e-3)
+            .map(|(c, s)| format!("{}-{} {:.3}", c.name, c.text, s.line_offset))
+            .collect();
+        over_lines.push(format!("{name}: {} runs over {bound} line heights: {}", over.len(), over.join(", ")));
+    }
+    for l in over_lines {
+        println!("{l}");
     }
 }
 
