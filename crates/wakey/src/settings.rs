@@ -432,7 +432,7 @@ pub static PARAMS: &[Param] = &[
         "Legibility guard: the most a glyph may grow or shrink against the word's median glyph on any frame (a ratio ≥ 1); 0 = off.",
         field!(params.deform.max_glyph_scale)),
     param!("max_glyph_offset", Guards, float(0.0, 10.0), off: Some("0"), slider: None,
-        "Legibility guard: the most a glyph may leave the line its word forms on a frame, along it or across it, in line heights; 0 = off.",
+        "Legibility guard: the most a glyph may leave the line its word forms on a frame, across it (above or below), in line heights; 0 = off. Spacing along the line is the letter clearance's.",
         field!(params.deform.max_glyph_offset)),
     param!("max_glyph_turn", Guards, float(0.0, 180.0), off: Some("0"), slider: None,
         "Legibility guard: the most a glyph may turn against its word's line, in degrees; 0 = off.",

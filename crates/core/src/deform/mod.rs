@@ -7,12 +7,13 @@
 //! 1. `Deformation::new`: nodes (coincident control points merged, `nodes.rs`) and the
 //!    guards' measures of the rest outline (`GuardCx`);
 //! 2. `Deformation::align`: key points to text units and each frame's aligned control
-//!    points, then the target guards (the line clamp);
+//!    points, then the target guards (the line clamp's turn bound, when set);
 //! 3. `Deformation::solve`: the Laplacian position optimisation, in independent blocks
 //!    (one per glyph unless glyphs are coupled, `solve.rs`);
 //! 4. `Deformation::check`, `Deformation::stiffen` and `Deformation::blend`: the
 //!    checking guards, their stiffening rounds, and the blend towards the rigid fit;
-//! 5. `Deformation::fix`: the guards that correct each frame (scale, lean, spacing);
+//! 5. `Deformation::fix`: the guards that correct each frame (scale, lean, spacing, and
+//!    last the line guard's offset bound, on by default);
 //! 6. `Deformation::finish`: the report.
 //!
 //! The parameters are in `params.rs`; the guards, one file each, in `guard/`.
@@ -214,9 +215,9 @@ impl<'a> Deformation<'a> {
     }
 
     /// Aligns every frame: the key points in text units, each frame's control points
-    /// moved by them, and the nodes' targets after the target guards. The line clamp acts
-    /// on the targets, so that the joint solve smooths what it changes (clamping its
-    /// result would put kinks into the glyphs' paths).
+    /// moved by them, and the nodes' targets after the target guards. With a turn bound
+    /// set, the line clamp acts on the targets too, so that the joint solve smooths what it
+    /// changes; its offset bound acts on the solved frames (in `fix`), moving whole glyphs.
     fn align(&mut self, tracks: &KeypointTracks, text_anchors: Option<&[Point]>) -> Result<(), CoreError> {
         let (outline, params) = (self.outline, self.params);
         let rest = &outline.points;
