@@ -335,9 +335,10 @@ fn huge_number(bytes: &[u8]) -> Option<String> {
     let mut i = 0;
     while i < bytes.len() {
         let prev = |k: usize| if i >= k { bytes[i - k] } else { b' ' };
-        // After a letter only when it is a lone path command ("h999"), not part of a word
-        // ("path123", base64).
-        let after_command = b"MmLlHhVvCcSsQqTtAaZz".contains(&prev(1)) && !prev(2).is_ascii_alphabetic();
+        // After a letter only when it is a lone path command ("h999", "10c1e9"), not part of
+        // a word ("path123", base64, a hex id such as "wk67c1e11d").
+        let after_command =
+            b"MmLlHhVvCcSsQqTtAaZz".contains(&prev(1)) && !prev(2).is_ascii_alphabetic() && !in_word(bytes, i);
         let starts = (bytes[i].is_ascii_digit() || bytes[i] == b'.')
             && !(prev(1).is_ascii_digit() || prev(1) == b'#' || prev(1) == b'.')
             && (!prev(1).is_ascii_alphabetic() || after_command);
@@ -380,6 +381,15 @@ fn huge_number(bytes: &[u8]) -> Option<String> {
         }
     }
     None
+}
+
+/// Whether the run of letters, digits and dots around `i` has a letter that path data
+/// cannot hold there (anything but a path command or an exponent's `e`): then it is a word.
+fn in_word(bytes: &[u8], i: usize) -> bool {
+    let part = |b: &u8| b.is_ascii_alphanumeric() || *b == b'.';
+    let start = bytes[..i].iter().rposition(|b| !part(b)).map_or(0, |p| p + 1);
+    let end = bytes[i..].iter().position(|b| !part(b)).map_or(bytes.len(), |p| i + p);
+    bytes[start..end].iter().any(|b| b.is_ascii_alphabetic() && !b"MmLlHhVvCcSsQqTtAaZzEe".contains(b))
 }
 
 fn memfind(hay: &[u8], needle: &[u8]) -> bool {
@@ -459,6 +469,11 @@ mod tests {
         assert!(huge_number(b"<path id=\"p123456789012\" fill=\"#99999999\" d=\"M0.123456789012 1e3 L-2.5e6 3\"/>")
             .is_none());
         assert!(huge_number(b"data:image/png;base64,iVBOR12345678901234w0KG").is_none());
+        // A hex id (the CSS exporter's class names) is a word, even where "c1e11" in it reads
+        // like a curve command and a number; the same in path data still counts.
+        assert!(huge_number(b".wk67c1e11d-0{animation:wk67c1e11d-0 1.92s}").is_none());
+        assert_eq!(huge_number(b"M10 10c1e11 0 0 0 1 1").as_deref(), Some("1e11"));
+        assert_eq!(huge_number(b"M10,10c1e11,0").as_deref(), Some("1e11"));
         let svg = br#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="M10 10 A10 1e38 30 1 0 20 40 Z"/></svg>"#;
         let e = svg_outline(svg, &SvgOptions::default()).unwrap_err().to_string();
         assert!(e.contains("too large") && e.contains("1e38"), "{e}");
