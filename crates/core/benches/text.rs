@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
-use wakey_core::{deform, DeformParams, KeypointTracks, Outline, Point};
+use wakey_core::{deform, DeformParams, KeypointTracks, Outline};
 
 fn akronim(text: &str) -> Outline {
     let fonts = wakey_text::bundled::with_fallback(wakey_text::bundled::akronim());
@@ -23,10 +23,13 @@ fn akronim(text: &str) -> Outline {
 /// `frames` frames of a `wakey-synth` loop's ground-truth points, evenly picked.
 fn synth(name: &str, frames: usize) -> KeypointTracks {
     let gif = wakey_synth::family(name).expect("synth family");
-    let n = gif.truth.len();
-    let frames =
-        (0..frames).map(|f| gif.truth[f * n / frames].iter().map(|&(x, y)| Point::new(x, y)).collect()).collect();
-    KeypointTracks { width: gif.width, height: gif.height, frames, confidence: None, subject: None }
+    KeypointTracks {
+        width: gif.width,
+        height: gif.height,
+        frames: gif.truth_points(frames),
+        confidence: None,
+        subject: None,
+    }
 }
 
 fn puppy() -> Option<KeypointTracks> {

@@ -12,7 +12,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use wakey_core::deform::{deform_cached, SolverCache};
-use wakey_core::{deform, DeformParams, KeypointTracks, Outline, Point};
+use wakey_core::{deform, DeformParams, KeypointTracks, Outline};
 
 fn akronim(text: &str) -> Outline {
     let fonts = wakey_text::bundled::with_fallback(wakey_text::bundled::akronim());
@@ -21,10 +21,13 @@ fn akronim(text: &str) -> Outline {
 
 fn synth(name: &str, frames: usize) -> KeypointTracks {
     let gif = wakey_synth::family(name).expect("synth family");
-    let n = gif.truth.len();
-    let frames =
-        (0..frames).map(|f| gif.truth[f * n / frames].iter().map(|&(x, y)| Point::new(x, y)).collect()).collect();
-    KeypointTracks { width: gif.width, height: gif.height, frames, confidence: None, subject: None }
+    KeypointTracks {
+        width: gif.width,
+        height: gif.height,
+        frames: gif.truth_points(frames),
+        confidence: None,
+        subject: None,
+    }
 }
 
 fn puppy(times: usize) -> KeypointTracks {

@@ -3,7 +3,7 @@
 //! measured by [`wakey_core::deform::line_offsets`].
 
 use wakey_core::deform::line_offsets;
-use wakey_core::{deform, DeformParams, KeypointTracks, Outline, Point};
+use wakey_core::{deform, DeformParams, KeypointTracks, Outline};
 
 /// The bound of requirement 5, in line heights.
 const BOUND: f64 = 0.15;
@@ -19,10 +19,13 @@ fn layout(font: &str, text: &str) -> Outline {
 /// `frames` frames of a `wakey-synth` loop's ground-truth points, evenly picked.
 fn synth(name: &str, frames: usize) -> KeypointTracks {
     let gif = wakey_synth::family(name).expect("synth family");
-    let n = gif.truth.len();
-    let frames =
-        (0..frames).map(|f| gif.truth[f * n / frames].iter().map(|&(x, y)| Point::new(x, y)).collect()).collect();
-    KeypointTracks { width: gif.width, height: gif.height, frames, confidence: None, subject: None }
+    KeypointTracks {
+        width: gif.width,
+        height: gif.height,
+        frames: gif.truth_points(frames),
+        confidence: None,
+        subject: None,
+    }
 }
 
 /// The largest line offset over every glyph and frame of `outline` deformed by `tracks`

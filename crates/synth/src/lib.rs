@@ -63,6 +63,13 @@ pub struct SynthGif {
 }
 
 impl SynthGif {
+    /// The ground truth of `count` frames picked evenly from the loop (frame `f * n / count`
+    /// of its `n`), as points: key points for tests and benchmarks that skip tracking.
+    pub fn truth_points(&self, count: usize) -> Vec<Vec<kurbo::Point>> {
+        let n = self.truth.len();
+        (0..count).map(|f| self.truth[f * n / count].iter().map(|&(x, y)| kurbo::Point::new(x, y)).collect()).collect()
+    }
+
     /// Moves frame `f` right by `dx(f)` whole pixels (left when negative), filling with the
     /// white background; truth points that leave the canvas become hidden. For characters
     /// that cross the frame's edge.
