@@ -34,6 +34,7 @@ pub mod export;
 pub mod ffmpeg;
 #[cfg(feature = "fomm")]
 pub mod fomm;
+mod json;
 pub mod limits;
 pub mod pipeline;
 pub mod project;

@@ -126,9 +126,13 @@ impl Project {
         }
     }
 
-    /// The project file (pretty JSON).
+    /// The project file: JSON indented down to each frame, with one line a frame (a word
+    /// cloud's frames hold millions of control points, which at one line a coordinate made
+    /// files of hundreds of megabytes).
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("project serialises")
+        // About 45 bytes a control point (`{"x":1234.5678901234,"y":…}`), plus the settings.
+        let points = self.animation.outline.len() * (self.animation.frames.len() + 1);
+        crate::json::to_string_shallow(self, 3, 64 * 1024 + points * 45)
     }
 
     /// Reads a project file, refusing other files and newer versions with a clear message.
