@@ -130,9 +130,9 @@ impl Project {
     /// cloud's frames hold millions of control points, which at one line a coordinate made
     /// files of hundreds of megabytes).
     pub fn to_json(&self) -> String {
-        // About 45 bytes a control point (`{"x":1234.5678901234,"y":…}`), plus the settings.
+        // About 47 bytes a control point (`{"x":1234.5678901234567,"y":…},`), plus the settings.
         let points = self.animation.outline.len() * (self.animation.frames.len() + 1);
-        crate::json::to_string_shallow(self, 3, 64 * 1024 + points * 45)
+        crate::json::to_string_shallow(self, 3, 64 * 1024 + points * 50)
     }
 
     /// Reads a project file, refusing other files and newer versions with a clear message.
