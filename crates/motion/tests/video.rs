@@ -154,15 +154,16 @@ mod ffmpeg {
     }
 
     /// Issue #19's bar, "MP4 within 2 px" on average for what `wakey keypoints` gives (the
-    /// built-in key points with the silhouette fit), on the families that meet it. Measured
-    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): translate 0.96, bend 1.46,
-    /// limbs 1.71 px; rotate, scale, squash, jump and the bundled sample do not meet it yet.
+    /// built-in key points with the silhouette fit), on every synthetic family. Measured
+    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): 0.80 (translate) to 1.78
+    /// px (jump); the bundled sample (3.12 px, one waving arm tracked differently) does not
+    /// meet it yet.
     #[test]
     fn mp4_key_points_within_2_px_of_the_source_frames() {
         if !have_ffmpeg() {
             return;
         }
-        for fam in ["translate", "bend", "limbs"] {
+        for fam in wakey_synth::FAMILIES {
             let g = synth(fam);
             let mp4 = encode(&g, 25, &["-c:v", "libx264", "-crf", "12", "-pix_fmt", "yuv420p", "-f", "mp4"], "mp4");
             let d = decode_animation_with(&mp4, &DecodeLimits::default(), Some(&FfmpegDecoder::default())).unwrap();

@@ -1,5 +1,11 @@
 //! The silhouette fit: built-in key points nudged so that the inverse-distance blend of
 //! their displacements reproduces the frame's silhouette.
+//!
+//! The fit is a continuous function of its inputs (issue #19: the same character as GIF and
+//! as MP4 must give the same key points): cells carry their share of silhouette pixels, the
+//! moved cells are splatted bilinearly, the objective is a fuzzy IoU, and each coordinate
+//! takes a clamped Newton step read from the objective at ± a scale. A pixel more or less in
+//! a mask, or a slightly lower confidence, moves the result a little, never by a grid step.
 
 use wakey_core::Point;
 
@@ -7,10 +13,10 @@ use crate::mask::Mask;
 
 /// Cell size (px) of the coarse grid the silhouette fit works on.
 const FIT_CELL: usize = 4;
-/// Confidence from which the silhouette fit leaves a tracked point where it is.
-const FIT_FROZEN: f32 = 0.97;
-/// A grid index off the silhouette fit's grid.
-const NO_CELL: u32 = u32::MAX;
+/// Confidence at which the silhouette fit leaves a tracked point where it is ...
+const FIT_FROZEN: f64 = 0.97;
+/// ... its mobility falling from 1 to 0 over this much confidence below it.
+const FIT_FREEZE_RAMP: f64 = 0.02;
 /// Weight of the squared deviation from the tracked position (in units of the
 /// character's size) against the IoU gain.
 const FIT_PULL: f64 = 0.3;
@@ -19,56 +25,164 @@ const FIT_PULL_GAIN: f64 = 30.0;
 /// ... from this confidence, over the next `FIT_PULL_RAMP`.
 const FIT_PULL_FROM: f64 = 0.8;
 const FIT_PULL_RAMP: f64 = 0.1;
-/// A key point moves the cells whose blend weight for it is at least this.
-const FIT_NEAR: f64 = 0.02;
+/// A key point moves the cells whose blend weight for it is at least this (the others, by
+/// less than 5 % of its move, stay in place: a third of the fit's time for the same IoU).
+const FIT_NEAR: f64 = 0.05;
 /// How far the fit may move a point from where it was tracked, as a share of the
 /// character's size.
 const FIT_REACH: f64 = 0.4;
-/// The coordinate search's steps (px), coarse to fine ...
-const FIT_STEPS: [f64; 4] = [12.0, 6.0, 3.0, 1.5];
-/// ... and the passes over all points at most per step.
-const FIT_PASSES: usize = 3;
+/// The scales (px) at which each coordinate's slope and curvature are read, coarse to
+/// fine; a step is at most the scale ...
+const FIT_SCALES: [f64; 3] = [12.0, 6.0, 3.0];
+/// ... and every point is stepped this many times per scale.
+const FIT_SWEEPS: usize = 2;
 
 /// The frame-1 silhouette on a coarse grid, moved by the inverse-distance blend
 /// (exponent 2) of key point displacements: the same field the text follows.
 pub(super) struct SilhouetteFit {
     gw: usize,
     gh: usize,
-    /// Centres of the frame-1 silhouette's cells, full-res px.
-    cells: Vec<(f64, f64)>,
+    /// Centres of the cells with some of the frame-1 silhouette (full-res px) and the
+    /// share of their pixels that are set.
+    cells: Vec<(f64, f64, f64)>,
     /// Normalised blend weights, `cells.len() × n`, row-major.
     weights: Vec<f64>,
-    /// Per key point, the cells it moves noticeably (weight ≥ 2%) with that weight;
-    /// the others are left in place when only that key point moves.
+    /// Per key point, the cells it moves (weight ≥ [`FIT_NEAR`]) with that weight.
     near: Vec<Vec<(u32, f64)>>,
     kps1: Vec<Point>,
 }
 
-/// A mask on the coarse grid: a cell is set when most of its pixels are.
-fn coarse(mask: &Mask) -> (usize, usize, Vec<bool>) {
+/// Each coarse cell's share of set pixels.
+fn coverage(mask: &Mask) -> (usize, usize, Vec<f64>) {
     let (w, h) = (mask.width as usize, mask.height as usize);
     let (gw, gh) = (w.div_ceil(FIT_CELL), h.div_ceil(FIT_CELL));
     let mut count = vec![0u16; gw * gh];
     for (i, _) in mask.data.iter().enumerate().filter(|(_, &b)| b) {
         count[(i / w / FIT_CELL) * gw + (i % w) / FIT_CELL] += 1;
     }
-    let half = (FIT_CELL * FIT_CELL / 2) as u16;
-    (gw, gh, count.into_iter().map(|c| c >= half).collect())
+    let full = (FIT_CELL * FIT_CELL) as f64;
+    (gw, gh, count.into_iter().map(|c| f64::from(c) / full).collect())
+}
+
+/// A cell's part in the fuzzy IoU: its covered share (density capped at 1) against the
+/// target's, as (intersection, union).
+#[inline]
+fn part(dens: f64, target: f64) -> (f64, f64) {
+    let c = dens.min(1.0);
+    (c.min(target), c.max(target))
+}
+
+/// The moving state of one fit: the moved cells' density on the grid and the fuzzy IoU's
+/// sums.
+struct State<'a> {
+    gw: usize,
+    gh: usize,
+    target: &'a [f64],
+    dens: Vec<f64>,
+    inter: f64,
+    union: f64,
+    /// Cells touched by a trial move, their density before it, and a stamp per cell that
+    /// keeps each listed once.
+    touched: Vec<(usize, f64)>,
+    stamp: Vec<u32>,
+    now: u32,
+}
+
+impl State<'_> {
+    /// The four grid cells (index, bilinear weight) a cell moved to (x, y) lands on; cells
+    /// off the grid get index `usize::MAX`.
+    #[inline]
+    fn corners(&self, x: f64, y: f64) -> [(usize, f64); 4] {
+        let c = FIT_CELL as f64;
+        let (u, v) = ((x - (c - 1.0) / 2.0) / c, (y - (c - 1.0) / 2.0) / c);
+        let (u0, v0) = (u.floor(), v.floor());
+        let (fx, fy) = (u - u0, v - v0);
+        let (i0, j0) = (u0 as i64, v0 as i64);
+        let at = |i: i64, j: i64| {
+            if i >= 0 && j >= 0 && (i as usize) < self.gw && (j as usize) < self.gh {
+                j as usize * self.gw + i as usize
+            } else {
+                usize::MAX
+            }
+        };
+        [
+            (at(i0, j0), (1.0 - fx) * (1.0 - fy)),
+            (at(i0 + 1, j0), fx * (1.0 - fy)),
+            (at(i0, j0 + 1), (1.0 - fx) * fy),
+            (at(i0 + 1, j0 + 1), fx * fy),
+        ]
+    }
+
+    /// Adds `a` splatted at (x, y), noting the cells it changes when `note`.
+    #[inline]
+    fn splat(&mut self, x: f64, y: f64, a: f64, note: bool) {
+        for (c, w) in self.corners(x, y) {
+            if c == usize::MAX || w == 0.0 {
+                continue;
+            }
+            if note && self.stamp[c] != self.now {
+                self.stamp[c] = self.now;
+                self.touched.push((c, self.dens[c]));
+            }
+            self.dens[c] += a * w;
+        }
+    }
+
+    fn sums(&mut self) {
+        (self.inter, self.union) = self
+            .dens
+            .iter()
+            .zip(self.target)
+            .map(|(&d, &t)| part(d, t))
+            .fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+    }
+
+    /// The sums after the moves noted since the last [`Self::begin`].
+    fn moved_sums(&self) -> (f64, f64) {
+        self.touched.iter().fold((self.inter, self.union), |s, &(c, old)| {
+            let (i0, u0) = part(old, self.target[c]);
+            let (i1, u1) = part(self.dens[c], self.target[c]);
+            (s.0 + i1 - i0, s.1 + u1 - u0)
+        })
+    }
+
+    fn begin(&mut self) {
+        self.touched.clear();
+        self.now = self.now.wrapping_add(1);
+        if self.now == 0 {
+            self.stamp.fill(0);
+            self.now = 1;
+        }
+    }
+
+    fn undo(&mut self) {
+        for &(c, old) in &self.touched {
+            self.dens[c] = old;
+        }
+    }
+}
+
+fn iou(inter: f64, union: f64) -> f64 {
+    if union > 0.0 {
+        inter / union
+    } else {
+        0.0
+    }
 }
 
 impl SilhouetteFit {
     pub(super) fn new(mask1: &Mask, kps1: &[Point]) -> Self {
-        let (gw, gh, grid) = coarse(mask1);
+        let (gw, gh, cover) = coverage(mask1);
         let c = FIT_CELL as f64;
-        let cells: Vec<(f64, f64)> = grid
+        let cells: Vec<(f64, f64, f64)> = cover
             .iter()
             .enumerate()
-            .filter(|(_, &b)| b)
-            .map(|(i, _)| ((i % gw) as f64 * c + (c - 1.0) / 2.0, (i / gw) as f64 * c + (c - 1.0) / 2.0))
+            .filter(|(_, &a)| a > 0.0)
+            .map(|(i, &a)| ((i % gw) as f64 * c + (c - 1.0) / 2.0, (i / gw) as f64 * c + (c - 1.0) / 2.0, a))
             .collect();
         let n = kps1.len();
         let mut weights = Vec::with_capacity(cells.len() * n);
-        for &(x, y) in &cells {
+        for &(x, y, _) in &cells {
             let w: Vec<f64> = kps1.iter().map(|k| 1.0 / ((k.x - x).powi(2) + (k.y - y).powi(2)).max(1e-6)).collect();
             let s: f64 = w.iter().sum();
             weights.extend(w.iter().map(|v| v / s));
@@ -84,158 +198,101 @@ impl SilhouetteFit {
         Self { gw, gh, cells, weights, near, kps1: kps1.to_vec() }
     }
 
-    /// Cell column (or row, with `g = gh`) of a coordinate, or [`NO_CELL`] off the grid.
-    #[inline]
-    fn axis(v: f64, g: usize) -> u32 {
-        if v < -0.5 {
-            return NO_CELL;
-        }
-        // Truncation is floor here (non-negative), and avoids a libm call.
-        let i = ((v + 0.5) / FIT_CELL as f64) as usize;
-        if i < g {
-            i as u32
-        } else {
-            NO_CELL
-        }
-    }
-
-    /// Moves the tracked points (by coordinate search, at most 40 % of the
-    /// character's size) where the blend best reproduces `mask`'s silhouette.
+    /// Moves the tracked points (at most 40 % of the character's size) where the blend
+    /// best reproduces `mask`'s silhouette, against a pull towards where they were tracked
+    /// that grows with their confidence.
     pub(super) fn fit(&self, mask: &Mask, tracked: &[Point], conf: &[f32], size: f64) -> Vec<Point> {
         let n = self.kps1.len();
-        let (gw, gh, target) = coarse(mask);
-        if self.cells.is_empty() || (gw, gh) != (self.gw, self.gh) || !target.contains(&true) {
+        let (gw, gh, target) = coverage(mask);
+        if self.cells.is_empty() || (gw, gh) != (self.gw, self.gh) || !target.iter().any(|&t| t > 0.0) {
             return tracked.to_vec();
         }
         let d0: Vec<(f64, f64)> = tracked.iter().zip(&self.kps1).map(|(p, k)| (p.x - k.x, p.y - k.y)).collect();
         let mut d = d0.clone();
-        let pos: Vec<(f64, f64)> = self
+        let mut pos: Vec<(f64, f64)> = self
             .cells
             .iter()
             .enumerate()
-            .map(|(i, &(x, y))| {
+            .map(|(i, &(x, y, _))| {
                 let w = &self.weights[i * n..(i + 1) * n];
                 let (dx, dy) = w.iter().zip(&d).fold((0.0, 0.0), |s, (wk, dk)| (s.0 + wk * dk.0, s.1 + wk * dk.1));
                 (x + dx, y + dy)
             })
             .collect();
-        let mut count = vec![0u16; gw * gh];
-        let n_target = target.iter().filter(|&&b| b).count() as i64;
-        // Cells covered: in the target, and outside it.
-        let (mut hit, mut spill) = (0i64, 0i64);
-        let bump = |count: &mut [u16], c: usize, up: bool, hit: &mut i64, spill: &mut i64| {
-            let was = count[c] > 0;
-            if up {
-                count[c] += 1;
-            } else {
-                count[c] -= 1;
-            }
-            let now = count[c] > 0;
-            if was != now {
-                let s = if now { 1 } else { -1 };
-                if target[c] {
-                    *hit += s;
-                } else {
-                    *spill += s;
-                }
-            }
+        let mut st = State {
+            gw,
+            gh,
+            target: &target,
+            dens: vec![0.0; gw * gh],
+            inter: 0.0,
+            union: 0.0,
+            touched: Vec::new(),
+            stamp: vec![0; gw * gh],
+            now: 0,
         };
-        // Each sample's position and grid column and row, kept apart: a move along x
-        // leaves the row alone (y + w·0 = y), so only one coordinate is recomputed.
-        let (mut px, mut py): (Vec<f64>, Vec<f64>) = pos.iter().copied().unzip();
-        let mut ax: Vec<u32> = px.iter().map(|&x| Self::axis(x, gw)).collect();
-        let mut ay: Vec<u32> = py.iter().map(|&y| Self::axis(y, gh)).collect();
-        for (&x, &y) in ax.iter().zip(&ay) {
-            if x != NO_CELL && y != NO_CELL {
-                bump(&mut count, y as usize * gw + x as usize, true, &mut hit, &mut spill);
-            }
+        for (&(x, y), &(_, _, a)) in pos.iter().zip(&self.cells) {
+            st.splat(x, y, a, false);
         }
         let size2 = size.max(1.0).powi(2);
         // Points that match their frame-1 appearance well are trusted: the pull grows
-        // 30-fold from confidence 0.8 to 0.9, so clean tracks are left alone.
+        // 30-fold from confidence 0.8 to 0.9, and from 0.95 to 0.97 the point's steps
+        // shrink to nothing, so clean tracks are left alone.
         let pull: Vec<f64> = conf
             .iter()
             .map(|&c| {
                 FIT_PULL * FIT_PULL_GAIN.powf(((f64::from(c) - FIT_PULL_FROM) / FIT_PULL_RAMP).clamp(0.0, 1.0)) / size2
             })
             .collect();
-        let score = |hit: i64, spill: i64, d: &[(f64, f64)]| {
-            let iou = hit as f64 / (n_target + spill).max(1) as f64;
-            let dev: f64 =
-                d.iter().zip(&d0).zip(&pull).map(|((a, b), m)| m * ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2))).sum();
-            iou - dev
-        };
-        let mut best = score(hit, spill, &d);
-        let mut changed: Vec<(Option<usize>, Option<usize>)> = Vec::new();
-        let limit2 = (FIT_REACH * size).powi(2);
-        for step in FIT_STEPS {
-            for _ in 0..FIT_PASSES {
-                let mut improved = false;
-                // A point that matches its frame-1 looks almost exactly stays put: on the
-                // coarse grid, nudging a point on the rim can gain a few cells of IoU that
-                // are not really there.
-                for k in (0..n).filter(|&k| conf[k] < FIT_FROZEN) {
-                    for (sx, sy) in [(step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)] {
-                        let nd = (d[k].0 + sx, d[k].1 + sy);
-                        if (nd.0 - d0[k].0).powi(2) + (nd.1 - d0[k].1).powi(2) > limit2 {
-                            continue;
-                        }
-                        let (h0, s0) = (hit, spill);
-                        // The moving coordinate, its grid index, the fixed index, and
-                        // the cell index strides of both.
-                        let (v, a, fixed, sm, sf, g, st) = if sy == 0.0 {
-                            (&mut px, &mut ax, &ay, 1, gw, gw, sx)
-                        } else {
-                            (&mut py, &mut ay, &ax, gw, 1, gh, sy)
-                        };
-                        // Cells that changed, as (old cell, new cell), to undo
-                        // a rejected move without another pass.
-                        changed.clear();
-                        for &(i, w) in &self.near[k] {
-                            let i = i as usize;
-                            let nb = Self::axis(v[i] + w * st, g);
-                            // Each sample's cell is cached: one lookup per move.
-                            if nb != a[i] && fixed[i] != NO_CELL {
-                                let f = fixed[i] as usize * sf;
-                                let old = (a[i] != NO_CELL).then(|| f + a[i] as usize * sm);
-                                let new = (nb != NO_CELL).then(|| f + nb as usize * sm);
-                                if let Some(c) = old {
-                                    bump(&mut count, c, false, &mut hit, &mut spill);
-                                }
-                                if let Some(c) = new {
-                                    bump(&mut count, c, true, &mut hit, &mut spill);
-                                }
-                                changed.push((old, new));
-                            }
-                        }
-                        let old = d[k];
-                        d[k] = nd;
-                        let s = score(hit, spill, &d);
-                        if s > best + 1e-9 {
-                            best = s;
-                            improved = true;
-                            // The same sums as in the trial, so the same positions.
-                            for &(i, w) in &self.near[k] {
-                                let i = i as usize;
-                                v[i] += w * st;
-                                a[i] = Self::axis(v[i], g);
-                            }
-                        } else {
-                            d[k] = old;
-                            for &(old, new) in &changed {
-                                if let Some(c) = new {
-                                    bump(&mut count, c, false, &mut hit, &mut spill);
-                                }
-                                if let Some(c) = old {
-                                    bump(&mut count, c, true, &mut hit, &mut spill);
-                                }
-                            }
-                            debug_assert_eq!((hit, spill), (h0, s0));
-                        }
-                    }
+        let mobile: Vec<f64> =
+            conf.iter().map(|&c| ((FIT_FROZEN - f64::from(c)) / FIT_FREEZE_RAMP).clamp(0.0, 1.0)).collect();
+        // The least curvature a step assumes: the base pull's.
+        let kappa = 2.0 * FIT_PULL / size2;
+        let reach = FIT_REACH * size;
+        let dev = |d: (f64, f64), k: usize| pull[k] * ((d.0 - d0[k].0).powi(2) + (d.1 - d0[k].1).powi(2));
+        // Moves key point k's cells by (sx, sy), noting the cells changed.
+        let shift = |st: &mut State<'_>, pos: &mut [(f64, f64)], k: usize, sx: f64, sy: f64, keep: bool| {
+            st.begin();
+            for &(i, w) in &self.near[k] {
+                let i = i as usize;
+                let (x, y) = pos[i];
+                let a = self.cells[i].2;
+                st.splat(x, y, -a, true);
+                let (nx, ny) = (x + w * sx, y + w * sy);
+                st.splat(nx, ny, a, true);
+                if keep {
+                    pos[i] = (nx, ny);
                 }
-                if !improved {
-                    break;
+            }
+        };
+        for h in FIT_SCALES {
+            for _ in 0..FIT_SWEEPS {
+                // Fresh sums, so that rounding does not build up over the moves.
+                st.sums();
+                for k in (0..n).filter(|&k| mobile[k] > 0.0) {
+                    for (ex, ey) in [(1.0, 0.0), (0.0, 1.0)] {
+                        let j0 = iou(st.inter, st.union) - dev(d[k], k);
+                        let mut trial = |s: f64| {
+                            shift(&mut st, &mut pos, k, s * ex, s * ey, false);
+                            let (i, u) = st.moved_sums();
+                            st.undo();
+                            iou(i, u) - dev((d[k].0 + s * ex, d[k].1 + s * ey), k)
+                        };
+                        let (jp, jm) = (trial(h), trial(-h));
+                        let slope = (jp - jm) / (2.0 * h);
+                        let curv = (jp - 2.0 * j0 + jm) / (h * h);
+                        let step = (slope / (-curv).max(kappa)).clamp(-h, h) * mobile[k];
+                        let (mut sx, mut sy) = (step * ex, step * ey);
+                        // Within reach of the tracked position.
+                        let (ox, oy) = (d[k].0 + sx - d0[k].0, d[k].1 + sy - d0[k].1);
+                        let r = ox.hypot(oy);
+                        if r > reach {
+                            sx = d0[k].0 + ox * reach / r - d[k].0;
+                            sy = d0[k].1 + oy * reach / r - d[k].1;
+                        }
+                        shift(&mut st, &mut pos, k, sx, sy, true);
+                        (st.inter, st.union) = st.moved_sums();
+                        d[k] = (d[k].0 + sx, d[k].1 + sy);
+                    }
                 }
             }
         }
