@@ -299,3 +299,57 @@ impl SilhouetteFit {
         self.kps1.iter().zip(&d).map(|(k, dk)| Point::new(k.x + dk.0, k.y + dk.1)).collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A disc of radius `r` about (cx, cy), plus the pixels in `extra`.
+    fn disc(cx: f64, cy: f64, r: f64, extra: &[(usize, usize)]) -> Mask {
+        let mut m = Mask::new(96, 96);
+        for y in 0..96 {
+            for x in 0..96 {
+                m.data[y * 96 + x] = (x as f64 - cx).hypot(y as f64 - cy) <= r;
+            }
+        }
+        for &(x, y) in extra {
+            m.data[y * 96 + x] = true;
+        }
+        m
+    }
+
+    fn ring(cx: f64, cy: f64, r: f64) -> Vec<Point> {
+        (0..6)
+            .map(|i| f64::from(i) * std::f64::consts::TAU / 6.0)
+            .map(|a| Point::new(cx + r * a.cos(), cy + r * a.sin()))
+            .collect()
+    }
+
+    fn largest_gap(a: &[Point], b: &[Point]) -> f64 {
+        a.iter().zip(b).map(|(p, q)| (*p - *q).hypot()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_fit_follows_the_silhouette_and_changes_little_for_a_little_change() {
+        let kps1 = ring(40.0, 40.0, 12.0);
+        let fit = SilhouetteFit::new(&disc(40.0, 40.0, 20.0, &[]), &kps1);
+        // Frame f: the disc moved 8 px right, the points tracked where they were, with low
+        // confidence (in the pull's ramp): the fit moves them part of the way (3 px).
+        let target = disc(48.0, 40.0, 20.0, &[]);
+        let low = vec![0.85f32; 6];
+        let out = fit.fit(&target, &kps1, &low, 40.0);
+        let dx: f64 = out.iter().zip(&kps1).map(|(p, k)| p.x - k.x).sum::<f64>() / 6.0;
+        assert!(dx > 2.0, "mean move {dx} px of the 8");
+        // A few pixels more on the rim move them a little ...
+        let speck = disc(48.0, 40.0, 20.0, &[(69, 40), (69, 41), (70, 40)]);
+        let near = largest_gap(&out, &fit.fit(&speck, &kps1, &low, 40.0));
+        assert!(near < 0.5, "three pixels moved a point {near} px");
+        // ... and so does a slightly lower confidence: the pull's ramp is steep (30-fold
+        // over 0.1), so 0.01 less moves a point 2.3 px here, but 0.001 less only 0.14 px,
+        // never a whole step.
+        let lower = largest_gap(&out, &fit.fit(&target, &kps1, &[0.849; 6], 40.0));
+        assert!(lower < 0.5, "0.001 less confidence moved a point {lower} px");
+        // Points matched almost exactly are left where they were tracked.
+        assert_eq!(fit.fit(&target, &kps1, &[0.98; 6], 40.0), kps1);
+    }
+}
