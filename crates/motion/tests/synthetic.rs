@@ -58,7 +58,7 @@ fn default_key_points_reconstruct_the_scaling_silhouette() {
     let t = Tracker::default().keypoints(&gif).unwrap();
     let r = silhouette_iou(&masks, &t, 2.0);
     // 0.873 before session 5, 0.850 since: better matches raise the confidence, and the
-    // silhouette fit then moves the points less; 0.893 with the continuous fit (2026-12-23).
+    // silhouette fit then moves the points less; 0.950 with the continuous fit (2026-12-23).
     assert!(r.mean > 0.83 && r.mean > r.no_motion_mean + 0.05, "{r:?}");
 }
 

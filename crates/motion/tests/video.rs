@@ -155,8 +155,8 @@ mod ffmpeg {
 
     /// Issue #19's bar, "MP4 within 2 px" on average for what `wakey keypoints` gives (the
     /// built-in key points with the silhouette fit), on every synthetic family. Measured
-    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): 0.80 (translate) to 1.78
-    /// px (jump); the bundled sample (3.12 px, one waving arm tracked differently) does not
+    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): 0.75 (bend) to 1.49 px
+    /// (jump); the bundled sample (3.05 px, one waving arm tracked differently) does not
     /// meet it yet.
     #[test]
     fn mp4_key_points_within_2_px_of_the_source_frames() {

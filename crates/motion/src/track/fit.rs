@@ -21,10 +21,11 @@ const FIT_FREEZE_RAMP: f64 = 0.02;
 /// character's size) against the IoU gain.
 const FIT_PULL: f64 = 0.3;
 /// The pull grows by this factor ...
-const FIT_PULL_GAIN: f64 = 30.0;
-/// ... from this confidence, over the next `FIT_PULL_RAMP`.
+const FIT_PULL_GAIN: f64 = 10.0;
+/// ... from this confidence, over the next `FIT_PULL_RAMP` (up to [`FIT_FROZEN`]; a gentler
+/// ramp than 30-fold over 0.1, so that a video's slightly lower confidences move points less).
 const FIT_PULL_FROM: f64 = 0.8;
-const FIT_PULL_RAMP: f64 = 0.1;
+const FIT_PULL_RAMP: f64 = 0.17;
 /// A key point moves the cells whose blend weight for it is at least this (the others, by
 /// less than 5 % of its move, stay in place: a third of the fit's time for the same IoU).
 const FIT_NEAR: f64 = 0.05;
@@ -235,7 +236,7 @@ impl SilhouetteFit {
         }
         let size2 = size.max(1.0).powi(2);
         // Points that match their frame-1 appearance well are trusted: the pull grows
-        // 30-fold from confidence 0.8 to 0.9, and from 0.95 to 0.97 the point's steps
+        // 10-fold from confidence 0.8 to 0.97, and from 0.95 to 0.97 the point's steps
         // shrink to nothing, so clean tracks are left alone.
         let pull: Vec<f64> = conf
             .iter()
@@ -333,22 +334,23 @@ mod tests {
     fn the_fit_follows_the_silhouette_and_changes_little_for_a_little_change() {
         let kps1 = ring(40.0, 40.0, 12.0);
         let fit = SilhouetteFit::new(&disc(40.0, 40.0, 20.0, &[]), &kps1);
-        // Frame f: the disc moved 8 px right, the points tracked where they were, with low
-        // confidence (in the pull's ramp): the fit moves them part of the way (3 px).
+        // Frame f: the disc moved 8 px right, the points tracked where they were, with a
+        // middling confidence (in the pull's ramp): the fit moves them most of the way.
         let target = disc(48.0, 40.0, 20.0, &[]);
         let low = vec![0.85f32; 6];
         let out = fit.fit(&target, &kps1, &low, 40.0);
         let dx: f64 = out.iter().zip(&kps1).map(|(p, k)| p.x - k.x).sum::<f64>() / 6.0;
-        assert!(dx > 2.0, "mean move {dx} px of the 8");
+        assert!(dx > 5.0, "mean move {dx} px of the 8");
         // A few pixels more on the rim move them a little ...
         let speck = disc(48.0, 40.0, 20.0, &[(69, 40), (69, 41), (70, 40)]);
         let near = largest_gap(&out, &fit.fit(&speck, &kps1, &low, 40.0));
         assert!(near < 0.5, "three pixels moved a point {near} px");
-        // ... and so does a slightly lower confidence: the pull's ramp is steep (30-fold
-        // over 0.1), so 0.01 less moves a point 2.3 px here, but 0.001 less only 0.14 px,
-        // never a whole step.
-        let lower = largest_gap(&out, &fit.fit(&target, &kps1, &[0.849; 6], 40.0));
-        assert!(lower < 0.5, "0.001 less confidence moved a point {lower} px");
+        // ... and so does a slightly lower confidence: 0.01 less moves a point 0.43 px here
+        // (2.3 px with a pull ramped 30-fold over 0.1), 0.001 less 0.10 px.
+        for (c, most) in [(0.84, 1.0), (0.849, 0.2)] {
+            let lower = largest_gap(&out, &fit.fit(&target, &kps1, &[c; 6], 40.0));
+            assert!(lower < most, "confidence {c} moved a point {lower} px");
+        }
         // Points matched almost exactly are left where they were tracked.
         assert_eq!(fit.fit(&target, &kps1, &[0.98; 6], 40.0), kps1);
     }
