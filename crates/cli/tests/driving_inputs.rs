@@ -91,13 +91,14 @@ fn an_mp4_drives_through_ffmpeg_and_a_missing_ffmpeg_says_so() {
     let gif = keypoints(&inputs[0].1);
     let video = keypoints(&mp4);
     assert_eq!(video.len(), gif.len(), "every frame of the video");
-    // H.264's chroma subsampling and ringing move the tracker's points: on 16 Dec 2026 the
-    // mean was 3.5 px and the worst point 33 px from the GIF's (docs/motion.md has the
-    // per-family figures). This guards the mean only; it does not meet a 2 px bar.
+    // H.264's chroma subsampling and ringing move the tracker's points a little; issue #19's
+    // bar is 2 px. With the continuous silhouette fit (23 Dec 2026) the mean is 1.74 px (it
+    // was 3.5 px with the grid-search fit); single points can still be far off where the
+    // waving arm is matched with low confidence (docs/motion.md has the figures).
     let gaps: Vec<f64> =
         gif.iter().flatten().zip(video.iter().flatten()).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).collect();
     let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
-    assert!(mean <= 5.0, "MP4 key points {mean} px from the GIF's on average");
+    assert!(mean <= 2.0, "MP4 key points {mean} px from the GIF's on average (bar: 2 px)");
     let out = dir.path().join("v.tgs");
     let o = wakey().args(["animate", "--text", "Hi", "--gif"]).arg(&mp4).arg("-o").arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
