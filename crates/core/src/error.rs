@@ -75,7 +75,7 @@ mod tests {
         assert_eq!(e.to_string(), "key point tracks are invalid: the key points have 3 frames but the GIF has 4");
         let e = CoreError::NotFinite { cause: "coordinates or α too large" };
         assert_eq!(e.to_string(), "the linear solve failed: the solution is not finite (coordinates or α too large)");
-        let e = crate::DeformParams { alpha: -1.0, ..Default::default() }.validate().unwrap_err();
+        let e = crate::DeformParams::DEFAULT.with_solve(|s| s.alpha = -1.0).validate().unwrap_err();
         assert_eq!(e, CoreError::OutOfRange { name: "alpha", range: "a number ≥ 0", value: -1.0 });
         assert_eq!(e.to_string(), "parameter out of range: alpha must be a number ≥ 0, got -1");
     }

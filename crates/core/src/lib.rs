@@ -52,7 +52,9 @@ pub use kurbo::{Point, Rect, Vec2};
 
 pub use align::MotionMode;
 pub use animation::Animation;
-pub use deform::{deform, deform_cached, deform_until, DeformParams, Deformed, SolverCache};
+pub use deform::{
+    deform, deform_cached, deform_until, DeformParams, Deformed, GuardParams, LineGuard, SolveParams, SolverCache,
+};
 pub use error::CoreError;
 pub use keypoints::KeypointTracks;
 pub use outline::{Contour, FillRule, LineCap, LineJoin, Outline, Part, Stroke, Verb};

@@ -53,7 +53,7 @@ fn worst_offset(outline: &Outline, tracks: &KeypointTracks, params: &DeformParam
 /// `rotate`; that some case still leaves it is checked too, so the test can fail.
 #[test]
 fn two_line_texts_stay_on_their_lines() {
-    let unguarded = DeformParams { max_glyph_offset: 0.0, ..DeformParams::default() };
+    let unguarded = DeformParams::default().with_guards(|g| g.line.max_offset = None);
     let mut failures = Vec::new();
     let mut worst_unguarded: f64 = 0.0;
     for (font, text) in [("akronim", "Hello\nrobot"), ("inter", "Hello\nrobot"), ("noto-sans", "Wakey\nwakey")] {

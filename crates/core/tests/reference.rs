@@ -46,17 +46,17 @@ fn settings() -> Vec<(&'static str, DeformParams)> {
     vec![
         ("default", d),
         ("paper", DeformParams::paper()),
-        ("noguard", DeformParams { guard: false, ..d }),
-        ("lambda0", DeformParams { smoothness: 0.0, ..d }),
-        ("coupled", DeformParams { couple_glyphs: true, ..d }),
-        ("nodistortion", DeformParams { max_distortion: 0.0, ..d }),
-        ("noscale", DeformParams { max_glyph_scale: 0.0, ..d }),
-        ("nogap", DeformParams { min_glyph_gap: 0.0, ..d }),
-        ("nolean", DeformParams { max_glyph_lean: 0.0, ..d }),
-        ("lineclamp", DeformParams { max_glyph_offset: 0.06, max_glyph_turn: 12.0, ..d }),
-        ("densify", DeformParams { densify: 0.05, ..d }),
-        ("e15", DeformParams { e: 1.5, ..d }),
-        ("absolute", DeformParams { mode: wakey_core::MotionMode::Absolute, amplitude: 1.5, ..d }),
+        ("noguard", d.without_guards()),
+        ("lambda0", d.with_solve(|s| s.smoothness = None)),
+        ("coupled", d.with_solve(|s| s.couple_glyphs = true)),
+        ("nodistortion", d.with_guards(|g| g.max_distortion = None)),
+        ("noscale", d.with_guards(|g| g.max_glyph_scale = None)),
+        ("nogap", d.with_guards(|g| g.min_glyph_gap = None)),
+        ("nolean", d.with_guards(|g| g.max_glyph_lean = None)),
+        ("lineclamp", d.with_guards(|g| (g.line.max_offset, g.line.max_turn) = (Some(0.06), Some(12.0)))),
+        ("densify", d.with_solve(|s| s.densify = Some(0.05))),
+        ("e15", d.with_solve(|s| s.e = 1.5)),
+        ("absolute", d.with_solve(|s| (s.mode, s.amplitude) = (wakey_core::MotionMode::Absolute, 1.5))),
     ]
 }
 
@@ -106,7 +106,7 @@ fn cases() -> Vec<Case> {
         font: "inter",
         text: PARAGRAPH,
         motion: Motion::Synth("squash"),
-        params: DeformParams { guard: false, ..d },
+        params: d.without_guards(),
     });
     // Shapes without text (as an SVG's paths) and a word-cloud-like stack of words.
     cases.push(Case {

@@ -77,7 +77,7 @@ impl TextMotion for Fomm {
         let b = Outline::bounds_of(&outline.points);
         let (p0, p1) = (canvas.to_pixel(Point::new(b.x0, b.y0)), canvas.to_pixel(Point::new(b.x1, b.y1)));
         let raster = SourceRaster { width: n, height: n, text_box: wakey_core::Rect::new(p0.x, p0.y, p1.x, p1.y) };
-        let opts = match settings.params.deform.mode {
+        let opts = match settings.params.deform.solve.mode {
             MotionMode::Relative => {
                 NormalizeOptions { adapt_movement_scale: self.adapt_scale, ..NormalizeOptions::relative_points() }
             }

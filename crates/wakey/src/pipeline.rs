@@ -238,7 +238,7 @@ fn generate_with(
     let delays = gif_delays(gif);
     let settings = Settings { text: job.text.clone(), ..settings.clone() };
     if let Source::WordCloud { cloud, deform_glyphs: false, .. } = source {
-        let p = &job.params.deform;
+        let p = &job.params.deform.solve;
         let animation = wordcloud::animate_anchors(cloud, &tracks, &delays, p.amplitude, p.e)
             .map_err(|e| Error::Invalid(e.to_string()))?;
         let project = Project::new(&settings, reference, GifRef::of(gif, opts.gif_name.take()), &tracks, animation);

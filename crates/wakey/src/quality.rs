@@ -6,7 +6,7 @@
 use serde::Serialize;
 use wakey_core::geometry::GeometryCheck;
 use wakey_core::metrics::{motion_correlation, motion_ratio, temporal_jerk};
-use wakey_core::{deform, Animation, DeformParams, Point};
+use wakey_core::{deform, Animation, Point};
 use wakey_render::quality::shape_iou;
 use wakey_render::{Background, Canvas, Rgba, Style};
 
@@ -106,7 +106,11 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 pub fn evaluate(project: &Project) -> Result<QualityReport, Error> {
     let anim = &project.animation;
     let tracks = project.tracks()?;
-    let params = DeformParams { alpha: 0.0, smoothness: 0.0, guard: false, densify: 0.0, ..project.params.deform };
+    let params = project.params.deform.without_guards().with_solve(|s| {
+        s.alpha = 0.0;
+        s.smoothness = None;
+        s.densify = None;
+    });
     let aligned = if tracks.frame_count() == anim.frames.len() {
         Some(deform(&anim.outline, &tracks, &anim.delays_ms, &params, None, &mut |_, _| {})?.animation.frames)
     } else {

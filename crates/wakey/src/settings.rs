@@ -14,9 +14,11 @@
 //! **Adding a parameter** is one entry in [`PARAMS`] (and the field it sets): the CLI
 //! flag, the HTTP API, the wasm options and the web app's defaults follow. Give it a
 //! `slider` if the web app should show it. The last argument binds the flat name to its
-//! field: `field!(params.deform.alpha)` for a plain field, `zero_is_none!(path)` for an
-//! `Option<f64>` whose `None` means off (the flat name keeps 0 = off); a field that moves
-//! only changes that path.
+//! field: `field!(params.deform.solve.alpha)` for a plain field, `zero_is_none!(path)` for
+//! an `Option<f64>` whose `None` means off (the flat name keeps 0 = off), and
+//! `guard_bound!(path)` for such a bound of the guards (`None` when `guard` is off, so a
+//! bound then reads as its default and is not kept); a field that moves only changes that
+//! path.
 //!
 //! ```
 //! use serde_json::json;
@@ -25,7 +27,7 @@
 //! let mut s = Settings::default();
 //! s.set("alpha", json!(4)).unwrap();
 //! s.set_str("mode", "absolute").unwrap();
-//! assert_eq!(s.params.deform.alpha, 4.0);
+//! assert_eq!(s.params.deform.solve.alpha, 4.0);
 //! let e = s.set("alpha", json!(-1)).unwrap_err();
 //! assert_eq!(e.name, "alpha");
 //! assert!(e.to_string().contains("from 0 to"), "{e}");
@@ -39,7 +41,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
-use wakey_core::DeformParams;
+use wakey_core::{DeformParams, GuardParams};
 use wakey_render::preset::Preset;
 use wakey_render::timing::Timing;
 use wakey_render::{Dither, PaletteMode, Side};
@@ -101,8 +103,9 @@ impl TextSettings {
 pub struct Params {
     /// Number of motion key points (N) the tracker places.
     pub keypoints: usize,
-    /// The alignment, optimisation and guards.
-    #[serde(flatten)]
+    /// The alignment, optimisation and guards. Stored by their flat names (0 = off), as
+    /// project files always have; the nested form reads too.
+    #[serde(flatten, with = "wakey_core::deform::flat_form")]
     pub deform: DeformParams,
     /// Background colour of the GIF for segmentation, when the automatic guess fails.
     pub gif_background: Option<[u8; 3]>,
@@ -350,7 +353,6 @@ macro_rules! field {
 
 /// The accessor pair for an `Option<f64>` field whose `None` is the flat name's "off" value 0
 /// (for parameters that the core crate turns off with `None`).
-#[allow(unused_macros, reason = "kept for the next parameter the core crate turns off with `None`")]
 macro_rules! zero_is_none {
     ($($f:ident).+) => {
         (
@@ -358,6 +360,42 @@ macro_rules! zero_is_none {
             |s: &mut Settings, v: Value| -> Result<(), serde_json::Error> {
                 let x: f64 = serde_json::from_value(v)?;
                 s.$($f).+ = (x != 0.0).then_some(x);
+                Ok(())
+            },
+        )
+    };
+}
+
+/// The accessor pair for the flat `guard`: on is `Some` bounds (the defaults when they were
+/// off), off is `None`.
+macro_rules! guard_on {
+    () => {
+        (
+            |s: &Settings| -> Value { serde_json::json!(s.params.deform.guards.is_some()) },
+            |s: &mut Settings, v: Value| -> Result<(), serde_json::Error> {
+                let on: bool = serde_json::from_value(v)?;
+                let g = &mut s.params.deform.guards;
+                *g = on.then(|| g.unwrap_or(GuardParams::DEFAULT));
+                Ok(())
+            },
+        )
+    };
+}
+
+/// The accessor pair for an `Option<f64>` bound at `$($f).+` of the guards ([`GuardParams`]),
+/// 0 = off as in [`zero_is_none!`]. With the guards off it reads as its default and a value
+/// set is not kept (it would do nothing).
+macro_rules! guard_bound {
+    ($($f:ident).+) => {
+        (
+            |s: &Settings| -> Value {
+                serde_json::json!(s.params.deform.guards.unwrap_or(GuardParams::DEFAULT).$($f).+.unwrap_or(0.0))
+            },
+            |s: &mut Settings, v: Value| -> Result<(), serde_json::Error> {
+                let x: f64 = serde_json::from_value(v)?;
+                if let Some(g) = &mut s.params.deform.guards {
+                    g.$($f).+ = (x != 0.0).then_some(x);
+                }
                 Ok(())
             },
         )
@@ -400,49 +438,49 @@ pub static PARAMS: &[Param] = &[
         "The GIF's background colour, when the automatic guess is wrong.", field!(params.gif_background)),
     // ---- deformation ----
     param!("alpha", Deformation, float(0.0, 1e4), off: Some("0"), slider: slider("Shape preservation α", 0.0, 10.0, 0.1),
-        "Shape preservation against motion (α); 0 turns the optimisation off.", field!(params.deform.alpha)),
+        "Shape preservation against motion (α); 0 turns the optimisation off.", field!(params.deform.solve.alpha)),
     param!("e", Deformation, float(0.01, 16.0), off: None, slider: slider("Weight exponent e", 0.5, 6.0, 0.1),
-        "Locality exponent of the key point weights (e).", field!(params.deform.e)),
+        "Locality exponent of the key point weights (e).", field!(params.deform.solve.e)),
     param!("neighbors", Deformation, Kind::Int { min: 1, max: 32 }, off: None, slider: slider("Neighbours K", 1.0, 12.0, 1.0),
-        "Laplacian neighbours per control point (K).", field!(params.deform.neighbors)),
+        "Laplacian neighbours per control point (K).", field!(params.deform.solve.neighbors)),
     param!("mode", Deformation, Kind::Choice(&["relative", "absolute"]), off: None, slider: None,
-        "Relative: motion from frame 1 on; absolute: the GIF's key points directly.", field!(params.deform.mode)),
+        "Relative: motion from frame 1 on; absolute: the GIF's key points directly.", field!(params.deform.solve.mode)),
     param!("amplitude", Deformation, float(-10.0, 10.0), off: Some("0"), slider: slider("Amplitude", 0.0, 3.0, 0.05),
-        "Scales the motion (1 = as much as the character moves).", field!(params.deform.amplitude)),
+        "Scales the motion (1 = as much as the character moves).", field!(params.deform.solve.amplitude)),
     param!("densify", Deformation, float(0.005, 10.0), off: Some("0"), slider: slider("Densification", 0.0, 0.3, 0.005),
         "Longest outline segment, in line heights, before it is split (exactly) into more control points; 0 = off (the paper).",
-        field!(params.deform.densify)),
+        zero_is_none!(params.deform.solve.densify)),
     param!("couple_glyphs", Deformation, Kind::Bool, off: Some("false"), slider: None,
         "Let glyphs pull on each other: K nearest over the whole text (the paper), instead of contour neighbours plus K nearest within each glyph.",
-        field!(params.deform.couple_glyphs)),
+        field!(params.deform.solve.couple_glyphs)),
     param!("smoothness", Deformation, float(0.0, 1e6), off: Some("0"), slider: slider("Temporal smoothing λ", 0.0, 1.0, 0.01),
         "Temporal smoothness λ (all frames solved together); 0 = frame by frame (the paper).",
-        field!(params.deform.smoothness)),
+        zero_is_none!(params.deform.solve.smoothness)),
     param!("looping", Deformation, Kind::Auto, off: None, slider: None,
         "Whether the GIF loops, for smoothing across the wrap; auto (null) decides from the key points.",
-        field!(params.deform.looping)),
+        field!(params.deform.solve.looping)),
     // ---- guards ----
     param!("guard", Guards, Kind::Bool, off: Some("false"), slider: None,
         "The geometry guard, which stiffens (then rigidifies) glyphs on frames where their contours cross, flip, collapse or lose a counter.",
-        field!(params.deform.guard)),
+        guard_on!()),
     param!("max_distortion", Guards, float(0.0, 10.0), off: Some("0"), slider: slider("Distortion cap", 0.0, 0.5, 0.01),
         "Legibility guard: the most a glyph may differ from a moved, turned and scaled copy of itself on any frame; 0 = off. Needs the geometry guard.",
-        field!(params.deform.max_distortion)),
+        guard_bound!(max_distortion)),
     param!("max_glyph_scale", Guards, float(1.0, 1e6), off: Some("0"), slider: slider("Glyph size spread", 1.0, 2.0, 0.05),
         "Legibility guard: the most a glyph may grow or shrink against the word's median glyph on any frame (a ratio ≥ 1); 0 = off.",
-        field!(params.deform.max_glyph_scale)),
+        guard_bound!(max_glyph_scale)),
     param!("max_glyph_offset", Guards, float(0.0, 10.0), off: Some("0"), slider: None,
         "Legibility guard: the most a glyph may leave the line its word forms on a frame, across it (above or below), in line heights; 0 = off. Spacing along the line is the letter clearance's.",
-        field!(params.deform.max_glyph_offset)),
+        guard_bound!(line.max_offset)),
     param!("max_glyph_turn", Guards, float(0.0, 180.0), off: Some("0"), slider: None,
         "Legibility guard: the most a glyph may turn against its word's line, in degrees; 0 = off.",
-        field!(params.deform.max_glyph_turn)),
+        guard_bound!(line.max_turn)),
     param!("min_glyph_gap", Guards, float(0.0, 1.0), off: Some("0"), slider: slider("Letter clearance", 0.0, 0.2, 0.01),
         "Spacing guard: the clearance neighbouring glyphs keep on every frame, in line heights; a motion that presses two together opens the line between them. 0 = off.",
-        field!(params.deform.min_glyph_gap)),
+        guard_bound!(min_glyph_gap)),
     param!("max_glyph_lean", Guards, float(0.0, 89.0), off: Some("0"), slider: slider("Letter lean", 0.0, 45.0, 1.0),
         "Lean guard: the most a glyph's upright may lean from the normal of its word's line, in degrees; 0 = off.",
-        field!(params.deform.max_glyph_lean)),
+        guard_bound!(max_glyph_lean)),
     // ---- style ----
     param!("color", Style, Kind::Color, off: None, slider: None,
         "Text colour (CSS: #ff8800, tomato, rgb(…)).", field!(style.color)),
@@ -737,8 +775,12 @@ impl Settings {
         match v {
             Value::Null => Ok(()),
             Value::Object(m) => {
-                for (k, v) in m {
-                    self.set(k, v.clone())?;
+                // `guard` first: the guards' bounds are kept only while it is on.
+                let guard_first = |k: &&String| param(k).map_or(1, |p| u8::from(p.name != "guard"));
+                let mut keys: Vec<_> = m.keys().collect();
+                keys.sort_by_key(guard_first);
+                for k in keys {
+                    self.set(k, m[k].clone())?;
                 }
                 Ok(())
             }
@@ -826,7 +868,7 @@ mod tests {
         assert!(s.set_str("densify", "0.001").is_err());
         s.set_str("densify", "0").unwrap();
         s.set_str("looping", "no").unwrap();
-        assert_eq!(s.params.deform.looping, Some(false));
+        assert_eq!(s.params.deform.solve.looping, Some(false));
         s.set_str("gif_background", "white").unwrap();
         assert_eq!(s.params.gif_background, Some([255, 255, 255]));
         assert!(s.set("mode", json!(3)).is_err());
@@ -835,8 +877,42 @@ mod tests {
         assert!(s.set("color", json!("nope")).is_err());
         s.set("maxGlyphLean", json!(12)).unwrap();
         s.set("--letter-spacing", json!(-3)).unwrap();
-        assert_eq!((s.params.deform.max_glyph_lean, s.text.letter_spacing), (12.0, -3.0));
+        assert_eq!((s.params.deform.guards.unwrap().max_glyph_lean, s.text.letter_spacing), (Some(12.0), -3.0));
         assert_eq!(Settings::from_json(&s.to_json()).unwrap(), s);
+    }
+
+    #[test]
+    fn flat_names_map_zero_to_none_and_guard_to_the_guards() {
+        let mut s = Settings::default();
+        s.set("densify", json!(0.05)).unwrap();
+        s.set("max_glyph_turn", json!(12)).unwrap();
+        s.set("max_distortion", json!(0)).unwrap();
+        let d = s.params.deform;
+        assert_eq!(d.solve.densify, Some(0.05));
+        let g = d.guards.unwrap();
+        assert_eq!((g.line.max_turn, g.max_distortion), (Some(12.0), None));
+        assert_eq!(s.get("max_distortion"), Some(json!(0.0)));
+        // Project files keep the flat names, 0 for off.
+        let v = serde_json::to_value(&s.params).unwrap();
+        assert_eq!((v["max_glyph_turn"].as_f64(), v["max_distortion"].as_f64()), (Some(12.0), Some(0.0)));
+        assert!(v.get("guards").is_none(), "{v}");
+        assert_eq!(serde_json::from_value::<Params>(v).unwrap(), s.params);
+        // The nested form reads too.
+        let mut nested = serde_json::to_value(s.params.deform).unwrap();
+        nested["keypoints"] = json!(7);
+        let p: Params = serde_json::from_value(nested).unwrap();
+        assert_eq!((p.deform, p.keypoints), (s.params.deform, 7));
+        // Guard off: no bounds; they read as their defaults and setting one keeps it off.
+        s.set_str("guard", "off").unwrap();
+        assert_eq!(s.params.deform.guards, None);
+        s.set("max_glyph_lean", json!(20)).unwrap();
+        assert_eq!(s.params.deform.guards, None);
+        assert_eq!(s.get("max_glyph_lean"), param("max_glyph_lean").map(Param::default_value));
+        assert_eq!(Settings::from_json(&s.to_json()).unwrap(), s);
+        // Turned on again, in one object in any order: the bounds given hold.
+        s.update(&json!({"maxGlyphLean": 20, "guard": true})).unwrap();
+        assert_eq!(s.params.deform.guards.unwrap().max_glyph_lean, Some(20.0));
+        assert_eq!(s.params.deform.guards.unwrap().max_glyph_scale, GuardParams::DEFAULT.max_glyph_scale);
     }
 
     #[test]

@@ -131,42 +131,38 @@ fn mean(v: &[Stats]) -> Stats {
 
 fn settings() -> Vec<(String, DeformParams)> {
     let amp: f64 = std::env::var("WAKEY_AMPLITUDE").map_or(1.0, |a| a.parse().unwrap());
-    let mut v = vec![("paper".to_string(), DeformParams { amplitude: amp, ..DeformParams::paper() })];
+    let mut v = vec![("paper".to_string(), DeformParams::paper().with_solve(|s| s.amplitude = amp))];
+    let base = DeformParams::default().with_solve(|s| s.amplitude = amp);
     if let Ok(spec) = std::env::var("WAKEY_SETTINGS") {
         // "densify,couple,smoothness[,alpha];..." e.g. "0.1,0,0;0.05,0,1"
         for s in spec.split(';').filter(|s| !s.is_empty()) {
             let f: Vec<&str> = s.split(',').collect();
-            let mut p = DeformParams { amplitude: amp, ..DeformParams::default() };
-            p.densify = f[0].parse().unwrap();
-            p.couple_glyphs = f[1] == "1";
-            p.smoothness = f[2].parse().unwrap();
+            let on = |x: &str| Some(x.parse::<f64>().unwrap()).filter(|&x| x != 0.0);
+            let mut p = base;
+            p.solve.densify = on(f[0]);
+            p.solve.couple_glyphs = f[1] == "1";
+            p.solve.smoothness = on(f[2]);
             if let Some(a) = f.get(3) {
-                p.alpha = a.parse().unwrap();
+                p.solve.alpha = a.parse().unwrap();
             }
             if let Some(a) = f.get(4) {
-                p.amplitude = a.parse().unwrap();
+                p.solve.amplitude = a.parse().unwrap();
             }
             v.push((s.to_string(), p));
         }
     } else {
-        v.push(("default, guard off".into(), DeformParams { amplitude: amp, guard: false, ..DeformParams::default() }));
+        v.push(("default, guard off".into(), base.without_guards()));
         v.push((
             "default, geometry guard only".into(),
-            DeformParams { amplitude: amp, max_distortion: 0.0, max_glyph_scale: 0.0, ..DeformParams::default() },
+            base.with_guards(|g| (g.max_distortion, g.max_glyph_scale) = (None, None)),
         ));
-        v.push((
-            "default, frames one by one (λ = 0)".into(),
-            DeformParams { amplitude: amp, smoothness: 0.0, ..DeformParams::default() },
-        ));
-        v.push(("default".into(), DeformParams { amplitude: amp, ..DeformParams::default() }));
+        v.push(("default, frames one by one (λ = 0)".into(), base.with_solve(|s| s.smoothness = None)));
+        v.push(("default".into(), base));
         v.push((
             "default without the line guard (the default before)".into(),
-            DeformParams { amplitude: amp, max_glyph_offset: 0.0, ..DeformParams::default() },
+            base.with_guards(|g| g.line.max_offset = None),
         ));
-        v.push((
-            "default + turn clamp (15°)".into(),
-            DeformParams { amplitude: amp, max_glyph_turn: 15.0, ..DeformParams::default() },
-        ));
+        v.push(("default + turn clamp (15°)".into(), base.with_guards(|g| g.line.max_turn = Some(15.0))));
     }
     // WAKEY_ROWS="default;paper": only these rows.
     if let Ok(rows) = std::env::var("WAKEY_ROWS") {
@@ -234,7 +230,7 @@ fn default_smoothing_cuts_jerk_and_keeps_motion() {
     let all = cases(&["UIST", "wakey", "Hello"], 100, &["puppy-sticker", "pig-default", "mgif-train-00049"]);
     assert!(!all.is_empty());
     let smooth = DeformParams::default();
-    let per_frame = DeformParams { smoothness: 0.0, ..smooth };
+    let per_frame = smooth.with_solve(|s| s.smoothness = None);
     let (mut jerk_ratio, mut motion_ratio_drop) = (0.0, 0.0);
     for c in &all {
         let (a, fa) = run(c, &smooth);
@@ -278,7 +274,7 @@ fn hello_robot_in_akronim_on_the_walking_robot_stays_on_its_lines() {
     let case = Case { name: "robot".into(), text, outline, tracks, delays };
     let (_, frames) = run(&case, &DeformParams::default());
     let guarded = max_line_offset(&case.outline, &frames);
-    let off = DeformParams { max_glyph_offset: 0.0, ..DeformParams::default() };
+    let off = DeformParams::default().with_guards(|g| g.line.max_offset = None);
     let (_, frames) = run(&case, &off);
     let unguarded = max_line_offset(&case.outline, &frames);
     eprintln!("worst line offset: {unguarded:.3} line heights without the line guard, {guarded:.3} with it");

@@ -109,7 +109,7 @@ fn time_is_checked_between_deformation_frames() {
     let fonts = [wakey::text::bundled::sans()];
     let mut job = Job::new("Hi");
     // Frame by frame, so that there is a check before every frame's solve.
-    job.params.deform = DeformParams { smoothness: 0.0, ..DeformParams::default() };
+    job.params.deform = DeformParams::default().with_solve(|s| s.smoothness = None);
     let outline = job.shape(&fonts, &Budget::unlimited()).unwrap();
     let tracks = job.track(&gif, &Budget::unlimited()).unwrap().0;
     let delays = wakey::pipeline::gif_delays(&gif);

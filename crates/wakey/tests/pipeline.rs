@@ -76,12 +76,10 @@ fn alpha_zero_gives_the_alignment_exactly() {
     let Some(path) = shared("data/driving/pig-default.gif") else { return };
     let gif = decode_gif(&std::fs::read(path).unwrap(), &DecodeLimits::default()).unwrap();
     let mut job = Job::new("idea");
-    job.params.deform.alpha = 0.0;
+    job.params.deform.solve.alpha = 0.0;
     // The guards raise α where a frame folds or a glyph distorts too much; without them
     // α = 0 leaves nothing but the alignment.
-    job.params.deform.guard = false;
-    job.params.deform.max_distortion = 0.0;
-    job.params.deform.max_glyph_scale = 0.0;
+    job.params.deform.guards = None;
     let fonts = [wakey::text::bundled::sans()];
     let outline = job.shape(&fonts, &Budget::unlimited()).unwrap();
     let tracks = job.track(&gif, &Budget::unlimited()).unwrap().0;

@@ -279,7 +279,7 @@ impl Preview {
                 if keep[0] != 0 {
                     keep.insert(0, 0);
                 }
-                settings.params.deform.smoothness = 0.0;
+                settings.params.deform.solve.smoothness = None;
                 let sub = DecodedGif {
                     width: self.gif.width,
                     height: self.gif.height,
@@ -340,9 +340,9 @@ mod tests {
         let s = o.settings().unwrap();
         assert_eq!(s.text.letter_spacing, 2.0);
         assert_eq!(s.text.align, Align::Left);
-        assert_eq!(s.params.deform.mode, MotionMode::Absolute);
-        assert!(s.params.deform.couple_glyphs);
-        assert_eq!(s.params.deform.max_glyph_lean, 12.0);
+        assert_eq!(s.params.deform.solve.mode, MotionMode::Absolute);
+        assert!(s.params.deform.solve.couple_glyphs);
+        assert_eq!(s.params.deform.guards.unwrap().max_glyph_lean, Some(12.0));
         let e = Options::from_json(r#"{"colour":"red"}"#).unwrap_err();
         assert!(e.contains("colour"), "{e}");
         let e = Options::from_json(r#"{"text":"Hi","size":0}"#).unwrap_err();

@@ -59,7 +59,7 @@ pub struct Deformed {
     /// Guard rounds that ran (0: every frame was valid at once, or the guard is off).
     pub guard_rounds: usize,
     /// Per frame, the largest glyph similarity residual in the result
-    /// ([`DeformParams::max_distortion`] caps it when the guard is on).
+    /// ([`GuardParams::max_distortion`] caps it when the guard is on).
     pub distortion: Vec<f64>,
 }
 
@@ -133,8 +133,8 @@ fn run(
     // Densify before everything else, so that the new points are aligned and solved
     // like the font's own, and the animation carries the densified outline.
     let dense;
-    let outline = if params.densify > 0.0 {
-        dense = outline.densified(params.densify * outline.line_height());
+    let outline = if let Some(step) = params.solve.densify.filter(|&d| d > 0.0) {
+        dense = outline.densified(step * outline.line_height());
         &dense
     } else {
         outline
@@ -143,7 +143,7 @@ fn run(
     d.align(tracks, text_anchors)?;
     let (mut solution, key) = d.solve(progress, cache.as_deref_mut())?;
     let mut found = d.check();
-    if params.guard && params.alpha > 0.0 && found.any() {
+    if params.guards.is_some() && params.solve.alpha > 0.0 && found.any() {
         // Glyphs with nothing found are never solved again: their factors can go,
         // unless a cache keeps them for the next deformation.
         if cache.is_none() {
@@ -151,7 +151,7 @@ fn run(
         }
         d.stiffen(&mut solution, &mut found)?;
     }
-    if params.guard && found.any() {
+    if params.guards.is_some() && found.any() {
         d.blend(&mut found);
     }
     d.fix()?;
@@ -193,7 +193,7 @@ impl<'a> Deformation<'a> {
             outline,
             params,
             stop,
-            nodes: Nodes::of(outline, params.couple_glyphs),
+            nodes: Nodes::of(outline, params.solve.couple_glyphs),
             cx,
             guards,
             tk: TextKeypoints { anchors: Vec::new(), frames: Vec::new() },
@@ -222,8 +222,8 @@ impl<'a> Deformation<'a> {
         let (outline, params) = (self.outline, self.params);
         let rest = &outline.points;
         let map = LayoutMap::fit(tracks.reference_box(), Outline::bounds_of(rest));
-        self.tk = text_keypoints(tracks, &map, params.mode, params.amplitude, text_anchors)?;
-        let aligner = Aligner::new(rest, &self.tk.anchors, params.e)?;
+        self.tk = text_keypoints(tracks, &map, params.solve.mode, params.solve.amplitude, text_anchors)?;
+        let aligner = Aligner::new(rest, &self.tk.anchors, params.solve.e)?;
         let total = self.tk.frames.len();
         self.aligned = Vec::with_capacity(total);
         self.targets = Vec::with_capacity(total);
@@ -248,7 +248,7 @@ impl<'a> Deformation<'a> {
 
     /// Whether the frames are solved jointly (temporal smoothing on).
     fn joint(&self) -> bool {
-        self.params.smoothness > 0.0 && self.params.alpha > 0.0
+        self.params.solve.smoothness.unwrap_or(0.0) > 0.0 && self.params.solve.alpha > 0.0
     }
 
     /// The position optimisation of every frame; the control points follow their nodes.
@@ -259,12 +259,12 @@ impl<'a> Deformation<'a> {
         progress: &mut dyn FnMut(usize, usize),
         cache: Option<&mut SolverCache>,
     ) -> Result<(Solution, Option<BlocksKey>), CoreError> {
-        let params = self.params;
+        let params = &self.params.solve;
         let nodes = &self.nodes;
         let lap_params = LaplacianParams { alpha: params.alpha, exponent: params.e, neighbors: params.neighbors };
         let joint = self.joint();
         let temporal = TemporalParams {
-            smoothness: if joint { params.smoothness } else { 0.0 },
+            smoothness: if joint { params.smoothness.unwrap_or(0.0) } else { 0.0 },
             looping: params.looping.unwrap_or_else(|| loops(&self.tk.frames)),
             // Relative mode promises that frame 1 is the rest shape.
             pin_first: params.mode == crate::MotionMode::Relative,

@@ -1,6 +1,6 @@
 //! The position optimisation split into independent blocks.
 //!
-//! With structured neighbourhoods ([`super::DeformParams::couple_glyphs`] off, the default)
+//! With structured neighbourhoods ([`super::SolveParams::couple_glyphs`] off, the default)
 //! no Laplacian term joins two glyphs and the temporal term joins a point only to itself
 //! on other frames, so the all-frames system is block diagonal: one block per glyph, over
 //! all frames. Each block is solved on its own (same minimiser, to rounding), and a guard

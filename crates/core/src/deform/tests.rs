@@ -9,13 +9,13 @@ use crate::{Contour, Outline, Part, Verb};
 #[test]
 fn old_params_load_with_the_new_defaults() {
     let p: DeformParams = serde_json::from_str(r#"{"alpha": 3.0, "e": 2.0, "neighbors": 3}"#).unwrap();
-    assert_eq!(p, DeformParams { alpha: 3.0, ..DeformParams::default() });
+    assert_eq!(p, DeformParams::default().with_solve(|s| s.alpha = 3.0));
     let paper = DeformParams::paper();
-    assert_eq!((paper.densify, paper.couple_glyphs, paper.smoothness), (0.0, true, 0.0));
+    assert_eq!((paper.solve.densify, paper.solve.couple_glyphs, paper.solve.smoothness), (None, true, None));
     for bad in [
-        DeformParams { densify: 0.001, ..DeformParams::default() },
-        DeformParams { densify: f64::NAN, ..DeformParams::default() },
-        DeformParams { smoothness: -1.0, ..DeformParams::default() },
+        DeformParams::default().with_solve(|s| s.densify = Some(0.001)),
+        DeformParams::default().with_solve(|s| s.densify = Some(f64::NAN)),
+        DeformParams::default().with_solve(|s| s.smoothness = Some(-1.0)),
     ] {
         assert!(bad.validate().is_err(), "{bad:?}");
     }
@@ -122,7 +122,8 @@ fn the_guard_repairs_a_counter_torn_through_its_glyph() {
     let delays = [100; 4];
     // Amplitude 2 drags the counter through the glyph's side; 3 pulls it right out.
     for (amplitude, smoothness) in [(2.0, 0.0), (2.0, DEFAULT_SMOOTHNESS), (3.0, 0.0), (3.0, DEFAULT_SMOOTHNESS)] {
-        let off = DeformParams { guard: false, smoothness, amplitude, ..DeformParams::default() };
+        let on = DeformParams::default().with_solve(|s| (s.smoothness, s.amplitude) = (Some(smoothness), amplitude));
+        let off = on.without_guards();
         let d = deform(&outline, &tracks, &delays, &off, None, &mut |_, _| {}).unwrap();
         let torn = |x: &Defect| {
             matches!(x, Defect::Crossing { .. }) && amplitude == 2.0
@@ -131,7 +132,6 @@ fn the_guard_repairs_a_counter_torn_through_its_glyph() {
         assert!(d.defects[2].iter().any(torn), "{amplitude}: {:?}", d.defects);
         assert_eq!(d.guard_rounds, 0);
 
-        let on = DeformParams { smoothness, amplitude, ..DeformParams::default() };
         let d = deform(&outline, &tracks, &delays, &on, None, &mut |_, _| {}).unwrap();
         assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
         assert!(d.guard_rounds > 0);
@@ -149,12 +149,13 @@ fn the_legibility_guard_caps_glyph_distortion() {
     let delays = [100; 4];
     for smoothness in [0.0, DEFAULT_SMOOTHNESS] {
         // Amplitude 1 squashes the "o" without tearing it: valid, but distorted.
-        let uncapped = DeformParams { smoothness, max_distortion: 0.0, ..DeformParams::default() };
+        let smoothed = DeformParams::default().with_solve(|s| s.smoothness = Some(smoothness));
+        let uncapped = smoothed.with_guards(|g| g.max_distortion = None);
         let d = deform(&outline, &tracks, &delays, &uncapped, None, &mut |_, _| {}).unwrap();
         let worst = d.distortion.iter().fold(0.0, |a: f64, &b| a.max(b));
         assert!(worst > 0.15, "{:?}", d.distortion);
 
-        let capped = DeformParams { smoothness, max_distortion: 0.1, ..DeformParams::default() };
+        let capped = smoothed.with_guards(|g| g.max_distortion = Some(0.1));
         let d = deform(&outline, &tracks, &delays, &capped, None, &mut |_, _| {}).unwrap();
         assert!(d.distortion.iter().all(|&r| r <= 0.1 + 1e-9), "{:?}", d.distortion);
         assert!(d.defects.iter().all(Vec::is_empty), "{:?}", d.defects);
@@ -205,7 +206,7 @@ fn a_cached_deformation_after_an_edit_agrees_with_an_uncached_one() {
     // Amplitude 2 tears the rings, so that the guard stiffens frames the next deformation
     // must solve again without that stiffness.
     for smoothness in [0.0, DEFAULT_SMOOTHNESS] {
-        let params = DeformParams { smoothness, amplitude: 2.0, ..DeformParams::default() };
+        let params = DeformParams::default().with_solve(|s| (s.smoothness, s.amplitude) = (Some(smoothness), 2.0));
         let mut cache = SolverCache::default();
         let first = cached(&outline, &tracks, &params, &mut cache);
         assert_eq!((cache.len(), cache.hits()), (1, 0));
@@ -242,8 +243,8 @@ fn a_changed_outline_or_solve_parameter_misses_the_cache() {
     moved.points[2].x += 1.0;
     let mut fewer = tracks.clone();
     fewer.frames.pop();
-    let stiffer = DeformParams { alpha: params.alpha * 2.0, ..params };
-    let coupled = DeformParams { couple_glyphs: true, ..params };
+    let stiffer = params.with_solve(|s| s.alpha *= 2.0);
+    let coupled = params.with_solve(|s| s.couple_glyphs = true);
     for (o, t, p) in [
         (&moved, &tracks, &params),
         (&outline, &fewer, &params),
@@ -257,7 +258,7 @@ fn a_changed_outline_or_solve_parameter_misses_the_cache() {
         assert_eq!(c.animation, u.animation);
     }
     // Guard settings are not the solve's: they share its solvers.
-    let unguarded = DeformParams { guard: false, ..params };
+    let unguarded = params.without_guards();
     cached(&outline, &tracks, &unguarded, &mut cache);
     assert_eq!(cache.hits(), 1);
 }

@@ -1,4 +1,4 @@
-//! The distortion guard ([`crate::DeformParams::max_distortion`]): a glyph further from
+//! The distortion guard ([`crate::deform::GuardParams::max_distortion`]): a glyph further from
 //! a rotated, scaled and moved copy of itself than the cap is stiffened like a geometry
 //! defect, then blended towards its rigid fit just enough to meet the cap.
 

@@ -1,4 +1,4 @@
-//! The lean guard ([`crate::DeformParams::max_glyph_lean`]): a glyph whose upright leans
+//! The lean guard ([`crate::deform::GuardParams::max_glyph_lean`]): a glyph whose upright leans
 //! from the normal of its line by more than the bound is turned back to it.
 
 use kurbo::{Affine, Point};

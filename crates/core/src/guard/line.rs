@@ -1,5 +1,5 @@
-//! The line guard ([`crate::DeformParams::max_glyph_offset`] and
-//! [`crate::DeformParams::max_glyph_turn`]): where a glyph leaves the line its row draws
+//! The line guard ([`crate::deform::LineGuard::max_offset`] and
+//! [`crate::deform::LineGuard::max_turn`]): where a glyph leaves the line its row draws
 //! on a frame (drops or rises across it, turns, or grows against it), the row bends back
 //! towards its line until the glyph is on the bounds. It acts on the solved frames, so the
 //! bounds hold on every frame; with a turn bound, also on the alignment's targets first.
@@ -9,11 +9,12 @@ use kurbo::{Affine, Point};
 use super::{apply_to_part, Guard, GuardCx, Phase};
 use crate::deform::nodes::PartPoints;
 use crate::deform::rows::{fitted, robust_lines, text_rows, Rows, LINE_WINDOW};
+use crate::deform::GuardParams;
 use crate::metrics::{SimilarityFit, SimilarityFitter};
-use crate::{DeformParams, Outline};
+use crate::Outline;
 
-/// The legibility guard's line clamp ([`crate::DeformParams::max_glyph_offset`] and
-/// [`crate::DeformParams::max_glyph_turn`]): per text line, the glyphs in order and where each
+/// The legibility guard's line clamp ([`crate::deform::LineGuard::max_offset`] and
+/// [`crate::deform::LineGuard::max_turn`]): per text line, the glyphs in order and where each
 /// sits at rest.
 pub(crate) struct LineClamp {
     /// Per line: (part, rest centre) from left to right, parts with contours only.
@@ -29,13 +30,17 @@ pub(crate) struct LineClamp {
 impl LineClamp {
     /// The clamp of `params`' bounds, acting in `phase` ([`Phase::Targets`] or
     /// [`Phase::Fixed`]).
-    pub(crate) fn new(outline: &Outline, params: &DeformParams, phase: Phase) -> Self {
+    pub(crate) fn new(outline: &Outline, bounds: &GuardParams, phase: Phase) -> Self {
         let h = outline.line_height();
+        let off = |v: Option<f64>| v.unwrap_or(0.0);
         LineClamp {
             lines: text_rows(outline),
-            max_offset: params.max_glyph_offset * h,
-            max_turn: params.max_glyph_turn.to_radians(),
-            max_log_scale: if params.max_glyph_scale >= 1.0 { params.max_glyph_scale.ln() } else { 0.0 },
+            max_offset: off(bounds.line.max_offset) * h,
+            max_turn: off(bounds.line.max_turn).to_radians(),
+            max_log_scale: match bounds.max_glyph_scale {
+                Some(r) if r >= 1.0 => r.ln(),
+                _ => 0.0,
+            },
             phase,
         }
     }
@@ -136,7 +141,7 @@ impl Guard for LineClamp {
 }
 
 /// How far each glyph of `frame` sits from the line its word forms there, across the
-/// line, in line heights (the measure [`crate::DeformParams::max_glyph_offset`] bounds): per
+/// line, in line heights (the measure [`crate::deform::LineGuard::max_offset`] bounds): per
 /// text row of three glyphs or more, the robust line of its neighbours' similarity fits
 /// (as the line guard draws it), and the glyph's rest centre under its own fit against
 /// that line's. `None` for glyphs on no such row or without a fit.

@@ -133,29 +133,29 @@ impl Guards {
     pub(crate) fn new(cx: &GuardCx<'_>, params: &DeformParams) -> Self {
         // The geometry check always runs: its defects are reported with the guard off too.
         let mut all: Vec<Box<dyn Guard>> = vec![Box::new(geometry::Geometry)];
-        if params.guard {
+        if let Some(bounds) = &params.guards {
             let outline = cx.outline;
             let many = outline.parts.len() > 1;
             // The line guard acts on the solved frames (after the spacing guard, below), so
             // its bounds hold on every frame. On the targets as well it raised the jerk of
             // the 69 study runs by 0.6 % more (docs/deformation.md); a turn bound acts there
             // too, so that the solve smooths the turns it corrects.
-            let line = line::LineClamp::new(outline, params, Phase::Fixed);
+            let line = line::LineClamp::new(outline, bounds, Phase::Fixed);
             let line_on = many && line.is_on();
-            if line_on && params.max_glyph_turn > 0.0 {
-                all.push(Box::new(line::LineClamp::new(outline, params, Phase::Targets)));
+            if line_on && bounds.line.max_turn.is_some_and(|t| t > 0.0) {
+                all.push(Box::new(line::LineClamp::new(outline, bounds, Phase::Targets)));
             }
-            if params.max_distortion > 0.0 {
-                all.push(Box::new(distortion::Distortion { cap: params.max_distortion }));
+            if let Some(cap) = bounds.max_distortion.filter(|&c| c > 0.0) {
+                all.push(Box::new(distortion::Distortion { cap }));
             }
-            if many && params.max_glyph_scale >= 1.0 {
-                all.push(Box::new(scale::GlyphScale { ratio: params.max_glyph_scale }));
+            if let Some(ratio) = bounds.max_glyph_scale.filter(|&r| many && r >= 1.0) {
+                all.push(Box::new(scale::GlyphScale { ratio }));
             }
-            if params.max_glyph_lean > 0.0 {
-                all.push(Box::new(lean::Lean::new(params.max_glyph_lean)));
+            if let Some(lean) = bounds.max_glyph_lean.filter(|&l| l > 0.0) {
+                all.push(Box::new(lean::Lean::new(lean)));
             }
-            if many && params.min_glyph_gap > 0.0 {
-                all.push(Box::new(spacing::Spacing::new(cx, params.min_glyph_gap)));
+            if let Some(gap) = bounds.min_glyph_gap.filter(|&g| many && g > 0.0) {
+                all.push(Box::new(spacing::Spacing::new(cx, gap)));
             }
             if line_on {
                 all.push(Box::new(line));

@@ -1,4 +1,4 @@
-//! The glyph scale guard ([`crate::DeformParams::max_glyph_scale`]): a glyph much larger
+//! The glyph scale guard ([`crate::deform::GuardParams::max_glyph_scale`]): a glyph much larger
 //! or smaller than the word's median glyph on a frame is scaled about its centre back to
 //! the bound.
 

@@ -1,4 +1,4 @@
-//! The spacing guard ([`crate::DeformParams::min_glyph_gap`]): where a motion presses two
+//! The spacing guard ([`crate::deform::GuardParams::min_glyph_gap`]): where a motion presses two
 //! neighbouring glyphs of a row closer than the gap, the row is opened between them.
 
 use kurbo::{Affine, Point};
@@ -8,7 +8,7 @@ use crate::deform::nodes::PartPoints;
 use crate::geometry::{GeometryCheck, GlyphShape};
 use crate::metrics::SimilarityFit;
 
-/// The spacing guard ([`crate::DeformParams::min_glyph_gap`]): per text line, the glyphs in
+/// The spacing guard ([`crate::deform::GuardParams::min_glyph_gap`]): per text line, the glyphs in
 /// reading order and the clearance each neighbouring pair must keep.
 pub(crate) struct Spacing {
     /// Per line: the parts in order, and per neighbouring pair the clearance to keep.

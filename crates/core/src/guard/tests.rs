@@ -8,6 +8,7 @@ use super::scale::clamp_glyph_scales;
 use super::spacing::Spacing;
 use super::*;
 use crate::deform::rows::text_rows;
+use crate::deform::LineGuard;
 use crate::{Contour, Outline, Part, Verb};
 
 /// `n` 20×20 squares in a row, 30 apart, as one line of `n` glyphs.
@@ -75,7 +76,7 @@ fn the_spacing_guard_opens_the_line_where_two_glyphs_are_pressed_together() {
     let params = DeformParams::default();
     let rows = text_rows(&outline);
     let check = GeometryCheck::new(&outline);
-    let gap = params.min_glyph_gap * 20.0;
+    let gap = params.guards.unwrap().min_glyph_gap.unwrap() * 20.0;
     let spacing = Spacing::with_rows(&rows, &check, &outline.points, gap, 20.0);
     let mut frame = outline.points.clone();
     for q in &mut frame[8..12] {
@@ -215,8 +216,9 @@ fn line_offsets_measure_a_dropped_glyph() {
 #[test]
 fn a_glyph_that_leaves_its_line_is_brought_back_and_a_tilted_word_is_not() {
     let outline = row_of_squares(5);
-    let params = DeformParams { max_glyph_offset: 0.05, max_glyph_turn: 5.0, ..DeformParams::default() };
-    let layout = LineClamp::new(&outline, &params, Phase::Targets);
+    let params =
+        DeformParams::default().with_guards(|g| g.line = LineGuard { max_offset: Some(0.05), max_turn: Some(5.0) });
+    let layout = LineClamp::new(&outline, &params.guards.unwrap(), Phase::Targets);
     let fitter = SimilarityFitter::new(&outline);
     let parts = PartPoints::of(&outline);
     // The whole word turned by 20°, scaled by 1.5 and moved: a line, left alone.
@@ -259,8 +261,8 @@ fn a_bent_row_is_brought_within_the_bound_of_its_own_line() {
     // so the arc's ends are 0.25 line heights off the line the row draws. A clamp of the
     // offending glyphs alone drags the line after them; the row's departures shrink as one.
     let outline = row_of_squares(7);
-    let params = DeformParams { max_glyph_offset: 0.1, ..DeformParams::default() };
-    let clamp = LineClamp::new(&outline, &params, Phase::Targets);
+    let params = DeformParams::default().with_guards(|g| g.line.max_offset = Some(0.1));
+    let clamp = LineClamp::new(&outline, &params.guards.unwrap(), Phase::Targets);
     let fitter = SimilarityFitter::new(&outline);
     let parts = PartPoints::of(&outline);
     let arc = |lift: f64| {
