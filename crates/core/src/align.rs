@@ -11,6 +11,7 @@
 
 use kurbo::{Point, Rect, Vec2};
 
+use crate::error::{KeypointError, OutlineError, ParameterError};
 use crate::{CoreError, KeypointTracks};
 
 /// How GIF key points become text key points (the paper's §3.1); `"relative"` or
@@ -88,17 +89,16 @@ pub fn text_keypoints(
 ) -> Result<TextKeypoints, CoreError> {
     tracks.validate()?;
     if !amplitude.is_finite() {
-        return Err(CoreError::InvalidParameter("amplitude must be a finite number".into()));
+        return Err(CoreError::InvalidParameter(ParameterError::AmplitudeNotFinite));
     }
     let first = &tracks.frames[0];
     let anchors: Vec<Point> = match text_anchors {
         Some(a) if a.len() == first.len() => a.to_vec(),
         Some(a) => {
-            return Err(CoreError::InvalidKeypoints(format!(
-                "{} text key points given for {} GIF key points",
-                a.len(),
-                first.len()
-            )))
+            return Err(CoreError::InvalidKeypoints(KeypointError::TextAnchors {
+                given: a.len(),
+                expected: first.len(),
+            }))
         }
         None => first.iter().map(|&p| map.map_point(p)).collect(),
     };
@@ -132,7 +132,7 @@ impl Aligner {
     /// `rest` is C⁰, `anchors` is X¹ (text units), `exponent` is e (> 0; larger is more local).
     pub fn new(rest: &[Point], anchors: &[Point], exponent: f64) -> Result<Self, CoreError> {
         if anchors.is_empty() {
-            return Err(CoreError::InvalidKeypoints("no key points to align to".into()));
+            return Err(CoreError::InvalidKeypoints(KeypointError::NoAnchors));
         }
         if !(exponent.is_finite() && exponent > 0.0) {
             return Err(CoreError::OutOfRange { name: "e", range: "a positive number", value: exponent });
@@ -172,7 +172,7 @@ impl Aligner {
             return Err(CoreError::KeypointCount { got: frame.len(), expected: n });
         }
         if rest.len() * n != self.weights.len() {
-            return Err(CoreError::InvalidOutline("rest shape does not match the aligner".into()));
+            return Err(CoreError::InvalidOutline(OutlineError::AlignerMismatch));
         }
         let disp: Vec<Vec2> = frame.iter().zip(&self.anchors).map(|(x, a)| *x - *a).collect();
         Ok(rest

@@ -1,9 +1,13 @@
 //! The errors of the core crate: one [`CoreError`] for every check and solve.
 //!
-//! Checks that have structure (a parameter's range, a count that does not match, a solve
-//! that did not stay finite) are typed variants whose fields a caller can read; the rest
-//! name what was wrong in words. The messages ([`std::fmt::Display`]) are the same as
-//! when every variant was a string, so callers that show or match them see no change.
+//! Every variant but [`CoreError::Stopped`] is typed: a caller can read what was wrong (a
+//! parameter's range, the counts that do not match, the index of the offending point,
+//! contour or frame) from its fields; the input checks group theirs in [`KeypointError`],
+//! [`OutlineError`], [`ParameterError`] and [`SolveError`]. `Stopped` names its step in
+//! words, as the solve and the guard rounds pass it to the stop check. Indices are 0-based in the fields and 1-based
+//! for frames and key points in the messages. The messages ([`std::fmt::Display`]) are the
+//! same as when the variants held strings, so callers that show or match them see no
+//! change.
 
 use thiserror::Error;
 
@@ -13,7 +17,7 @@ use thiserror::Error;
 pub enum CoreError {
     /// Key point tracks that cannot drive the text (empty, ragged, not finite).
     #[error("key point tracks are invalid: {0}")]
-    InvalidKeypoints(String),
+    InvalidKeypoints(KeypointError),
     /// The key points and the GIF have different numbers of frames.
     #[error("key point tracks are invalid: the key points have {keypoints} frames but the GIF has {gif}")]
     FrameCount {
@@ -32,10 +36,10 @@ pub enum CoreError {
     },
     /// An outline whose topology or points are inconsistent.
     #[error("outline is invalid: {0}")]
-    InvalidOutline(String),
-    /// A deformation parameter outside its range, in words.
+    InvalidOutline(OutlineError),
+    /// A parameter of the solver that does not fit its input.
     #[error("parameter out of range: {0}")]
-    InvalidParameter(String),
+    InvalidParameter(ParameterError),
     /// A numeric parameter outside its range.
     #[error("parameter out of range: {name} must be {range}, got {value}")]
     OutOfRange {
@@ -48,24 +52,267 @@ pub enum CoreError {
     },
     /// The sparse linear solve failed (a singular or non-finite system).
     #[error("the linear solve failed: {0}")]
-    Solve(String),
+    Solve(SolveError),
     /// The solve's result is not finite.
     #[error("the linear solve failed: the solution is not finite ({cause})")]
     NotFinite {
         /// What makes it so, in words.
         cause: &'static str,
     },
-    /// A project file that does not read back.
-    #[error("project file is invalid: {0}")]
-    InvalidProject(String),
     /// The caller's stop check said yes (see [`crate::deform::deform_until`]); names the step.
     #[error("stopped during {0}")]
     Stopped(String),
 }
 
+/// What is wrong with key point tracks ([`CoreError::InvalidKeypoints`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum KeypointError {
+    /// No frames at all.
+    #[error("there are no frames")]
+    NoFrames,
+    /// Frame 1 has no key points.
+    #[error("frame 1 has no key points")]
+    NoKeypoints,
+    /// A frame with another number of key points than frame 1.
+    #[error("frame {} has {got} key points, frame 1 has {expected}", .frame + 1)]
+    Ragged {
+        /// The frame (0-based).
+        frame: usize,
+        /// Its key points.
+        got: usize,
+        /// Frame 1's.
+        expected: usize,
+    },
+    /// A coordinate that is not a finite number.
+    #[error("key point {} on frame {} is not a finite number", .point + 1, .frame + 1)]
+    NotFinite {
+        /// The key point (0-based).
+        point: usize,
+        /// The frame (0-based).
+        frame: usize,
+    },
+    /// Confidences that are not one per key point and frame.
+    #[error("confidence does not have one value per key point and frame")]
+    ConfidenceShape,
+    /// A confidence outside [0, 1].
+    #[error("a confidence is outside [0, 1]")]
+    ConfidenceRange,
+    /// The key point JSON does not parse.
+    #[error("not valid key point JSON: {message}")]
+    Json {
+        /// The parser's message.
+        message: String,
+        /// Line of the error (1-based, as the parser counts).
+        line: usize,
+        /// Column of the error (1-based).
+        column: usize,
+    },
+    /// The file's `frames` field disagrees with its key points.
+    #[error("\"frames\" says {declared} but there are {found} frames of key points")]
+    FramesField {
+        /// What `frames` says.
+        declared: usize,
+        /// Frames of key points in the file.
+        found: usize,
+    },
+    /// Text key points (a detector's) that do not match the GIF's in number.
+    #[error("{given} text key points given for {expected} GIF key points")]
+    TextAnchors {
+        /// Text key points given.
+        given: usize,
+        /// GIF key points per frame.
+        expected: usize,
+    },
+    /// An alignment with no key points.
+    #[error("no key points to align to")]
+    NoAnchors,
+}
+
+/// What is wrong with an outline or the control points of a frame
+/// ([`CoreError::InvalidOutline`]). Contour and part indices are 0-based, in the messages too.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum OutlineError {
+    /// A contour whose verbs need another number of points than it has.
+    #[error("contour {contour} has {points} points but its verbs need {needed}")]
+    VerbArity {
+        /// The contour.
+        contour: usize,
+        /// Its points.
+        points: usize,
+        /// What its verbs consume.
+        needed: usize,
+    },
+    /// A contour whose points run past the outline's.
+    #[error("contour {contour} runs past the point list")]
+    PastPoints {
+        /// The contour.
+        contour: usize,
+    },
+    /// A contour naming a part that is not there.
+    #[error("contour {contour} names part {part} of {parts}")]
+    MissingPart {
+        /// The contour.
+        contour: usize,
+        /// The part it names.
+        part: usize,
+        /// Parts of the outline.
+        parts: usize,
+    },
+    /// A contour that does not start with a move.
+    #[error("contour {contour} does not start with a move")]
+    NoMove {
+        /// The contour.
+        contour: usize,
+    },
+    /// A stroke with a negative or non-finite width, or a miter limit below 1.
+    #[error("part {part} has a stroke width {width} or miter limit {miter_limit}")]
+    Stroke {
+        /// The part.
+        part: usize,
+        /// Its stroke width.
+        width: f64,
+        /// Its miter limit.
+        miter_limit: f64,
+    },
+    /// A control point of the outline that is not finite.
+    #[error("a control point is not finite")]
+    NotFinite,
+    /// A rest control point (the solver's) that is not finite.
+    #[error("a rest control point is not finite")]
+    RestNotFinite,
+    /// More control points than the solver indexes.
+    #[error("{count} control points are too many")]
+    TooManyPoints {
+        /// The control points.
+        count: usize,
+    },
+    /// Rest coordinates so large that their Laplacian is not finite.
+    #[error("rest coordinates are too large")]
+    RestTooLarge,
+    /// A frame with another number of control points than the rest shape.
+    #[error("{got} control points on a frame, {expected} on the rest shape")]
+    FramePoints {
+        /// Points on the frame.
+        got: usize,
+        /// Points of the rest shape.
+        expected: usize,
+    },
+    /// A control point on a frame that is not finite.
+    #[error("a control point on the frame is not finite")]
+    FrameNotFinite,
+    /// A rest shape with another number of points than the aligner was built on.
+    #[error("rest shape does not match the aligner")]
+    AlignerMismatch,
+}
+
+/// A solver parameter that does not fit its input ([`CoreError::InvalidParameter`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ParameterError {
+    /// An amplitude that is not a finite number.
+    #[error("amplitude must be a finite number")]
+    AmplitudeNotFinite,
+    /// K = 0.
+    #[error("K must be at least 1")]
+    NoNeighbors,
+    /// Another number of neighbourhoods than points.
+    #[error("{got} neighbourhoods for {points} points")]
+    Neighbourhoods {
+        /// Neighbourhoods given.
+        got: usize,
+        /// Points.
+        points: usize,
+    },
+    /// A neighbourhood naming its own point or one that is not there.
+    #[error("neighbourhood {point} names itself or a missing point")]
+    NeighbourMissing {
+        /// The neighbourhood's point (0-based).
+        point: usize,
+    },
+    /// A neighbourhood naming a point twice.
+    #[error("neighbourhood {point} names a point twice")]
+    NeighbourTwice {
+        /// The neighbourhood's point (0-based).
+        point: usize,
+    },
+    /// More neighbourhood entries than the solver indexes.
+    #[error("the neighbourhoods are too large")]
+    NeighbourhoodsTooLarge,
+    /// Another number of stiffness values than points.
+    #[error("{got} stiffness values for {points} points")]
+    StiffnessCount {
+        /// Values given.
+        got: usize,
+        /// Points.
+        points: usize,
+    },
+    /// Another number of stiffness values than frames × points.
+    #[error("{got} stiffness values for {frames} frames of {points} points")]
+    FrameStiffnessCount {
+        /// Values given.
+        got: usize,
+        /// Frames.
+        frames: usize,
+        /// Points per frame.
+        points: usize,
+    },
+    /// A stiffness that is not finite and positive.
+    #[error("stiffness must be finite and > 0")]
+    Stiffness,
+    /// A temporal system with more entries than the solver indexes.
+    #[error("the temporal system is too large")]
+    TemporalTooLarge,
+}
+
+/// How the sparse linear solve failed ([`CoreError::Solve`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// The symbolic factorisation (ordering and analysis) failed; the linear algebra
+    /// library's message.
+    #[error("symbolic factorisation failed: {0}")]
+    Symbolic(String),
+    /// The factor's pattern misses an entry of the matrix (a bug, reported rather than
+    /// a panic).
+    #[error("the factor's pattern misses an entry")]
+    PatternMissesEntry,
+    /// A factorisation with more entries than the solver indexes.
+    #[error("the factorisation is too large")]
+    TooLarge,
+    /// No memory for the factorisation's scratch space.
+    #[error("out of memory for the factorisation")]
+    OutOfMemory,
+    /// The numeric factorisation failed; the linear algebra library's message.
+    #[error("Cholesky factorisation failed: {0}")]
+    Numeric(String),
+    /// A pivot of the factorisation that is not positive: the matrix is not positive
+    /// definite.
+    #[error("Cholesky factorisation failed: the matrix is not positive definite (pivot {pivot} at {column})")]
+    NotPositiveDefinite {
+        /// The pivot.
+        pivot: f64,
+        /// Its column (0-based).
+        column: usize,
+    },
+    /// The temporal system of one frame's factor failed.
+    #[error("temporal system, frame {}: {cause}", .frame + 1)]
+    TemporalFrame {
+        /// The frame (0-based).
+        frame: usize,
+        /// What failed (part of the message, not an error source, so that a report of
+        /// the chain says it once).
+        cause: Box<CoreError>,
+    },
+    /// The joint temporal system failed.
+    #[error("temporal system: {0}")]
+    Temporal(Box<CoreError>),
+}
+
 #[cfg(test)]
 mod tests {
-    use super::CoreError;
+    use super::*;
 
     #[test]
     fn typed_errors_read_as_the_old_strings() {
@@ -78,5 +325,59 @@ mod tests {
         let e = crate::DeformParams::DEFAULT.with_solve(|s| s.alpha = -1.0).validate().unwrap_err();
         assert_eq!(e, CoreError::OutOfRange { name: "alpha", range: "a number ≥ 0", value: -1.0 });
         assert_eq!(e.to_string(), "parameter out of range: alpha must be a number ≥ 0, got -1");
+        // The typed checks, with the messages of their string variants before.
+        let cases: [(CoreError, &str); 7] = [
+            (
+                CoreError::InvalidKeypoints(KeypointError::Ragged { frame: 2, got: 4, expected: 5 }),
+                "key point tracks are invalid: frame 3 has 4 key points, frame 1 has 5",
+            ),
+            (
+                CoreError::InvalidKeypoints(KeypointError::NotFinite { point: 0, frame: 1 }),
+                "key point tracks are invalid: key point 1 on frame 2 is not a finite number",
+            ),
+            (
+                CoreError::InvalidOutline(OutlineError::VerbArity { contour: 2, points: 3, needed: 4 }),
+                "outline is invalid: contour 2 has 3 points but its verbs need 4",
+            ),
+            (
+                CoreError::InvalidParameter(ParameterError::StiffnessCount { got: 3, points: 4 }),
+                "parameter out of range: 3 stiffness values for 4 points",
+            ),
+            (
+                CoreError::Solve(SolveError::NotPositiveDefinite { pivot: -1.5, column: 7 }),
+                "the linear solve failed: Cholesky factorisation failed: the matrix is not positive definite (pivot -1.5 at 7)",
+            ),
+            (
+                CoreError::Solve(SolveError::TemporalFrame {
+                    frame: 0,
+                    cause: Box::new(CoreError::Solve(SolveError::TooLarge)),
+                }),
+                "the linear solve failed: temporal system, frame 1: the linear solve failed: the factorisation is too large",
+            ),
+            (
+                CoreError::InvalidKeypoints(KeypointError::FramesField { declared: 3, found: 2 }),
+                "key point tracks are invalid: \"frames\" says 3 but there are 2 frames of key points",
+            ),
+        ];
+        for (e, want) in cases {
+            assert_eq!(e.to_string(), want);
+        }
+    }
+
+    #[test]
+    fn checks_return_typed_errors_a_caller_can_read() {
+        let tracks = crate::KeypointTracks {
+            width: 64,
+            height: 64,
+            frames: vec![vec![kurbo::Point::ZERO; 3], vec![kurbo::Point::ZERO; 2]],
+            ..Default::default()
+        };
+        assert_eq!(
+            tracks.validate(),
+            Err(CoreError::InvalidKeypoints(KeypointError::Ragged { frame: 1, got: 2, expected: 3 }))
+        );
+        let e = crate::KeypointTracks::from_json("{", None).unwrap_err();
+        assert!(matches!(e, CoreError::InvalidKeypoints(KeypointError::Json { line: 1, .. })), "{e:?}");
+        assert!(e.to_string().starts_with("key point tracks are invalid: not valid key point JSON: "), "{e}");
     }
 }

@@ -3,6 +3,7 @@
 use kurbo::{Point, Rect};
 use serde::{Deserialize, Serialize};
 
+use crate::error::KeypointError;
 use crate::CoreError;
 
 /// Key point tracks of a driving GIF. x right, y down, origin top left, in GIF pixels.
@@ -56,28 +57,28 @@ impl KeypointTracks {
     /// Checks shape and values: at least one frame, the same N ≥ 1 on every frame,
     /// finite coordinates, confidence of matching shape in [0, 1].
     pub fn validate(&self) -> Result<(), CoreError> {
-        let err = |m: String| Err(CoreError::InvalidKeypoints(m));
+        let err = |e: KeypointError| Err(CoreError::InvalidKeypoints(e));
         if self.frames.is_empty() {
-            return err("there are no frames".into());
+            return err(KeypointError::NoFrames);
         }
         let n = self.count();
         if n == 0 {
-            return err("frame 1 has no key points".into());
+            return err(KeypointError::NoKeypoints);
         }
         for (f, kps) in self.frames.iter().enumerate() {
             if kps.len() != n {
-                return err(format!("frame {} has {} key points, frame 1 has {n}", f + 1, kps.len()));
+                return err(KeypointError::Ragged { frame: f, got: kps.len(), expected: n });
             }
             if let Some((i, _)) = kps.iter().enumerate().find(|(_, p)| !p.x.is_finite() || !p.y.is_finite()) {
-                return err(format!("key point {} on frame {} is not a finite number", i + 1, f + 1));
+                return err(KeypointError::NotFinite { point: i, frame: f });
             }
         }
         if let Some(conf) = &self.confidence {
             if conf.len() != self.frames.len() || conf.iter().any(|c| c.len() != n) {
-                return err("confidence does not have one value per key point and frame".into());
+                return err(KeypointError::ConfidenceShape);
             }
             if conf.iter().flatten().any(|c| !(0.0..=1.0).contains(c)) {
-                return err("a confidence is outside [0, 1]".into());
+                return err(KeypointError::ConfidenceRange);
             }
         }
         Ok(())
@@ -86,8 +87,10 @@ impl KeypointTracks {
     /// Parses the key point JSON layout. `fallback_size` gives width and height when
     /// the file has none (FOMM reference files are in 256×256 pixels).
     pub fn from_json(text: &str, fallback_size: Option<(u32, u32)>) -> Result<Self, CoreError> {
-        let file: KeypointFile = serde_json::from_str(text)
-            .map_err(|e| CoreError::InvalidKeypoints(format!("not valid key point JSON: {e}")))?;
+        let file: KeypointFile = serde_json::from_str(text).map_err(|e| {
+            let (line, column) = (e.line(), e.column());
+            CoreError::InvalidKeypoints(KeypointError::Json { message: e.to_string(), line, column })
+        })?;
         Self::from_file(file, fallback_size)
     }
 
@@ -101,10 +104,10 @@ impl KeypointTracks {
         };
         if let Some(f) = file.frames {
             if f != file.keypoints.len() {
-                return Err(CoreError::InvalidKeypoints(format!(
-                    "\"frames\" says {f} but there are {} frames of key points",
-                    file.keypoints.len()
-                )));
+                return Err(CoreError::InvalidKeypoints(KeypointError::FramesField {
+                    declared: f,
+                    found: file.keypoints.len(),
+                }));
             }
         }
         let tracks = KeypointTracks {

@@ -23,6 +23,7 @@
 use faer::sparse::SymbolicSparseColMat;
 use kurbo::{Point, Vec2};
 
+use crate::error::{OutlineError, ParameterError};
 use crate::neighbors::k_nearest;
 use crate::CoreError;
 
@@ -218,7 +219,7 @@ fn check_params(p: &LaplacianParams) -> Result<(), CoreError> {
         return Err(CoreError::OutOfRange { name: "e", range: "a finite number > 0", value: p.exponent });
     }
     if p.neighbors == 0 {
-        return Err(CoreError::InvalidParameter("K must be at least 1".into()));
+        return Err(CoreError::InvalidParameter(ParameterError::NoNeighbors));
     }
     Ok(())
 }
@@ -254,7 +255,7 @@ impl LaplacianSolver {
     pub fn new(rest: &[Point], params: LaplacianParams) -> Result<Self, CoreError> {
         check_params(&params)?;
         if rest.iter().any(|p| !p.is_finite()) {
-            return Err(CoreError::InvalidOutline("a rest control point is not finite".into()));
+            return Err(CoreError::InvalidOutline(OutlineError::RestNotFinite));
         }
         let neighbours = k_nearest(rest, params.neighbors);
         Self::with_neighbors(rest, neighbours, params)
@@ -299,22 +300,25 @@ impl LaplacianSolver {
             return Err(CoreError::OutOfRange { name: "shape size", range: "finite and > 0", value: scale });
         }
         if rest.iter().any(|p| !p.is_finite()) {
-            return Err(CoreError::InvalidOutline("a rest control point is not finite".into()));
+            return Err(CoreError::InvalidOutline(OutlineError::RestNotFinite));
         }
         let n = rest.len();
         if n > u32::MAX as usize {
-            return Err(CoreError::InvalidOutline(format!("{n} control points are too many")));
+            return Err(CoreError::InvalidOutline(OutlineError::TooManyPoints { count: n }));
         }
         if neighbours.len() != n {
-            return Err(CoreError::InvalidParameter(format!("{} neighbourhoods for {n} points", neighbours.len())));
+            return Err(CoreError::InvalidParameter(ParameterError::Neighbourhoods {
+                got: neighbours.len(),
+                points: n,
+            }));
         }
         for (j, nb) in neighbours.iter().enumerate() {
             if nb.iter().any(|&k| k as usize >= n || k as usize == j) {
-                return Err(CoreError::InvalidParameter(format!("neighbourhood {j} names itself or a missing point")));
+                return Err(CoreError::InvalidParameter(ParameterError::NeighbourMissing { point: j }));
             }
             // The normal matrix's assembly counts each slot pair once.
             if nb.iter().enumerate().any(|(i, k)| nb[..i].contains(k)) {
-                return Err(CoreError::InvalidParameter(format!("neighbourhood {j} names a point twice")));
+                return Err(CoreError::InvalidParameter(ParameterError::NeighbourTwice { point: j }));
             }
         }
         let mut nbr_ptr = Vec::with_capacity(n + 1);
@@ -345,7 +349,7 @@ impl LaplacianSolver {
         solver.weights_into(rest, &mut w);
         solver.rest_lap = solver.apply(&w, rest);
         if solver.rest_lap.iter().any(|l| !l.is_finite()) {
-            return Err(CoreError::InvalidOutline("rest coordinates are too large".into()));
+            return Err(CoreError::InvalidOutline(OutlineError::RestTooLarge));
         }
         if n > 0 {
             let same = like.filter(|l| l.nbr_ptr == solver.nbr_ptr && l.nbr_idx == solver.nbr_idx);
@@ -381,7 +385,7 @@ impl LaplacianSolver {
         entries.sort_unstable();
         entries.dedup();
         if entries.len() > u32::MAX as usize {
-            return Err(CoreError::InvalidParameter("the neighbourhoods are too large".into()));
+            return Err(CoreError::InvalidParameter(ParameterError::NeighbourhoodsTooLarge));
         }
         let system = NormalSystem::with_pattern(n, &entries)?;
         self.diag_pos = (0..n).map(|i| system.position(i, i)).collect();
@@ -419,14 +423,13 @@ impl LaplacianSolver {
             None => self.stiffness.fill(1.0),
             Some(s) => {
                 if s.len() != self.len() {
-                    return Err(CoreError::InvalidParameter(format!(
-                        "{} stiffness values for {} points",
-                        s.len(),
-                        self.len()
-                    )));
+                    return Err(CoreError::InvalidParameter(ParameterError::StiffnessCount {
+                        got: s.len(),
+                        points: self.len(),
+                    }));
                 }
                 if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(CoreError::InvalidParameter("stiffness must be finite and > 0".into()));
+                    return Err(CoreError::InvalidParameter(ParameterError::Stiffness));
                 }
                 self.stiffness.copy_from_slice(s);
             }
@@ -483,14 +486,13 @@ impl LaplacianSolver {
 
     fn check_frame(&self, points: &[Point]) -> Result<(), CoreError> {
         if points.len() != self.len() {
-            return Err(CoreError::InvalidOutline(format!(
-                "{} control points on a frame, {} on the rest shape",
-                points.len(),
-                self.len()
-            )));
+            return Err(CoreError::InvalidOutline(OutlineError::FramePoints {
+                got: points.len(),
+                expected: self.len(),
+            }));
         }
         if points.iter().any(|p| !p.is_finite()) {
-            return Err(CoreError::InvalidOutline("a control point on the frame is not finite".into()));
+            return Err(CoreError::InvalidOutline(OutlineError::FrameNotFinite));
         }
         Ok(())
     }

@@ -248,31 +248,32 @@ impl Outline {
     /// Checks that every contour's verbs consume exactly its points and that indices
     /// are in range.
     pub fn validate(&self) -> Result<(), crate::CoreError> {
-        let err = |m: String| Err(crate::CoreError::InvalidOutline(m));
+        use crate::error::OutlineError;
+        let err = |e: OutlineError| Err(crate::CoreError::InvalidOutline(e));
         for (i, c) in self.contours.iter().enumerate() {
             let need: usize = c.verbs.iter().map(|v| v.arity()).sum();
             if need != c.point_count as usize {
-                return err(format!("contour {i} has {} points but its verbs need {need}", c.point_count));
+                return err(OutlineError::VerbArity { contour: i, points: c.point_count as usize, needed: need });
             }
             if c.first_point as usize + c.point_count as usize > self.points.len() {
-                return err(format!("contour {i} runs past the point list"));
+                return err(OutlineError::PastPoints { contour: i });
             }
             if c.part as usize >= self.parts.len() {
-                return err(format!("contour {i} names part {} of {}", c.part, self.parts.len()));
+                return err(OutlineError::MissingPart { contour: i, part: c.part as usize, parts: self.parts.len() });
             }
             if c.verbs.first().is_some_and(|v| *v != Verb::Move) {
-                return err(format!("contour {i} does not start with a move"));
+                return err(OutlineError::NoMove { contour: i });
             }
         }
         for (i, p) in self.parts.iter().enumerate() {
             if let Some(s) = &p.stroke {
                 if !(s.width.is_finite() && s.width >= 0.0 && s.miter_limit.is_finite() && s.miter_limit >= 1.0) {
-                    return err(format!("part {i} has a stroke width {} or miter limit {}", s.width, s.miter_limit));
+                    return err(OutlineError::Stroke { part: i, width: s.width, miter_limit: s.miter_limit });
                 }
             }
         }
         if self.points.iter().any(|p| !p.x.is_finite() || !p.y.is_finite()) {
-            return err("a control point is not finite".into());
+            return err(OutlineError::NotFinite);
         }
         Ok(())
     }

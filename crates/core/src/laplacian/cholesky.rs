@@ -17,6 +17,7 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
+use crate::error::SolveError;
 use crate::CoreError;
 
 /// Up to this many unknowns the factorisation is always the simplicial one here; above
@@ -71,7 +72,7 @@ impl Factor {
             ..Default::default()
         };
         let symbolic = factorize_symbolic_cholesky(pattern, Side::Upper, SymmetricOrdering::Amd, params)
-            .map_err(|e| CoreError::Solve(format!("symbolic factorisation failed: {e:?}")))?;
+            .map_err(|e| CoreError::Solve(SolveError::Symbolic(format!("{e:?}"))))?;
         let fits = |len: usize| len < u32::MAX as usize;
         if let (SymbolicCholeskyRaw::Simplicial(s), true) = (symbolic.raw(), fits(symbolic.len_val()) && fits(nnz)) {
             let (fwd, inv): (Vec<u32>, Vec<u32>) = match symbolic.perm() {
@@ -93,7 +94,7 @@ impl Factor {
                     let range = col_ptr[col] as usize..col_ptr[col + 1] as usize;
                     let k = row_idx[range.clone()]
                         .binary_search(&(row as u32))
-                        .map_err(|_| CoreError::Solve("the factor's pattern misses an entry".into()))?;
+                        .map_err(|_| CoreError::Solve(SolveError::PatternMissesEntry))?;
                     a_to_l.push((range.start + k) as u32);
                 }
             }
@@ -135,7 +136,7 @@ impl Factor {
                 }
             }
             if !fits(update_at.len()) {
-                return Err(CoreError::Solve("the factorisation is too large".into()));
+                return Err(CoreError::Solve(SolveError::TooLarge));
             }
             return Ok(Factor::Simplicial(Simplicial {
                 fwd,
@@ -155,8 +156,7 @@ impl Factor {
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(2, Par::Seq),
         ]);
-        let scratch =
-            MemBuffer::try_new(req).map_err(|_| CoreError::Solve("out of memory for the factorisation".into()))?;
+        let scratch = MemBuffer::try_new(req).map_err(|_| CoreError::Solve(SolveError::OutOfMemory))?;
         Ok(Factor::Faer { symbolic, scratch })
     }
 
@@ -204,7 +204,7 @@ impl Factor {
                         MemStack::new(scratch),
                         Default::default(),
                     )
-                    .map_err(|e| CoreError::Solve(format!("Cholesky factorisation failed: {e}")))?;
+                    .map_err(|e| CoreError::Solve(SolveError::Numeric(e.to_string())))?;
                 Ok(())
             }
         }
@@ -255,9 +255,7 @@ impl Simplicial {
             }
             let d = l[s];
             if !(d > 0.0 && d.is_finite()) {
-                return Err(CoreError::Solve(format!(
-                    "Cholesky factorisation failed: the matrix is not positive definite (pivot {d} at {j})"
-                )));
+                return Err(CoreError::Solve(SolveError::NotPositiveDefinite { pivot: d, column: j }));
             }
             let d = d.sqrt();
             let r = 1.0 / d;

@@ -24,6 +24,7 @@ use faer::sparse::Triplet;
 use kurbo::Point;
 
 use super::{LaplacianSolver, NormalSystem, IRLS_FLOOR};
+use crate::error::{ParameterError, SolveError};
 use crate::CoreError;
 
 /// How frames are tied together in time.
@@ -57,7 +58,7 @@ impl TemporalSystem {
         entries.sort_unstable();
         entries.dedup();
         if entries.len() > u32::MAX as usize {
-            return Err(CoreError::InvalidParameter("the temporal system is too large".into()));
+            return Err(CoreError::InvalidParameter(ParameterError::TemporalTooLarge));
         }
         let system = NormalSystem::with_pattern(unknowns, &entries)?;
         let slots = triplets.iter().map(|t| system.position(t.row, t.col)).collect();
@@ -185,7 +186,7 @@ impl LaplacianSolver {
         }
         block.l_values.resize(sys.factor.len_val(), 0.0);
         sys.factor_into(values, &mut block.l_values)
-            .map_err(|e| CoreError::Solve(format!("temporal system, frame {}: {e}", f + 1)))?;
+            .map_err(|e| CoreError::Solve(SolveError::TemporalFrame { frame: f, cause: Box::new(e) }))?;
         block.aligned.clone_from(&aligned[f]);
         block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
         block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
@@ -572,10 +573,11 @@ impl LaplacianSolver {
         let n = self.len();
         if let Some(s) = stiffness {
             if s.len() != frames * n {
-                return Err(CoreError::InvalidParameter(format!(
-                    "{} stiffness values for {frames} frames of {n} points",
-                    s.len()
-                )));
+                return Err(CoreError::InvalidParameter(ParameterError::FrameStiffnessCount {
+                    got: s.len(),
+                    frames,
+                    points: n,
+                }));
             }
         }
         let stiff_of = |f: usize| stiffness.map(|s| &s[f * n..(f + 1) * n]);
@@ -727,7 +729,7 @@ impl LaplacianSolver {
         }
         drop(triplets);
         system.rhs.copy_from_slice(&rhs);
-        system.factor_and_solve().map_err(|e| CoreError::Solve(format!("temporal system: {e}")))?;
+        system.factor_and_solve().map_err(|e| CoreError::Solve(SolveError::Temporal(Box::new(e))))?;
         let rhs = &system.rhs;
         let mut out = per_frame;
         for (f, frame) in out.iter_mut().enumerate().skip(first) {
