@@ -22,7 +22,7 @@ use kurbo::Point;
 
 use crate::align::{text_keypoints, Aligner, LayoutMap, TextKeypoints};
 use crate::geometry::Defect;
-use crate::guard::rounds::{self, Findings};
+use crate::guard::rounds::{self, CheckMemo, Findings};
 use crate::guard::{GuardCx, Guards};
 use crate::laplacian::{LaplacianParams, TemporalParams};
 use crate::metrics::SimilarityFit;
@@ -142,20 +142,23 @@ fn run(
     let mut d = Deformation::new(outline, params, stop);
     d.align(tracks, text_anchors)?;
     let (mut solution, key) = d.solve(progress, cache.as_deref_mut())?;
-    let mut found = d.check();
+    // With a cache, the checks of the last deformations are kept with the solvers.
+    let mut memo = key.is_some().then(|| d.memo(solution.take_memo()));
+    let mut found = d.check(memo.as_mut());
     if params.guard && params.alpha > 0.0 && found.any() {
         // Glyphs with nothing found are never solved again: their factors can go,
         // unless a cache keeps them for the next deformation.
         if cache.is_none() {
             solution.release_settled(&found.settled(&d.cx));
         }
-        d.stiffen(&mut solution, &mut found)?;
+        d.stiffen(&mut solution, &mut found, memo.as_mut())?;
     }
     if params.guard && found.any() {
         d.blend(&mut found);
     }
     d.fix()?;
     if let Some((cache, key)) = cache.zip(key) {
+        solution.put_memo(memo);
         cache.put(key, solution.into_blocks());
     }
     Ok(d.finish(found, delays_ms, progress))
@@ -301,23 +304,36 @@ impl<'a> Deformation<'a> {
         let targets = std::mem::take(&mut self.targets);
         let solution = Solution::new(blocks, targets, progress, &|at: &str| self.stopped(at))?;
         self.frames = solution.solved.iter().map(|s| self.nodes.scatter(s)).collect();
-        let (cx, outline) = (&self.cx, self.outline);
-        self.fits = self.frames.iter().map(|f| cx.fitter.fit_all(outline, f)).collect();
         Ok((solution, key))
     }
 
-    /// What the checking guards find on the solved frames.
-    fn check(&self) -> Findings {
-        Findings::of(&self.cx, &self.guards.checks, &self.frames, &self.fits)
+    /// The memo of checks a cache kept, if it holds for this deformation, else a new one.
+    fn memo(&self, kept: Option<CheckMemo>) -> CheckMemo {
+        let frames = self.frames.len();
+        kept.filter(|m| m.holds_for(self.params, frames))
+            .unwrap_or_else(|| CheckMemo::new(&self.cx, self.params, frames))
+    }
+
+    /// The glyphs' similarity fits on the solved frames, and what the checking guards
+    /// find there (through `memo`, if any: glyphs it recalls take its points).
+    fn check(&mut self, memo: Option<&mut CheckMemo>) -> Findings {
+        let (found, fits) = Findings::of(&self.cx, &self.guards.checks, &mut self.frames, memo);
+        self.fits = fits;
+        found
     }
 
     /// The stiffening rounds ([`rounds::stiffen`]).
-    fn stiffen(&mut self, solution: &mut Solution, found: &mut Findings) -> Result<(), CoreError> {
+    fn stiffen(
+        &mut self,
+        solution: &mut Solution,
+        found: &mut Findings,
+        memo: Option<&mut CheckMemo>,
+    ) -> Result<(), CoreError> {
         let stop = self.stop;
         let stopped = |at: &str| if stop() { Err(CoreError::Stopped(at.to_string())) } else { Ok(()) };
         let (cx, checks, nodes) = (&self.cx, &self.guards.checks, &self.nodes);
         let (frames, fits) = (&mut self.frames, &mut self.fits);
-        self.rounds = rounds::stiffen(cx, checks, nodes, solution, frames, fits, found, &stopped)?;
+        self.rounds = rounds::stiffen(cx, checks, nodes, solution, frames, fits, found, memo, &stopped)?;
         Ok(())
     }
 

@@ -9,6 +9,7 @@
 
 use kurbo::Point;
 
+use crate::guard::rounds::CheckMemo;
 use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
 use crate::{Contour, CoreError, Outline};
 
@@ -23,6 +24,8 @@ pub(crate) struct Blocks {
     temporal: TemporalParams,
     /// All parts, for a block that spans them all.
     all_parts: Vec<u32>,
+    /// The guards' checks of the last deformations, when a [`SolverCache`] keeps them.
+    memo: Option<CheckMemo>,
 }
 
 struct Block {
@@ -108,7 +111,8 @@ impl Blocks {
                 solved: false,
             });
         }
-        Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts: (0..part_count as u32).collect() })
+        let all_parts = (0..part_count as u32).collect();
+        Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts, memo: None })
     }
 
     /// Ready for a new deformation of the same outline and parameters: no stiffness,
@@ -278,6 +282,16 @@ impl Solution {
         self.blocks.resolve(&self.targets, &mut self.solved, stop)
     }
 
+    /// The memo of checks the blocks came with from a [`SolverCache`] (`None`: new blocks).
+    pub(crate) fn take_memo(&mut self) -> Option<CheckMemo> {
+        self.blocks.memo.take()
+    }
+
+    /// Keeps `memo` with the blocks, for the next deformation that takes them.
+    pub(crate) fn put_memo(&mut self, memo: Option<CheckMemo>) {
+        self.blocks.memo = memo;
+    }
+
     /// The blocks, for a [`SolverCache`].
     pub(crate) fn into_blocks(self) -> Blocks {
         self.blocks
@@ -321,16 +335,22 @@ impl BlocksKey {
 }
 
 /// Per-glyph solvers kept from one deformation to the next (an app's previews after an
-/// edit): each glyph's neighbourhoods, rest Laplacian, pattern and symbolic factor, and
-/// its last per-frame factors and solution. A deformation of the same outline with the
-/// same solve parameters and frame count takes them ([`crate::deform::deform_cached`]):
-/// it factorises again only the frames whose targets changed (a dragged key point moves
-/// one frame's), and its joint solve starts from the last solution, so its result
-/// agrees with an uncached one to the solve's tolerance (not bit for bit).
+/// edit): each glyph's neighbourhoods, rest Laplacian, pattern and symbolic factor, its
+/// per-frame factors (with and without the guard's last stiffness) and its last
+/// solutions (the same two), and the guards' checks of each glyph on each frame. A
+/// deformation of the same outline with the same solve parameters and frame count takes
+/// them ([`crate::deform::deform_cached`]): it factorises again only the frames whose
+/// targets changed (a dragged key point moves one frame's), its joint solve and the guard
+/// round's start from the last solutions, so that only the frames near the changed ones
+/// are corrected, and a glyph whose points on a frame are within a millionth of a line
+/// height of a kept check's takes that check's points and findings (with the same guard
+/// settings). Its result agrees with an uncached one to the solve's tolerance (not bit for
+/// bit).
 ///
 /// Bounded: at most `max_entries` deformations, and at most `max_node_frames` nodes
-/// times frames in all (the kept data is about 200 bytes per node and frame); the
-/// oldest entry goes first, and a deformation larger than the bound is not kept.
+/// times frames in all (the kept data is about 250 bytes per node and frame, more on the
+/// frames the guard stiffened); the oldest entry goes first, and a deformation larger
+/// than the bound is not kept.
 pub struct SolverCache {
     entries: Vec<(BlocksKey, Blocks)>,
     max_entries: usize,

@@ -294,3 +294,59 @@ fn the_cache_keeps_within_its_bounds() {
     two.merge(lent);
     assert_eq!((two.len(), two.hits()), (2, 3));
 }
+
+/// The torn rings on 16 frames, the key point tearing them on some.
+fn two_rings_long() -> (Outline, KeypointTracks) {
+    let (outline, mut tracks) = two_rings();
+    let frame = tracks.frames[0].clone();
+    tracks.frames = (0..16)
+        .map(|f| {
+            let mut k = frame.clone();
+            k[4].x += 80.0 * (std::f64::consts::PI * f as f64 / 16.0).sin().powi(2);
+            k
+        })
+        .collect();
+    (outline, tracks)
+}
+
+#[test]
+fn a_cached_deformation_checks_again_only_the_frames_an_edit_moved() {
+    let (outline, tracks) = two_rings_long();
+    let params = DeformParams { amplitude: 2.0, ..DeformParams::default() };
+    let delays = vec![100; tracks.frame_count()];
+    let mut cache = SolverCache::default();
+    let mut last = cached(&outline, &tracks, &params, &mut cache);
+    assert!(last.guard_rounds > 0, "the guard should have stiffened some frames");
+    let mut edited = tracks.clone();
+    for dx in [1.0, 3.0, 2.0] {
+        edited.frames[8][4].x = tracks.frames[8][4].x + dx;
+        let c = cached(&outline, &edited, &params, &mut cache);
+        let u = deform(&outline, &edited, &delays, &params, None, &mut |_, _| {}).unwrap();
+        let dev = largest_distance(&c, &u);
+        assert!(dev < 1e-4, "dx {dx}: cached result {dev} units away");
+        assert_eq!((&c.defects, c.guard_rounds), (&u.defects, u.guard_rounds), "dx {dx}");
+        // The frames far from the dragged one moved by less than the tolerance: they keep
+        // the last deformation's points (and its checks); those near it moved. (Frame 0
+        // is pinned to the rest shape.)
+        let frames = || c.animation.frames.iter().zip(&last.animation.frames).skip(1);
+        let same = frames().filter(|(a, b)| a == b).count();
+        assert!((1..15).contains(&same), "dx {dx}: {same} frames of 15 unchanged");
+        assert_ne!(c.animation.frames[8], last.animation.frames[8]);
+        last = c;
+    }
+    // Other guard settings share the solvers but not the checks.
+    for p in [
+        DeformParams { max_distortion: params.max_distortion * 0.5, ..params },
+        DeformParams { guard: false, ..params },
+        params,
+    ] {
+        let hits = cache.hits();
+        let c = cached(&outline, &edited, &p, &mut cache);
+        assert_eq!(cache.hits(), hits + 1);
+        let u = deform(&outline, &edited, &delays, &p, None, &mut |_, _| {}).unwrap();
+        assert!(largest_distance(&c, &u) < 1e-4, "{p:?}");
+        assert_eq!((&c.defects, c.guard_rounds), (&u.defects, u.guard_rounds), "{p:?}");
+        let worst = c.distortion.iter().zip(&u.distortion).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-5, "{p:?}: distortion {worst} apart");
+    }
+}

@@ -16,11 +16,145 @@ use crate::deform::solve::Solution;
 use crate::deform::{DISTORTION_ROUNDS, GUARD_FACTOR, GUARD_ROUNDS};
 use crate::geometry::Defect;
 use crate::metrics::SimilarityFit;
-use crate::CoreError;
+use crate::{CoreError, DeformParams};
 
 /// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
 /// enough; 1 is the rigid glyph itself, which is always valid.
 const GUARD_BLEND: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
+
+/// How far (a fraction of the line height) a glyph's control points may be from where a
+/// remembered check saw them on a frame for that check to stand ([`CheckMemo`]): the
+/// joint solve's own tolerance moves them by about this much (2e-5 units of a line
+/// height near 100 on the "UIST" puppy), a dragged key point's frame by tenths of a unit.
+const SETTLED: f64 = 1e-6;
+/// Checks remembered per glyph and frame: one of the solve without stiffness and one of
+/// a guard round.
+const MEMO_DEPTH: usize = 2;
+
+/// The checks of the last deformations, per glyph and frame, kept with the solvers
+/// ([`crate::deform::SolverCache`]): a glyph whose control points on a frame are within
+/// [`SETTLED`] line heights of where a remembered check saw them takes that check's points,
+/// similarity fit and findings instead of being fitted and checked again. After a dragged
+/// key point only the frames near the dragged one move by more (the temporal term's
+/// correction fades by about ten times a frame), so most of the checks are not run again.
+pub(crate) struct CheckMemo {
+    /// The settings the findings were made with.
+    params: DeformParams,
+    frames: usize,
+    parts: usize,
+    /// [`SETTLED`] in outline units.
+    tolerance: f64,
+    /// Per frame and part (`frame * parts + part`), the checks, newest first.
+    seen: Vec<Vec<Seen>>,
+}
+
+/// One glyph's check on one frame.
+struct Seen {
+    points: Vec<Point>,
+    fit: Option<SimilarityFit>,
+    defects: Vec<Defect>,
+    over: bool,
+}
+
+impl CheckMemo {
+    /// An empty memo for deformations of `cx`'s outline on `frames` frames with `params`.
+    pub(crate) fn new(cx: &GuardCx<'_>, params: &DeformParams, frames: usize) -> Self {
+        let parts = cx.outline.parts.len();
+        CheckMemo {
+            params: *params,
+            frames,
+            parts,
+            tolerance: SETTLED * cx.outline.line_height(),
+            seen: (0..frames * parts).map(|_| Vec::new()).collect(),
+        }
+    }
+
+    /// Whether the memo holds for a deformation with `params` on `frames` frames (the
+    /// outline is the solvers' own).
+    pub(crate) fn holds_for(&self, params: &DeformParams, frames: usize) -> bool {
+        self.params == *params && self.frames == frames
+    }
+
+    /// A remembered check of `part` on frame `f` within the tolerance of `frame`'s points;
+    /// `frame` takes its points.
+    fn recall(&mut self, cx: &GuardCx<'_>, f: usize, part: u32, frame: &mut [Point]) -> Option<&Seen> {
+        let members = cx.members.of_part(part as usize);
+        let list = self.seen.get_mut(f * self.parts + part as usize)?;
+        let tol2 = self.tolerance * self.tolerance;
+        let at =
+            list.iter().position(|s| members.iter().zip(&s.points).all(|(&j, q)| (frame[j] - *q).hypot2() <= tol2))?;
+        list[..=at].rotate_right(1);
+        let seen = &list[0];
+        for (&j, &q) in members.iter().zip(&seen.points) {
+            frame[j] = q;
+        }
+        Some(seen)
+    }
+
+    /// Remembers the check of `part` on frame `f`: what `found` holds for it there.
+    fn remember(
+        &mut self,
+        cx: &GuardCx<'_>,
+        f: usize,
+        part: u32,
+        frame: &[Point],
+        fit: Option<SimilarityFit>,
+        found: &Findings,
+    ) {
+        let Some(list) = self.seen.get_mut(f * self.parts + part as usize) else { return };
+        let points = cx.members.of_part(part as usize).iter().map(|&j| frame[j]).collect();
+        let defects =
+            found.defects[f].iter().filter(|d| d.contours().any(|c| cx.part_of(c) == part)).copied().collect();
+        let over = found.glyphs[f].binary_search(&part).is_ok();
+        list.insert(0, Seen { points, fit, defects, over });
+        list.truncate(MEMO_DEPTH);
+    }
+}
+
+/// Fits and checks `parts` of frame `f`, whose points the solve just set and whose
+/// findings `found` has forgotten there. With a memo, a part it recalls takes the
+/// remembered points, fit and findings, and the others are remembered.
+#[allow(clippy::too_many_arguments, reason = "one frame's check, named at its two call sites")]
+pub(crate) fn check_parts(
+    cx: &GuardCx<'_>,
+    checks: &[Box<dyn Guard>],
+    f: usize,
+    frame: &mut [Point],
+    fits: &mut [Option<SimilarityFit>],
+    parts: &[u32],
+    found: &mut Findings,
+    memo: Option<&mut CheckMemo>,
+) {
+    let Some(memo) = memo else {
+        for &p in parts {
+            fits[p as usize] = cx.fitter.fit(cx.outline, p as usize, frame);
+        }
+        found.add(cx, checks, f, &Frame { points: frame, fits }, Some(parts));
+        return;
+    };
+    let mut fresh = Vec::new();
+    for &p in parts {
+        if let Some(seen) = memo.recall(cx, f, p, frame) {
+            fits[p as usize] = seen.fit;
+            found.defects[f].extend_from_slice(&seen.defects);
+            if seen.over {
+                found.glyphs[f].push(p);
+            }
+        } else {
+            fits[p as usize] = cx.fitter.fit(cx.outline, p as usize, frame);
+            fresh.push(p);
+        }
+    }
+    found.glyphs[f].sort_unstable();
+    found.glyphs[f].dedup();
+    if !fresh.is_empty() {
+        found.add(cx, checks, f, &Frame { points: frame, fits }, Some(&fresh));
+        for &p in &fresh {
+            memo.remember(cx, f, p, frame, fits[p as usize], found);
+        }
+    }
+    found.defects[f].sort_unstable_by_key(defect_order);
+}
 
 /// What the checking guards found, per frame.
 #[derive(Clone)]
@@ -32,18 +166,34 @@ pub(crate) struct Findings {
 }
 
 impl Findings {
-    /// Checks every glyph of every frame (`fits`: per frame, every glyph's fit).
+    /// Fits and checks every glyph of every frame; returns the findings and, per frame,
+    /// every glyph's fit. With a memo, glyphs it recalls take its points (see
+    /// [`CheckMemo`]).
     pub(crate) fn of(
         cx: &GuardCx<'_>,
         checks: &[Box<dyn Guard>],
-        frames: &[Vec<Point>],
-        fits: &[Vec<Option<SimilarityFit>>],
-    ) -> Self {
+        frames: &mut [Vec<Point>],
+        mut memo: Option<&mut CheckMemo>,
+    ) -> (Self, Vec<Vec<Option<SimilarityFit>>>) {
         let mut found = Findings { defects: vec![Vec::new(); frames.len()], glyphs: vec![Vec::new(); frames.len()] };
-        for (f, (points, fits)) in frames.iter().zip(fits).enumerate() {
-            found.add(cx, checks, f, &Frame { points, fits }, None);
+        let mut all_fits = Vec::with_capacity(frames.len());
+        let all: Vec<u32> = (0..cx.outline.parts.len() as u32).collect();
+        for (f, points) in frames.iter_mut().enumerate() {
+            let fits = match memo.as_deref_mut() {
+                None => {
+                    let fits = cx.fitter.fit_all(cx.outline, points);
+                    found.add(cx, checks, f, &Frame { points, fits: &fits }, None);
+                    fits
+                }
+                Some(memo) => {
+                    let mut fits = vec![None; all.len()];
+                    check_parts(cx, checks, f, points, &mut fits, &all, &mut found, Some(memo));
+                    fits
+                }
+            };
+            all_fits.push(fits);
         }
-        found
+        (found, all_fits)
     }
 
     /// Checks `parts` (all when `None`) of frame `f` and adds what is found.
@@ -120,8 +270,8 @@ impl Findings {
 }
 
 /// Runs the stiffening rounds on `frames` (the control points of `solution`'s nodes),
-/// keeping `fits` (per frame, every glyph's) and `found` up to date; returns how many
-/// rounds ran. `stopped` is asked before each round (and by the solve between blocks).
+/// keeping `fits` (per frame, every glyph's) and `found` up to date (through `memo`, if
+/// any: see [`check_parts`]); returns how many rounds ran. `stopped` is asked before each round (and by the solve between blocks).
 #[allow(clippy::too_many_arguments, reason = "the rounds' inputs, each named in the doc above")]
 pub(crate) fn stiffen(
     cx: &GuardCx<'_>,
@@ -131,6 +281,7 @@ pub(crate) fn stiffen(
     frames: &mut [Vec<Point>],
     fits: &mut [Vec<Option<SimilarityFit>>],
     found: &mut Findings,
+    mut memo: Option<&mut CheckMemo>,
     stopped: &dyn Fn(&str) -> Result<(), CoreError>,
 ) -> Result<usize, CoreError> {
     let contour_nodes = crate::deform::nodes::contour_nodes(cx.outline, &nodes.of_point);
@@ -179,10 +330,9 @@ pub(crate) fn stiffen(
             }
             for &p in parts {
                 undo_fits.push((f as u32, p, fits[f][p as usize]));
-                fits[f][p as usize] = cx.fitter.fit(cx.outline, p as usize, &frames[f]);
             }
             found.forget(cx, f, &is_changed);
-            found.add(cx, checks, f, &Frame { points: &frames[f], fits: &fits[f] }, Some(parts));
+            check_parts(cx, checks, f, &mut frames[f], &mut fits[f], parts, found, memo.as_deref_mut());
         }
         // Stiffening helps only while it lowers the problems (defects, and glyphs over a
         // bound): the Laplacian's weights follow the aligned frame, so a glyph that is all

@@ -108,18 +108,41 @@ pub(super) struct FrameFactors {
     time_w: Vec<f64>,
     /// Per unknown frame.
     blocks: Vec<FrameBlock>,
-    /// The last solution, frame by frame (n × 2 column-major each): the next start.
+    /// Per unknown frame, the block it had before it was last built again: a frame that a
+    /// guard round stiffened keeps its unstiffened block here, and the next deformation
+    /// (a solve without stiffness, then the round again) swaps the two instead of
+    /// factorising either again.
+    spare: Vec<Option<FrameBlock>>,
+    /// Where the next solve may start: the last solution without stiffness and the last
+    /// with. The next deformation's first solve starts from the first, with only the
+    /// frames whose targets changed to correct (not those the guard stiffened), and its
+    /// guard round from the second when it stiffens the same frames again.
+    plain: Option<Start>,
+    stiffened: Option<Start>,
+    /// The id the next block built gets.
+    next_id: u64,
+}
+
+/// A solution of the joint system that a later solve can start from.
+#[derive(Clone)]
+struct Start {
+    /// Frame by frame (n × 2 column-major each).
     solution: Vec<f64>,
-    /// Its residual (same layout), so that the next solve computes the residual again
-    /// only on the frames whose system changed, and the pinned frame it was solved with
-    /// (its share of the right-hand side).
+    /// Its residual (same layout), so that a solve starting here computes the residual
+    /// again only on the frames whose block changed.
     residual: Vec<f64>,
+    /// The pinned frame it was solved with (its share of the right-hand side).
     pinned: Vec<Point>,
+    /// Per unknown frame, the id of the block it was solved with.
+    ids: Vec<u64>,
 }
 
 /// One frame's diagonal block M_f: its spatial system plus the temporal term's diagonal.
 #[derive(Default)]
 struct FrameBlock {
+    /// Distinct for each block built from new inputs (a start's residual holds where
+    /// its blocks' ids do).
+    id: u64,
     /// The inputs the block was built from (`None`: all ones).
     aligned: Vec<Point>,
     stiffness: Option<Vec<f64>>,
@@ -204,6 +227,7 @@ impl LaplacianSolver {
                 block.l_values = Vec::new();
                 block.values = None;
             }
+            cache.spare.iter_mut().for_each(|s| *s = None);
         }
     }
 
@@ -246,9 +270,10 @@ impl LaplacianSolver {
                 key,
                 time_w: j.time_w.to_vec(),
                 blocks: (0..unknown).map(|_| FrameBlock::default()).collect(),
-                solution: Vec::new(),
-                residual: Vec::new(),
-                pinned: Vec::new(),
+                spare: (0..unknown).map(|_| None).collect(),
+                plain: None,
+                stiffened: None,
+                next_id: 1,
             });
         }
         let cache = cache.as_mut().expect("just built");
@@ -264,27 +289,49 @@ impl LaplacianSolver {
         let keep_values = !sys.factor.is_simplicial();
         let mut w = Vec::new();
         let mut values = vec![0.0; sys.values.len()];
-        let mut rebuilt = vec![false; unknown];
         let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
-        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.pinned == pinned;
         // Frames whose factor was released (see [`LaplacianSolver::release_frame_factors`])
-        // but whose inputs are the same: a warm start factorises them again only when the
-        // window reaches them, and gets the same factor.
+        // but whose inputs are the same: they are factorised again only when the window
+        // reaches them (every frame on a cold start), and get the same factor.
         let mut missing = vec![false; unknown];
         for f in first..frames {
-            let block = &mut cache.blocks[f - first];
+            let k = f - first;
             let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
             let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-            let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
-            let same_weights = block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-            let same = same_stiffness && same_weights && block.aligned == aligned[f];
-            if same && (!block.l_values.is_empty() || warm) {
-                missing[f - first] = block.l_values.is_empty();
+            let same = |block: &FrameBlock| {
+                let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
+                let same_weights =
+                    block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
+                same_stiffness && same_weights && block.aligned == aligned[f]
+            };
+            if same(&cache.blocks[k]) {
+                missing[k] = cache.blocks[k].l_values.is_empty();
                 continue;
             }
-            rebuilt[f - first] = !same;
-            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
+            if let Some(spare) = cache.spare[k].as_mut().filter(|s| !s.l_values.is_empty() && same(s)) {
+                std::mem::swap(&mut cache.blocks[k], spare);
+                continue;
+            }
+            let mut block = cache.spare[k].take().unwrap_or_default();
+            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, &mut block)?;
+            block.id = cache.next_id;
+            cache.next_id += 1;
+            let old = std::mem::replace(&mut cache.blocks[k], block);
+            cache.spare[k] = (!old.l_values.is_empty()).then_some(old);
         }
+        // The start: the kept solution whose blocks differ from these on the fewest
+        // frames (of the same kind on a tie), or a cold start.
+        let ids: Vec<u64> = cache.blocks.iter().map(|b| b.id).collect();
+        let plain = cache.blocks.iter().all(|b| b.stiffness.is_none());
+        let changed_from = |s: &Start| -> Vec<bool> { ids.iter().zip(&s.ids).map(|(a, b)| a != b).collect() };
+        let (same_kind, other) =
+            if plain { (&cache.plain, &cache.stiffened) } else { (&cache.stiffened, &cache.plain) };
+        let start = [same_kind.as_ref(), other.as_ref()]
+            .into_iter()
+            .flatten()
+            .filter(|s| s.solution.len() == len && s.residual.len() == len && s.pinned == pinned)
+            .min_by_key(|s| changed_from(s).iter().filter(|&&c| c).count());
+        let warm = start.is_some();
         let couplings = temporal_couplings(j);
         let time_w = j.time_w;
         // Unknown index of frame f, point i, coordinate c.
@@ -352,8 +399,8 @@ impl LaplacianSolver {
         // A cold start from the per-frame solutions (at e = 2 the alignment): they are
         // within the deformation of the answer, where 0 is a whole text's coordinates
         // away, so the iteration starts a few hundred times closer.
-        let mut x = if warm {
-            std::mem::take(&mut cache.solution)
+        let mut x = if let Some(s) = start {
+            s.solution.clone()
         } else {
             let mut x = vec![0.0; len];
             for (k, pf) in per_frame[first..].iter().enumerate() {
@@ -364,14 +411,10 @@ impl LaplacianSolver {
             }
             x
         };
-        let mut r = if warm { std::mem::take(&mut cache.residual) } else { b.clone() };
-        let changed: Vec<bool> = if warm {
-            // A frame's right-hand side is its block's plus the pinned frame's share, and
-            // the pinned frame is the same (else the start is cold).
-            rebuilt.clone()
-        } else {
-            vec![true; unknown]
-        };
+        let mut r = start.map_or_else(|| b.clone(), |s| s.residual.clone());
+        // A frame's right-hand side is its block's plus the pinned frame's share, and the
+        // pinned frame is the start's (else the start is cold).
+        let changed: Vec<bool> = start.map_or_else(|| vec![true; unknown], changed_from);
         let mut y = vec![0.0; 2 * n];
         // Hops in the temporal coupling from the nearest changed frame.
         let mut hops = vec![usize::MAX; unknown];
@@ -533,9 +576,12 @@ impl LaplacianSolver {
         if !converged || x.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
-        cache.solution.clone_from(&x);
-        cache.residual = r;
-        cache.pinned = pinned.to_vec();
+        let solved = Some(Start { solution: x.clone(), residual: r, pinned: pinned.to_vec(), ids });
+        if plain {
+            cache.plain = solved;
+        } else {
+            cache.stiffened = solved;
+        }
         Ok(Some(x))
     }
 
