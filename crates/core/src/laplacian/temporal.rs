@@ -438,6 +438,111 @@ impl LaplacianSolver {
         let mut iterations = 0;
         let mut in_window = vec![false; unknown];
         let mut radius = if warm { WINDOW_HOPS } else { usize::MAX };
+        if warm {
+            // A warm start first corrects only the changed frames' residual `rp` (the rest of
+            // `r` is the start's, within the tolerance): conjugate gradients on it alone,
+            // whose iterates reach one hop of the temporal coupling further with each
+            // product, so that an iteration costs only the frames reached so far (exact:
+            // the others are still zero). The window iteration below checks the result
+            // against the true residual and takes over if what is left lies elsewhere.
+            let mut order: Vec<usize> = (0..unknown).filter(|&k| hops[k] != usize::MAX).collect();
+            order.sort_by_key(|&k| hops[k]);
+            let upto = |s: usize| &order[..order.partition_point(|&k| hops[k] <= s)];
+            let mut rp = vec![0.0; len];
+            for &k in upto(0) {
+                if std::mem::take(&mut missing[k]) {
+                    let block = &mut cache.blocks[k];
+                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                }
+            }
+            // The changed frames' residual is new (their block or right-hand side is).
+            for &k in upto(0) {
+                row(sys, &cache.blocks, k, &x, &mut y);
+                for (((rv, rpv), bv), yv) in r[frame(k)].iter_mut().zip(&mut rp[frame(k)]).zip(&b[frame(k)]).zip(&y) {
+                    *rv = bv - yv;
+                    *rpv = *rv;
+                }
+            }
+            let mut s = 0;
+            for &k in upto(0) {
+                z[frame(k)].copy_from_slice(&rp[frame(k)]);
+                sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
+                p[frame(k)].copy_from_slice(&z[frame(k)]);
+                mp[frame(k)].copy_from_slice(&rp[frame(k)]);
+            }
+            let mut rz: [f64; 2] = std::array::from_fn(|c| dot(&rp, &z, c, upto(0)));
+            loop {
+                let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt() <= goal[c]);
+                if (done[0] && done[1])
+                    || (0..2).all(|c| done[c] || dot(&rp, &rp, c, upto(s)).sqrt() <= WINDOW_SPENT * goal[c])
+                    || iterations >= PCG_MAX_ITERATIONS
+                {
+                    break;
+                }
+                iterations += 1;
+                let next = upto(s + 1);
+                for &k in next {
+                    if hops[k] <= s {
+                        q[frame(k)].copy_from_slice(&mp[frame(k)]);
+                    } else {
+                        q[frame(k)].fill(0.0);
+                    }
+                    for &(g, c) in &coupled[k] {
+                        if hops[g] > s {
+                            continue;
+                        }
+                        let (qs, ps) = (&mut q[frame(k)], &p[frame(g)]);
+                        for (qc, pc) in qs.chunks_exact_mut(n).zip(ps.chunks_exact(n)) {
+                            for ((qv, pv), t) in qc.iter_mut().zip(pc).zip(time_w) {
+                                *qv += c * t * pv;
+                            }
+                        }
+                    }
+                }
+                for c in 0..2 {
+                    let pq = dot(&p, &q, c, upto(s));
+                    let a = if done[c] || pq <= 0.0 || !pq.is_finite() { 0.0 } else { rz[c] / pq };
+                    for &k in upto(s) {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for (xv, pv) in x[rg.clone()].iter_mut().zip(&p[rg]) {
+                            *xv += a * pv;
+                        }
+                    }
+                    for &k in next {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for ((rv, rpv), qv) in r[rg.clone()].iter_mut().zip(&mut rp[rg.clone()]).zip(&q[rg]) {
+                            *rv -= a * qv;
+                            *rpv -= a * qv;
+                        }
+                    }
+                }
+                s += 1;
+                for &k in next {
+                    if std::mem::take(&mut missing[k]) {
+                        let block = &mut cache.blocks[k];
+                        self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                    }
+                    z[frame(k)].copy_from_slice(&rp[frame(k)]);
+                    sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
+                }
+                for (c, rzc) in rz.iter_mut().enumerate() {
+                    let rz_new = dot(&rp, &z, c, next);
+                    let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
+                    *rzc = rz_new;
+                    for &k in next {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for ((pv, mv), (zv, rv)) in
+                            p[rg.clone()].iter_mut().zip(&mut mp[rg.clone()]).zip(z[rg.clone()].iter().zip(&rp[rg]))
+                        {
+                            *pv = zv + beta * *pv;
+                            *mv = rv + beta * *mv;
+                        }
+                    }
+                }
+            }
+            // The window below covers what moved (and its border gets the true residual).
+            radius = s.max(1);
+        }
         'window: loop {
             // The window, and its border (the frames the window's unknowns reach).
             let window: Vec<usize> = (0..unknown).filter(|&k| hops[k] <= radius).collect();
