@@ -2,7 +2,7 @@
 //! rounds and defects left; for `/usr/bin/time -v` (memory) and profilers.
 //!
 //! `cargo build --workspace --release --example deform_case`, then
-//! `target/release/examples/deform_case hello_robot|uist|uist200|paragraph200|paragraph400|cloud [runs] [edit|edit-uncached]`
+//! `target/release/examples/deform_case hello_robot|uist|uist_bend|uist200|paragraph200|paragraph400|cloud [runs] [edit|edit-uncached]`
 //! (cloud: 200 words stacked in rows, sans, 72 frames). With `edit`, each run first moves key
 //! point 0 of the middle frame by 1–5 units (as a drag in the web app does) and deforms
 //! through a [`SolverCache`] that one deformation of the unedited tracks filled; at the end
@@ -110,6 +110,8 @@ fn main() {
         "hello_robot" => (akronim("Hello\nrobot"), synth("limbs", 8)),
         "uist" => (akronim("UIST"), puppy(1)),
         "uist200" => (akronim("UIST"), puppy(10)),
+        // The server bench's drag: "UIST" on the 20-frame "bend" loop.
+        "uist_bend" => (akronim("UIST"), synth("bend", 20)),
         "paragraph200" => (akronim(&paragraph(200)), synth("bend", 20)),
         "paragraph400" => (akronim(&paragraph(400)), synth("bend", 20)),
         // 200 words on 72 frames (the "limbs" loop three times).
@@ -118,9 +120,9 @@ fn main() {
             t.frames = (0..3).flat_map(|_| t.frames.clone()).collect();
             (cloud(200), t)
         }
-        other => {
-            fail(&format!("unknown case {other}: hello_robot, uist, uist200, paragraph200, paragraph400 or cloud"))
-        }
+        other => fail(&format!(
+            "unknown case {other}: hello_robot, uist, uist_bend, uist200, paragraph200, paragraph400 or cloud"
+        )),
     };
     let delays = vec![100; tracks.frame_count()];
     let params = DeformParams::default();

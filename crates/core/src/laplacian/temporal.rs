@@ -76,10 +76,6 @@ const PCG_MAX_ITERATIONS: usize = 80;
 /// Starts of the iteration from the true residual (the first and restarts after the
 /// recurrences drifted) before it gives up for the direct solve.
 const PCG_STARTS: usize = 3;
-/// Hops in the temporal coupling (each up to two frames) from the changed frames that a
-/// warm-started joint solve first works on; the window doubles while the residual
-/// outside it is what keeps the solve from the tolerance.
-const WINDOW_HOPS: usize = 4;
 /// A window is spent when its own residual is below this share of the tolerance.
 const WINDOW_SPENT: f64 = 0.25;
 
@@ -437,7 +433,9 @@ impl LaplacianSolver {
         let mut converged = false;
         let mut iterations = 0;
         let mut in_window = vec![false; unknown];
-        let mut radius = if warm { WINDOW_HOPS } else { usize::MAX };
+        // A warm start's window is set by its first correction (below); a cold start's is
+        // every frame.
+        let mut radius = usize::MAX;
         if warm {
             // A warm start first corrects only the changed frames' residual `rp` (the rest of
             // `r` is the start's, within the tolerance): conjugate gradients on it alone,
