@@ -96,6 +96,9 @@ pub struct LaplacianSolver {
     /// The per-frame factors of the iterative joint solve, kept between solves so that
     /// only frames whose system changed are factorised again.
     frame_factors: Option<temporal::FrameFactors>,
+    /// The joint solve's pinned first frame, solved on its own, with what it was solved
+    /// from: a guard round or the next deformation that leaves frame 1 alone reuses it.
+    pinned: Option<temporal::PinnedFrame>,
     // Per-frame scratch, kept to avoid reallocating.
     frame_w: Vec<f64>,
     glyph_w: Vec<f64>,
@@ -336,6 +339,7 @@ impl LaplacianSolver {
             system: None,
             temporal: None,
             frame_factors: None,
+            pinned: None,
             frame_w: Vec::new(),
             glyph_w: vec![1.0; n],
             motion_w: vec![1.0; n],

@@ -133,6 +133,13 @@ struct Start {
     ids: Vec<u64>,
 }
 
+/// The pinned first frame's own solution and its inputs (stiffness `None`: all ones).
+pub(crate) struct PinnedFrame {
+    aligned: Vec<Point>,
+    stiffness: Option<Vec<f64>>,
+    solution: Vec<Point>,
+}
+
 /// One frame's diagonal block M_f: its spatial system plus the temporal term's diagonal.
 #[derive(Default)]
 struct FrameBlock {
@@ -734,7 +741,23 @@ impl LaplacianSolver {
         // IRLS weights for e ≠ 2. At e = 2 the other frames need none.
         let mut per_frame = Vec::with_capacity(frames);
         for (f, a) in aligned.iter().enumerate() {
-            if !joint || e != 2.0 || (f == 0 && t.pin_first) {
+            if joint && e == 2.0 && f == 0 && t.pin_first {
+                // The pinned frame: solved again only when its inputs changed.
+                let stiff = stiff_of(0).filter(|s| s.iter().any(|&v| v != 1.0));
+                let kept = self.pinned.as_ref().filter(|p| p.aligned == *a && p.stiffness.as_deref() == stiff);
+                if let Some(p) = kept {
+                    per_frame.push(p.solution.clone());
+                } else {
+                    self.set_stiffness(stiff)?;
+                    let solution = self.solve_frame(a)?;
+                    self.pinned = Some(PinnedFrame {
+                        aligned: a.clone(),
+                        stiffness: stiff.map(<[f64]>::to_vec),
+                        solution: solution.clone(),
+                    });
+                    per_frame.push(solution);
+                }
+            } else if !joint || e != 2.0 || (f == 0 && t.pin_first) {
                 self.set_stiffness(stiff_of(f))?;
                 per_frame.push(self.solve_frame(a)?);
             } else {
