@@ -77,10 +77,6 @@ const PCG_MAX_ITERATIONS: usize = 80;
 /// Starts of the iteration from the true residual (the first and restarts after the
 /// recurrences drifted) before it gives up for the direct solve.
 const PCG_STARTS: usize = 3;
-/// Hops in the temporal coupling (each up to two frames) from the changed frames that a
-/// warm-started joint solve first works on; the window doubles while the residual
-/// outside it is what keeps the solve from the tolerance.
-const WINDOW_HOPS: usize = 4;
 /// A window is spent when its own residual is below this share of the tolerance.
 const WINDOW_SPENT: f64 = 0.25;
 
@@ -109,18 +105,48 @@ pub(super) struct FrameFactors {
     time_w: Vec<f64>,
     /// Per unknown frame.
     blocks: Vec<FrameBlock>,
-    /// The last solution, frame by frame (n × 2 column-major each): the next start.
+    /// Per unknown frame, the block it had before it was last built again: a frame that a
+    /// guard round stiffened keeps its unstiffened block here, and the next deformation
+    /// (a solve without stiffness, then the round again) swaps the two instead of
+    /// factorising either again.
+    spare: Vec<Option<FrameBlock>>,
+    /// Where the next solve may start: the last solution without stiffness and the last
+    /// with. The next deformation's first solve starts from the first, with only the
+    /// frames whose targets changed to correct (not those the guard stiffened), and its
+    /// guard round from the second when it stiffens the same frames again.
+    plain: Option<Start>,
+    stiffened: Option<Start>,
+    /// The id the next block built gets.
+    next_id: u64,
+}
+
+/// A solution of the joint system that a later solve can start from.
+#[derive(Clone)]
+struct Start {
+    /// Frame by frame (n × 2 column-major each).
     solution: Vec<f64>,
-    /// Its residual (same layout), so that the next solve computes the residual again
-    /// only on the frames whose system changed, and the pinned frame it was solved with
-    /// (its share of the right-hand side).
+    /// Its residual (same layout), so that a solve starting here computes the residual
+    /// again only on the frames whose block changed.
     residual: Vec<f64>,
+    /// The pinned frame it was solved with (its share of the right-hand side).
     pinned: Vec<Point>,
+    /// Per unknown frame, the id of the block it was solved with.
+    ids: Vec<u64>,
+}
+
+/// The pinned first frame's own solution and its inputs (stiffness `None`: all ones).
+pub(crate) struct PinnedFrame {
+    aligned: Vec<Point>,
+    stiffness: Option<Vec<f64>>,
+    solution: Vec<Point>,
 }
 
 /// One frame's diagonal block M_f: its spatial system plus the temporal term's diagonal.
 #[derive(Default)]
 struct FrameBlock {
+    /// Distinct for each block built from new inputs (a start's residual holds where
+    /// its blocks' ids do).
+    id: u64,
     /// The inputs the block was built from (`None`: all ones).
     aligned: Vec<Point>,
     stiffness: Option<Vec<f64>>,
@@ -205,6 +231,7 @@ impl LaplacianSolver {
                 block.l_values = Vec::new();
                 block.values = None;
             }
+            cache.spare.iter_mut().for_each(|s| *s = None);
         }
     }
 
@@ -247,9 +274,10 @@ impl LaplacianSolver {
                 key,
                 time_w: j.time_w.to_vec(),
                 blocks: (0..unknown).map(|_| FrameBlock::default()).collect(),
-                solution: Vec::new(),
-                residual: Vec::new(),
-                pinned: Vec::new(),
+                spare: (0..unknown).map(|_| None).collect(),
+                plain: None,
+                stiffened: None,
+                next_id: 1,
             });
         }
         let cache = cache.as_mut().expect("just built");
@@ -265,27 +293,49 @@ impl LaplacianSolver {
         let keep_values = !sys.factor.is_simplicial();
         let mut w = Vec::new();
         let mut values = vec![0.0; sys.values.len()];
-        let mut rebuilt = vec![false; unknown];
         let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
-        let warm = cache.solution.len() == len && cache.residual.len() == len && cache.pinned == pinned;
         // Frames whose factor was released (see [`LaplacianSolver::release_frame_factors`])
-        // but whose inputs are the same: a warm start factorises them again only when the
-        // window reaches them, and gets the same factor.
+        // but whose inputs are the same: they are factorised again only when the window
+        // reaches them (every frame on a cold start), and get the same factor.
         let mut missing = vec![false; unknown];
         for f in first..frames {
-            let block = &mut cache.blocks[f - first];
+            let k = f - first;
             let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
             let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-            let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
-            let same_weights = block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-            let same = same_stiffness && same_weights && block.aligned == aligned[f];
-            if same && (!block.l_values.is_empty() || warm) {
-                missing[f - first] = block.l_values.is_empty();
+            let same = |block: &FrameBlock| {
+                let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
+                let same_weights =
+                    block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
+                same_stiffness && same_weights && block.aligned == aligned[f]
+            };
+            if same(&cache.blocks[k]) {
+                missing[k] = cache.blocks[k].l_values.is_empty();
                 continue;
             }
-            rebuilt[f - first] = !same;
-            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
+            if let Some(spare) = cache.spare[k].as_mut().filter(|s| !s.l_values.is_empty() && same(s)) {
+                std::mem::swap(&mut cache.blocks[k], spare);
+                continue;
+            }
+            let mut block = cache.spare[k].take().unwrap_or_default();
+            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, &mut block)?;
+            block.id = cache.next_id;
+            cache.next_id += 1;
+            let old = std::mem::replace(&mut cache.blocks[k], block);
+            cache.spare[k] = (!old.l_values.is_empty()).then_some(old);
         }
+        // The start: the kept solution whose blocks differ from these on the fewest
+        // frames (of the same kind on a tie), or a cold start.
+        let ids: Vec<u64> = cache.blocks.iter().map(|b| b.id).collect();
+        let plain = cache.blocks.iter().all(|b| b.stiffness.is_none());
+        let changed_from = |s: &Start| -> Vec<bool> { ids.iter().zip(&s.ids).map(|(a, b)| a != b).collect() };
+        let (same_kind, other) =
+            if plain { (&cache.plain, &cache.stiffened) } else { (&cache.stiffened, &cache.plain) };
+        let start = [same_kind.as_ref(), other.as_ref()]
+            .into_iter()
+            .flatten()
+            .filter(|s| s.solution.len() == len && s.residual.len() == len && s.pinned == pinned)
+            .min_by_key(|s| changed_from(s).iter().filter(|&&c| c).count());
+        let warm = start.is_some();
         let couplings = temporal_couplings(j);
         let time_w = j.time_w;
         // Unknown index of frame f, point i, coordinate c.
@@ -353,8 +403,8 @@ impl LaplacianSolver {
         // A cold start from the per-frame solutions (at e = 2 the alignment): they are
         // within the deformation of the answer, where 0 is a whole text's coordinates
         // away, so the iteration starts a few hundred times closer.
-        let mut x = if warm {
-            std::mem::take(&mut cache.solution)
+        let mut x = if let Some(s) = start {
+            s.solution.clone()
         } else {
             let mut x = vec![0.0; len];
             for (k, pf) in per_frame[first..].iter().enumerate() {
@@ -365,14 +415,10 @@ impl LaplacianSolver {
             }
             x
         };
-        let mut r = if warm { std::mem::take(&mut cache.residual) } else { b.clone() };
-        let changed: Vec<bool> = if warm {
-            // A frame's right-hand side is its block's plus the pinned frame's share, and
-            // the pinned frame is the same (else the start is cold).
-            rebuilt.clone()
-        } else {
-            vec![true; unknown]
-        };
+        let mut r = start.map_or_else(|| b.clone(), |s| s.residual.clone());
+        // A frame's right-hand side is its block's plus the pinned frame's share, and the
+        // pinned frame is the start's (else the start is cold).
+        let changed: Vec<bool> = start.map_or_else(|| vec![true; unknown], changed_from);
         let mut y = vec![0.0; 2 * n];
         // Hops in the temporal coupling from the nearest changed frame.
         let mut hops = vec![usize::MAX; unknown];
@@ -395,7 +441,114 @@ impl LaplacianSolver {
         let mut converged = false;
         let mut iterations = 0;
         let mut in_window = vec![false; unknown];
-        let mut radius = if warm { WINDOW_HOPS } else { usize::MAX };
+        // A warm start's window is set by its first correction (below); a cold start's is
+        // every frame.
+        let mut radius = usize::MAX;
+        if warm {
+            // A warm start first corrects only the changed frames' residual `rp` (the rest of
+            // `r` is the start's, within the tolerance): conjugate gradients on it alone,
+            // whose iterates reach one hop of the temporal coupling further with each
+            // product, so that an iteration costs only the frames reached so far (exact:
+            // the others are still zero). The window iteration below checks the result
+            // against the true residual and takes over if what is left lies elsewhere.
+            let mut order: Vec<usize> = (0..unknown).filter(|&k| hops[k] != usize::MAX).collect();
+            order.sort_by_key(|&k| hops[k]);
+            let upto = |s: usize| &order[..order.partition_point(|&k| hops[k] <= s)];
+            let mut rp = vec![0.0; len];
+            for &k in upto(0) {
+                if std::mem::take(&mut missing[k]) {
+                    let block = &mut cache.blocks[k];
+                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                }
+            }
+            // The changed frames' residual is new (their block or right-hand side is).
+            for &k in upto(0) {
+                row(sys, &cache.blocks, k, &x, &mut y);
+                for (((rv, rpv), bv), yv) in r[frame(k)].iter_mut().zip(&mut rp[frame(k)]).zip(&b[frame(k)]).zip(&y) {
+                    *rv = bv - yv;
+                    *rpv = *rv;
+                }
+            }
+            let mut s = 0;
+            for &k in upto(0) {
+                z[frame(k)].copy_from_slice(&rp[frame(k)]);
+                sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
+                p[frame(k)].copy_from_slice(&z[frame(k)]);
+                mp[frame(k)].copy_from_slice(&rp[frame(k)]);
+            }
+            let mut rz: [f64; 2] = std::array::from_fn(|c| dot(&rp, &z, c, upto(0)));
+            loop {
+                let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt() <= goal[c]);
+                if (done[0] && done[1])
+                    || (0..2).all(|c| done[c] || dot(&rp, &rp, c, upto(s)).sqrt() <= WINDOW_SPENT * goal[c])
+                    || iterations >= PCG_MAX_ITERATIONS
+                {
+                    break;
+                }
+                iterations += 1;
+                let next = upto(s + 1);
+                for &k in next {
+                    if hops[k] <= s {
+                        q[frame(k)].copy_from_slice(&mp[frame(k)]);
+                    } else {
+                        q[frame(k)].fill(0.0);
+                    }
+                    for &(g, c) in &coupled[k] {
+                        if hops[g] > s {
+                            continue;
+                        }
+                        let (qs, ps) = (&mut q[frame(k)], &p[frame(g)]);
+                        for (qc, pc) in qs.chunks_exact_mut(n).zip(ps.chunks_exact(n)) {
+                            for ((qv, pv), t) in qc.iter_mut().zip(pc).zip(time_w) {
+                                *qv += c * t * pv;
+                            }
+                        }
+                    }
+                }
+                for c in 0..2 {
+                    let pq = dot(&p, &q, c, upto(s));
+                    let a = if done[c] || pq <= 0.0 || !pq.is_finite() { 0.0 } else { rz[c] / pq };
+                    for &k in upto(s) {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for (xv, pv) in x[rg.clone()].iter_mut().zip(&p[rg]) {
+                            *xv += a * pv;
+                        }
+                    }
+                    for &k in next {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for ((rv, rpv), qv) in r[rg.clone()].iter_mut().zip(&mut rp[rg.clone()]).zip(&q[rg]) {
+                            *rv -= a * qv;
+                            *rpv -= a * qv;
+                        }
+                    }
+                }
+                s += 1;
+                for &k in next {
+                    if std::mem::take(&mut missing[k]) {
+                        let block = &mut cache.blocks[k];
+                        self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                    }
+                    z[frame(k)].copy_from_slice(&rp[frame(k)]);
+                    sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
+                }
+                for (c, rzc) in rz.iter_mut().enumerate() {
+                    let rz_new = dot(&rp, &z, c, next);
+                    let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
+                    *rzc = rz_new;
+                    for &k in next {
+                        let rg = k * 2 * n + c * n..k * 2 * n + (c + 1) * n;
+                        for ((pv, mv), (zv, rv)) in
+                            p[rg.clone()].iter_mut().zip(&mut mp[rg.clone()]).zip(z[rg.clone()].iter().zip(&rp[rg]))
+                        {
+                            *pv = zv + beta * *pv;
+                            *mv = rv + beta * *mv;
+                        }
+                    }
+                }
+            }
+            // The window below covers what moved (and its border gets the true residual).
+            radius = s.max(1);
+        }
         'window: loop {
             // The window, and its border (the frames the window's unknowns reach).
             let window: Vec<usize> = (0..unknown).filter(|&k| hops[k] <= radius).collect();
@@ -534,9 +687,12 @@ impl LaplacianSolver {
         if !converged || x.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
-        cache.solution.clone_from(&x);
-        cache.residual = r;
-        cache.pinned = pinned.to_vec();
+        let solved = Some(Start { solution: x.clone(), residual: r, pinned: pinned.to_vec(), ids });
+        if plain {
+            cache.plain = solved;
+        } else {
+            cache.stiffened = solved;
+        }
         Ok(Some(x))
     }
 
@@ -587,7 +743,23 @@ impl LaplacianSolver {
         // IRLS weights for e ≠ 2. At e = 2 the other frames need none.
         let mut per_frame = Vec::with_capacity(frames);
         for (f, a) in aligned.iter().enumerate() {
-            if !joint || e != 2.0 || (f == 0 && t.pin_first) {
+            if joint && e == 2.0 && f == 0 && t.pin_first {
+                // The pinned frame: solved again only when its inputs changed.
+                let stiff = stiff_of(0).filter(|s| s.iter().any(|&v| v != 1.0));
+                let kept = self.pinned.as_ref().filter(|p| p.aligned == *a && p.stiffness.as_deref() == stiff);
+                if let Some(p) = kept {
+                    per_frame.push(p.solution.clone());
+                } else {
+                    self.set_stiffness(stiff)?;
+                    let solution = self.solve_frame(a)?;
+                    self.pinned = Some(PinnedFrame {
+                        aligned: a.clone(),
+                        stiffness: stiff.map(<[f64]>::to_vec),
+                        solution: solution.clone(),
+                    });
+                    per_frame.push(solution);
+                }
+            } else if !joint || e != 2.0 || (f == 0 && t.pin_first) {
                 self.set_stiffness(stiff_of(f))?;
                 per_frame.push(self.solve_frame(a)?);
             } else {
