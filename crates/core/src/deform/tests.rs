@@ -336,11 +336,9 @@ fn a_cached_deformation_checks_again_only_the_frames_an_edit_moved() {
         last = c;
     }
     // Other guard settings share the solvers but not the checks.
-    for p in [
-        params.with_guards(|g| g.max_distortion = g.max_distortion.map(|d| d * 0.5)),
-        params.without_guards(),
-        params,
-    ] {
+    for p in
+        [params.with_guards(|g| g.max_distortion = g.max_distortion.map(|d| d * 0.5)), params.without_guards(), params]
+    {
         let hits = cache.hits();
         let c = cached(&outline, &edited, &p, &mut cache);
         assert_eq!(cache.hits(), hits + 1);
