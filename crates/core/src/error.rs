@@ -1,11 +1,11 @@
 //! The errors of the core crate: one [`CoreError`] for every check and solve.
 //!
-//! Every variant but [`CoreError::Stopped`] is typed: a caller can read what was wrong (a
-//! parameter's range, the counts that do not match, the index of the offending point,
-//! contour or frame) from its fields; the input checks group theirs in [`KeypointError`],
-//! [`OutlineError`], [`ParameterError`] and [`SolveError`]. `Stopped` names its step in
-//! words, as the solve and the guard rounds pass it to the stop check. Indices are 0-based in the fields and 1-based
-//! for frames and key points in the messages. The messages ([`std::fmt::Display`]) are the
+//! Every variant is typed: a caller can read what was wrong (a parameter's range, the counts
+//! that do not match, the index of the offending point, contour or frame) from its fields;
+//! the input checks group theirs in [`KeypointError`], [`OutlineError`], [`ParameterError`]
+//! and [`SolveError`], and a stopped deformation names its [`Stage`]. Indices are 0-based in
+//! the fields of the input checks and 1-based for frames and key points in the messages (and
+//! in [`Stage`], whose numbers are the ones its message shows). The messages ([`std::fmt::Display`]) are the
 //! same as when the variants held strings, so callers that show or match them see no
 //! change.
 
@@ -59,9 +59,58 @@ pub enum CoreError {
         /// What makes it so, in words.
         cause: &'static str,
     },
-    /// The caller's stop check said yes (see [`crate::deform::deform_until`]); names the step.
+    /// The caller's stop check said yes (see [`crate::deform::deform_until`]) at this stage.
     #[error("stopped during {0}")]
-    Stopped(String),
+    Stopped(Stage),
+}
+
+/// Where a deformation was when its caller's stop check said yes ([`CoreError::Stopped`]).
+/// Frame, block and round numbers count from 1, as the message shows them.
+#[derive(Debug, Error, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Stage {
+    /// Aligning a frame's control points to its key points.
+    #[error("aligning frame {frame}")]
+    Aligning {
+        /// The frame.
+        frame: usize,
+    },
+    /// Setting up the joint solve of all frames.
+    #[error("the joint solve")]
+    JointSolve,
+    /// Solving one block (a glyph over all frames) of the joint solve; `again` when the
+    /// geometry guard solves it again.
+    #[error("{} block {block} of {of}", if *again { "the geometry guard on" } else { "solving" })]
+    Block {
+        /// The block.
+        block: usize,
+        /// Blocks in all.
+        of: usize,
+        /// Solved again for the geometry guard.
+        again: bool,
+    },
+    /// Solving one frame (frames one by one); `again` when the geometry guard solves it again.
+    #[error("{} frame {frame}", if *again { "the geometry guard on" } else { "solving" })]
+    Frame {
+        /// The frame.
+        frame: usize,
+        /// Solved again for the geometry guard.
+        again: bool,
+    },
+    /// A round of the geometry guard's stiffening.
+    #[error("geometry guard round {round}")]
+    GuardRound {
+        /// The round.
+        round: usize,
+    },
+    /// A guard that corrects each frame (scale, lean, spacing, line), on one frame.
+    #[error("{guard} on frame {frame}")]
+    Fix {
+        /// The guard's name.
+        guard: &'static str,
+        /// The frame.
+        frame: usize,
+    },
 }
 
 /// What is wrong with key point tracks ([`CoreError::InvalidKeypoints`]).
@@ -313,6 +362,22 @@ pub enum SolveError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stop_stages_read_as_the_old_words() {
+        use super::Stage;
+        let said = |s: Stage| CoreError::Stopped(s).to_string();
+        assert_eq!(said(Stage::Aligning { frame: 3 }), "stopped during aligning frame 3");
+        assert_eq!(said(Stage::JointSolve), "stopped during the joint solve");
+        assert_eq!(said(Stage::Block { block: 2, of: 5, again: false }), "stopped during solving block 2 of 5");
+        assert_eq!(
+            said(Stage::Block { block: 2, of: 5, again: true }),
+            "stopped during the geometry guard on block 2 of 5"
+        );
+        assert_eq!(said(Stage::Frame { frame: 7, again: false }), "stopped during solving frame 7");
+        assert_eq!(said(Stage::GuardRound { round: 1 }), "stopped during geometry guard round 1");
+        assert_eq!(said(Stage::Fix { guard: "lean guard", frame: 4 }), "stopped during lean guard on frame 4");
+    }
 
     #[test]
     fn typed_errors_read_as_the_old_strings() {

@@ -55,6 +55,6 @@ pub use animation::Animation;
 pub use deform::{
     deform, deform_cached, deform_until, DeformParams, Deformed, GuardParams, LineGuard, SolveParams, SolverCache,
 };
-pub use error::CoreError;
+pub use error::{CoreError, Stage};
 pub use keypoints::KeypointTracks;
 pub use outline::{Contour, FillRule, LineCap, LineJoin, Outline, Part, Stroke, Verb};

@@ -240,7 +240,7 @@ impl<'a> Budget<'a> {
         match e.into() {
             Error::Motion(m) => self.limits.motion_error(m, self.elapsed()),
             Error::Core(wakey_core::CoreError::Stopped(during)) => {
-                self.limits.time_error(self.elapsed(), during).into()
+                self.limits.time_error(self.elapsed(), during.to_string()).into()
             }
             other => other,
         }

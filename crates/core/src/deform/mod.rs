@@ -26,7 +26,7 @@ use crate::guard::rounds::{self, CheckMemo, Findings};
 use crate::guard::{GuardCx, Guards};
 use crate::laplacian::{LaplacianParams, TemporalParams};
 use crate::metrics::SimilarityFit;
-use crate::{neighbors, Animation, CoreError, KeypointTracks, Outline};
+use crate::{neighbors, Animation, CoreError, KeypointTracks, Outline, Stage};
 
 pub(crate) mod nodes;
 mod params;
@@ -209,9 +209,9 @@ impl<'a> Deformation<'a> {
     }
 
     /// [`CoreError::Stopped`] at `at` when the caller's stop check says so.
-    fn stopped(&self, at: &str) -> Result<(), CoreError> {
+    fn stopped(&self, at: Stage) -> Result<(), CoreError> {
         if (self.stop)() {
-            Err(CoreError::Stopped(at.to_string()))
+            Err(CoreError::Stopped(at))
         } else {
             Ok(())
         }
@@ -231,7 +231,7 @@ impl<'a> Deformation<'a> {
         self.aligned = Vec::with_capacity(total);
         self.targets = Vec::with_capacity(total);
         for f in 0..total {
-            self.stopped(&format!("aligning frame {}", f + 1))?;
+            self.stopped(Stage::Aligning { frame: f + 1 })?;
             let aligned = aligner.apply(rest, &self.tk.frames[f])?;
             let target = if self.guards.targets.is_empty() {
                 self.nodes.gather(&aligned)
@@ -299,10 +299,10 @@ impl<'a> Deformation<'a> {
             }
         };
         if joint {
-            self.stopped("the joint solve")?;
+            self.stopped(Stage::JointSolve)?;
         }
         let targets = std::mem::take(&mut self.targets);
-        let solution = Solution::new(blocks, targets, progress, &|at: &str| self.stopped(at))?;
+        let solution = Solution::new(blocks, targets, progress, &|at: Stage| self.stopped(at))?;
         self.frames = solution.solved.iter().map(|s| self.nodes.scatter(s)).collect();
         Ok((solution, key))
     }
@@ -330,7 +330,7 @@ impl<'a> Deformation<'a> {
         memo: Option<&mut CheckMemo>,
     ) -> Result<(), CoreError> {
         let stop = self.stop;
-        let stopped = |at: &str| if stop() { Err(CoreError::Stopped(at.to_string())) } else { Ok(()) };
+        let stopped = |at: Stage| if stop() { Err(CoreError::Stopped(at)) } else { Ok(()) };
         let (cx, checks, nodes) = (&self.cx, &self.guards.checks, &self.nodes);
         let (frames, fits) = (&mut self.frames, &mut self.fits);
         self.rounds = rounds::stiffen(cx, checks, nodes, solution, frames, fits, found, memo, &stopped)?;
@@ -348,7 +348,7 @@ impl<'a> Deformation<'a> {
         for g in &self.guards.fixes {
             for (f, (frame, fits)) in self.frames.iter_mut().zip(self.fits.iter_mut()).enumerate() {
                 if (self.stop)() {
-                    return Err(CoreError::Stopped(format!("{} on frame {}", g.name(), f + 1)));
+                    return Err(CoreError::Stopped(Stage::Fix { guard: g.name(), frame: f + 1 }));
                 }
                 g.fix(cx, frame, fits);
             }

@@ -11,7 +11,7 @@ use kurbo::Point;
 
 use crate::guard::rounds::CheckMemo;
 use crate::laplacian::{LaplacianParams, LaplacianSolver, TemporalParams};
-use crate::{Contour, CoreError, Outline};
+use crate::{Contour, CoreError, Outline, Stage};
 
 /// The blocks of one deformation, with each block's per-frame stiffness.
 pub(crate) struct Blocks {
@@ -148,12 +148,12 @@ impl Blocks {
         aligned: &[Vec<Point>],
         out: &mut [Vec<Point>],
         progress: &mut dyn FnMut(usize, usize),
-        stop: &dyn Fn(&str) -> Result<(), CoreError>,
+        stop: &dyn Fn(Stage) -> Result<(), CoreError>,
     ) -> Result<(), CoreError> {
         for b in &mut self.blocks {
             b.dirty.fill(true);
         }
-        self.solve_dirty(aligned, out, progress, stop, "solving")?;
+        self.solve_dirty(aligned, out, progress, stop, false)?;
         Ok(())
     }
 
@@ -163,9 +163,9 @@ impl Blocks {
         &mut self,
         aligned: &[Vec<Point>],
         out: &mut [Vec<Point>],
-        stop: &dyn Fn(&str) -> Result<(), CoreError>,
+        stop: &dyn Fn(Stage) -> Result<(), CoreError>,
     ) -> Result<Vec<Vec<u32>>, CoreError> {
-        self.solve_dirty(aligned, out, &mut |_, _| {}, stop, "the geometry guard on")
+        self.solve_dirty(aligned, out, &mut |_, _| {}, stop, true)
     }
 
     fn solve_dirty(
@@ -173,8 +173,8 @@ impl Blocks {
         aligned: &[Vec<Point>],
         out: &mut [Vec<Point>],
         progress: &mut dyn FnMut(usize, usize),
-        stop: &dyn Fn(&str) -> Result<(), CoreError>,
-        doing: &str,
+        stop: &dyn Fn(Stage) -> Result<(), CoreError>,
+        again: bool,
     ) -> Result<Vec<Vec<u32>>, CoreError> {
         let frames = self.frames;
         let mut changed: Vec<Vec<u32>> = vec![Vec::new(); frames];
@@ -185,7 +185,7 @@ impl Blocks {
                 if !block.dirty.iter().any(|&d| d) {
                     continue;
                 }
-                stop(&format!("{doing} block {} of {count}", bi + 1))?;
+                stop(Stage::Block { block: bi + 1, of: count, again })?;
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
                 let solved = block.solver.solve_sequence_stiffened(&targets, &self.temporal, stiff)?;
@@ -214,7 +214,7 @@ impl Blocks {
                         continue;
                     }
                     if !any {
-                        stop(&format!("{doing} frame {}", f + 1))?;
+                        stop(Stage::Frame { frame: f + 1, again })?;
                         any = true;
                     }
                     let len = block.nodes.len();
@@ -253,7 +253,7 @@ impl Solution {
         blocks: Blocks,
         targets: Vec<Vec<Point>>,
         progress: &mut dyn FnMut(usize, usize),
-        stop: &dyn Fn(&str) -> Result<(), CoreError>,
+        stop: &dyn Fn(Stage) -> Result<(), CoreError>,
     ) -> Result<Self, CoreError> {
         let nodes = targets.first().map_or(0, Vec::len);
         let mut s = Solution { blocks, solved: vec![vec![Point::ZERO; nodes]; targets.len()], targets };
@@ -278,7 +278,10 @@ impl Solution {
 
     /// Solves again the blocks stiffened since they were last solved; returns per frame
     /// the parts whose solution may have changed there.
-    pub(crate) fn resolve(&mut self, stop: &dyn Fn(&str) -> Result<(), CoreError>) -> Result<Vec<Vec<u32>>, CoreError> {
+    pub(crate) fn resolve(
+        &mut self,
+        stop: &dyn Fn(Stage) -> Result<(), CoreError>,
+    ) -> Result<Vec<Vec<u32>>, CoreError> {
         self.blocks.resolve(&self.targets, &mut self.solved, stop)
     }
 

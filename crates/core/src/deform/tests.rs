@@ -349,3 +349,34 @@ fn a_cached_deformation_checks_again_only_the_frames_an_edit_moved() {
         assert!(worst < 1e-5, "{p:?}: distortion {worst} apart");
     }
 }
+
+#[test]
+fn a_stop_names_the_stage_it_came_at() {
+    let (outline, tracks) = two_rings_long();
+    let delays = vec![100; tracks.frame_count()];
+    let params = DeformParams::default();
+    let stop_after = |calls: usize| {
+        let n = std::cell::Cell::new(0);
+        move || {
+            n.set(n.get() + 1);
+            n.get() > calls
+        }
+    };
+    let run = |calls: usize| {
+        deform_until(&outline, &tracks, &delays, &params, None, &mut |_, _| {}, &stop_after(calls)).unwrap_err()
+    };
+    assert_eq!(run(0), CoreError::Stopped(crate::Stage::Aligning { frame: 1 }));
+    assert_eq!(run(3), CoreError::Stopped(crate::Stage::Aligning { frame: 4 }));
+    let frames = tracks.frame_count();
+    assert_eq!(run(frames), CoreError::Stopped(crate::Stage::JointSolve));
+    // Later stops name a later stage, and never panic; a check that never says yes finishes.
+    for calls in frames + 1..frames + 40 {
+        match deform_until(&outline, &tracks, &delays, &params, None, &mut |_, _| {}, &stop_after(calls)) {
+            Err(CoreError::Stopped(stage)) => {
+                assert!(!matches!(stage, crate::Stage::Aligning { .. }), "{calls}: {stage}")
+            }
+            Err(e) => panic!("{calls}: {e}"),
+            Ok(_) => break,
+        }
+    }
+}

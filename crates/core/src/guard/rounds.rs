@@ -16,7 +16,7 @@ use crate::deform::solve::Solution;
 use crate::deform::{DISTORTION_ROUNDS, GUARD_FACTOR, GUARD_ROUNDS};
 use crate::geometry::Defect;
 use crate::metrics::SimilarityFit;
-use crate::{CoreError, DeformParams};
+use crate::{CoreError, DeformParams, Stage};
 
 /// Blend factors towards a glyph's rigid fit, tried in turn when stiffening was not
 /// enough; 1 is the rigid glyph itself, which is always valid.
@@ -282,7 +282,7 @@ pub(crate) fn stiffen(
     fits: &mut [Vec<Option<SimilarityFit>>],
     found: &mut Findings,
     mut memo: Option<&mut CheckMemo>,
-    stopped: &dyn Fn(&str) -> Result<(), CoreError>,
+    stopped: &dyn Fn(Stage) -> Result<(), CoreError>,
 ) -> Result<usize, CoreError> {
     let contour_nodes = crate::deform::nodes::contour_nodes(cx.outline, &nodes.of_point);
     let part_count = cx.outline.parts.len();
@@ -302,7 +302,7 @@ pub(crate) fn stiffen(
         let mut undo: Vec<(u32, u32, Point)> = Vec::new();
         let mut undo_fits: Vec<(u32, u32, Option<SimilarityFit>)> = Vec::new();
         rounds += 1;
-        stopped(&format!("geometry guard round {rounds}"))?;
+        stopped(Stage::GuardRound { round: rounds })?;
         for f in 0..total {
             touched.fill(false);
             for c in found.contours(cx, f) {
