@@ -46,7 +46,7 @@ for mode in rigid deform; do
   : > "$work/$mode.times"
   for _ in $(seq "$RUNS"); do
     /usr/bin/time -f '%e %U %S %M' -o "$work/t" \
-      "$WAKEY" wordcloud --words "$work/words.csv" --gif "$work/drive.gif" "${args[@]}" -o "$work/cloud.json" > "$work/said"
+      "$WAKEY" wordcloud --words "$work/words.csv" --gif "$work/drive.gif" "${args[@]}" -o "$work/cloud.json" > "$work/said" 2>&1
     cat "$work/t" >> "$work/$mode.times"
   done
   # What the command said about its cloud ("200 words placed, 72 frames, … KB").
