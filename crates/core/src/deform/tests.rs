@@ -365,15 +365,15 @@ fn a_stop_names_the_stage_it_came_at() {
     let run = |calls: usize| {
         deform_until(&outline, &tracks, &delays, &params, None, &mut |_, _| {}, &stop_after(calls)).unwrap_err()
     };
-    assert_eq!(run(0), CoreError::Stopped(crate::Stage::Aligning { frame: 1 }));
-    assert_eq!(run(3), CoreError::Stopped(crate::Stage::Aligning { frame: 4 }));
+    assert_eq!(run(0), CoreError::Stopped(Stage::Aligning { frame: 1 }));
+    assert_eq!(run(3), CoreError::Stopped(Stage::Aligning { frame: 4 }));
     let frames = tracks.frame_count();
-    assert_eq!(run(frames), CoreError::Stopped(crate::Stage::JointSolve));
+    assert_eq!(run(frames), CoreError::Stopped(Stage::JointSolve));
     // Later stops name a later stage, and never panic; a check that never says yes finishes.
     for calls in frames + 1..frames + 40 {
         match deform_until(&outline, &tracks, &delays, &params, None, &mut |_, _| {}, &stop_after(calls)) {
             Err(CoreError::Stopped(stage)) => {
-                assert!(!matches!(stage, crate::Stage::Aligning { .. }), "{calls}: {stage}")
+                assert!(!matches!(stage, Stage::Aligning { .. }), "{calls}: {stage}");
             }
             Err(e) => panic!("{calls}: {e}"),
             Ok(_) => break,
