@@ -55,21 +55,22 @@ fn an_old_flat_project_re_renders_identically() {
     assert_eq!((gif.width, gif.height, gif.frames.len()), (project.gif.width, project.gif.height, project.gif.frames));
     let source = Source::Text { fonts: vec![wakey::text::bundled::sans()], font: project.font.clone() };
     let opts = RunOptions { budget: Budget::unlimited(), ..RunOptions::default() };
-    // Tracked again, as `wakey animate` did (the stored key points drive the same solve
-    // through the same path).
-    let made = wakey::generate(&source, Motion::Tracker, &project.settings(), &gif, opts).unwrap().project;
+    // Driven by the key points the file stores (not tracked again: the tracker has changed
+    // since the file was written, and this test is about the parameters).
+    let tracks = project.tracks().unwrap();
+    let made = wakey::generate(&source, Motion::Keypoints(tracks), &project.settings(), &gif, opts).unwrap().project;
     assert_eq!(made.params, project.params);
-    assert_eq!(made.keypoints, project.keypoints);
     let (a, b) = (&made.animation, &project.animation);
     assert_eq!(a.outline, b.outline);
     assert_eq!(a.delays_ms, b.delays_ms);
     assert_eq!(a.frames.len(), b.frames.len());
-    // The same solve on the same input: identical at the commit that nested the
-    // parameters; a tolerance far below a pixel leaves room only for the order of
-    // floating-point sums.
+    // The same solve on the same parameters: the stored key points are rounded to a
+    // thousandth of a pixel, so the frames may differ by a little (2e-4 units on 23 Dec 2026), far below a pixel
+    // (a parameter read wrongly moves them by whole units).
     let worst =
         a.frames.iter().flatten().zip(b.frames.iter().flatten()).map(|(p, q)| (*p - *q).hypot()).fold(0.0, f64::max);
-    assert!(worst < 1e-6, "the re-rendered frames moved by up to {worst} units");
+    println!("largest distance to the stored frames: {worst} units");
+    assert!(worst < 1e-3, "the re-rendered frames moved by up to {worst} units");
     // And the frames do move, so the comparison says something.
     assert!(b.frames.iter().any(|f| f.iter().zip(&b.outline.points).any(|(p, q)| (*p - *q).hypot() > 1.0)));
 }
