@@ -151,11 +151,17 @@ test('the wheel zooms about the pointer, and from 200 % handles show and points 
   const atFit = await shareShown();
   const j = await page.evaluate(() => window.wakey.state.off.findIndex((o, j) => !o && j > 200));
   const p = await at(j);
-  await page.mouse.move(p.x, p.y);
+  // The pointer sits on whole CSS pixels (Chromium reports the wheel's position so), so it
+  // goes to the pixel nearest the point, and the point must end where zooming about that
+  // pixel takes it: the pixel stays put, everything else moves away from it `zoom` times.
+  const m = { x: Math.round(p.x), y: Math.round(p.y) };
+  await page.mouse.move(m.x, m.y);
   for (let i = 0; i < 4; i++) { await page.mouse.wheel(0, -100); await nextFrame(); }
   const d = await drawn();
   assert.ok(d.zoom >= 2 && d.zoom < 4, `four wheel notches zoom in about 2.4× (${d.zoom})`);
   const q = await at(j);
+  const want = { x: m.x + d.zoom * (p.x - m.x), y: m.y + d.zoom * (p.y - m.y) };
+  assert.ok(Math.hypot(q.x - want.x, q.y - want.y) < 0.25, `zoomed about the pointer (${p.x},${p.y} → ${q.x},${q.y}, expected ${want.x},${want.y})`);
   assert.ok(Math.hypot(q.x - p.x, q.y - p.y) < 1.5, `the point under the pointer stays there (${p.x},${p.y} → ${q.x},${q.y})`);
   assert.equal(await page.textContent('#zoom-label'), `${Math.round(d.zoom * 100)}%`);
   assert.ok(d.off > 0, 'handles are drawn away from the pointer too');
