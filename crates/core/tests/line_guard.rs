@@ -2,6 +2,9 @@
 //! of a two-line text stays within [`BOUND`] line heights of its word's line on every frame,
 //! measured by [`wakey_core::deform::line_offsets`].
 
+mod cases;
+
+use cases::{layout, synth};
 use wakey_core::deform::line_offsets;
 use wakey_core::{deform, DeformParams, KeypointTracks, Outline};
 
@@ -9,24 +12,6 @@ use wakey_core::{deform, DeformParams, KeypointTracks, Outline};
 const BOUND: f64 = 0.15;
 /// The measure fits every glyph again, where the guard keeps its fits exact: rounding.
 const SLACK: f64 = 1e-3;
-
-fn layout(font: &str, text: &str) -> Outline {
-    let f = wakey_text::bundled::by_name(font).expect("bundled font");
-    wakey_text::layout(text, &wakey_text::bundled::with_fallback(f), &wakey_text::LayoutOptions::default())
-        .expect("layout")
-}
-
-/// `frames` frames of a `wakey-synth` loop's ground-truth points, evenly picked.
-fn synth(name: &str, frames: usize) -> KeypointTracks {
-    let gif = wakey_synth::family(name).expect("synth family");
-    KeypointTracks {
-        width: gif.width,
-        height: gif.height,
-        frames: gif.truth_points(frames),
-        confidence: None,
-        subject: None,
-    }
-}
 
 /// The largest line offset over every glyph and frame of `outline` deformed by `tracks`
 /// with `params`: (offset, frame, part).

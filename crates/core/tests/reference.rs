@@ -16,6 +16,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+mod cases;
+
 use wakey_core::{deform, Contour, DeformParams, Deformed, KeypointTracks, Outline, Part, Point, Rect, Verb};
 
 /// Largest difference allowed per coordinate, in layout units (px at 96 px per em).
@@ -147,7 +149,6 @@ fn leak(s: String) -> &'static str {
 }
 
 fn outline_of(case: &Case) -> Outline {
-    let opts = wakey_text::LayoutOptions::default();
     match case.font {
         "" => match case.text {
             "rings" => rings(),
@@ -155,10 +156,7 @@ fn outline_of(case: &Case) -> Outline {
             "cloud" => cloud(),
             other => panic!("no shape set {other}"),
         },
-        font => {
-            let f = wakey_text::bundled::by_name(font).expect("bundled font");
-            wakey_text::layout(case.text, &wakey_text::bundled::with_fallback(f), &opts).expect("layout")
-        }
+        font => cases::layout(font, case.text),
     }
 }
 
@@ -232,20 +230,7 @@ fn cloud() -> Outline {
     .enumerate()
     {
         let opts = wakey_text::LayoutOptions { size, ..Default::default() };
-        let mut w = wakey_text::layout(word, &fonts, &opts).unwrap();
-        w.translate(wakey_core::Vec2::new(dx, dy));
-        let (np, nparts) = (all.points.len() as u32, all.parts.len() as u32);
-        all.points.extend(w.points);
-        for mut c in w.contours {
-            c.part += nparts;
-            c.first_point += np;
-            all.contours.push(c);
-        }
-        all.parts.extend(w.parts.into_iter().map(|mut p| {
-            p.cluster += 100 * i as u32;
-            p
-        }));
-        all.layout_box = if i == 0 { w.layout_box } else { all.layout_box.union(w.layout_box) };
+        cases::stack(&mut all, wakey_text::layout(word, &fonts, &opts).unwrap(), dx, dy, 100 * i as u32);
     }
     all
 }
