@@ -1366,37 +1366,30 @@ function storeThumb(id, url = thumbnail()) {
 }
 function thumbOf(id) { try { return localStorage.getItem(thumbKey(id)); } catch { return null; } }
 
-/** A stored project as the request that saves it again: what it was made from, with its
- * key points and point edits, so the server rebuilds the same animation. */
-function requestOf(p) {
-  const pr = p.project;
-  return {
-    gif: p.gif, text: pr.text, font: p.font, params: pr.params, style: pr.style,
-    keypoints: pr.keypoints, doubts: pr.doubts, point_offsets: pr.point_offsets || [], source: pr.source || { kind: 'text' }, title: p.title,
-  };
-}
-
+/** Renames a project on the server (`PATCH`): the title alone, nothing is built again. */
 async function renameProject(id, title) {
   title = title.trim();
   if (!title) return;
-  if (String(id) === String(state.projectId)) {
-    // The open project: its title field is what saving sends.
+  const open = String(id) === String(state.projectId);
+  if (open && state.dirty) {
+    // The open project with unsaved edits: its title field is what saving sends.
     $('#title').value = title;
     await busy('Renaming…', () => save(true));
   } else {
-    const p = await api(`/api/projects/${encodeURIComponent(id)}`);
-    await busy('Renaming…', () => api(`/api/projects/${encodeURIComponent(id)}`, {
-      method: 'PUT', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ ...requestOf(p), title }),
+    const p = await busy('Renaming…', () => api(`/api/projects/${encodeURIComponent(id)}`, {
+      method: 'PATCH', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ title }),
     }));
+    if (open) $('#title').value = p.title;
   }
   toast(`Renamed to "${title}".`, 'info');
 }
 
+/** Saves a copy of a project as stored, titled "… (copy)" (`POST …/copy`): nothing is built
+ * again. The open project's unsaved edits are saved first. */
 async function duplicateProject(id) {
   const open = String(id) === String(state.projectId);
   if (open && state.dirty) await busy('Saving…', () => save(true));
-  const p = await api(`/api/projects/${encodeURIComponent(id)}`);
-  const copy = await busy('Duplicating…', () => postJson('/api/projects', { ...requestOf(p), title: `${p.title} (copy)`.slice(0, 80) }));
+  const copy = await busy('Duplicating…', () => postJson(`/api/projects/${encodeURIComponent(id)}/copy`, {}));
   const t = thumbOf(id);
   if (t) storeThumb(copy.id, t);
   toast(`Saved a copy: "${copy.title}".`, 'info');

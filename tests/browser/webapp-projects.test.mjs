@@ -1,7 +1,8 @@
 // Project management in the web app, in Chromium at 1280×800: the Projects list shows a
 // thumbnail of each project this browser saved, and renames, duplicates and deletes projects
-// (the open one and others) through the project endpoints; a duplicate keeps the key point
-// and control point edits. WAKEY_SCREENSHOTS=dir saves the list.
+// (the open one and others) through the project endpoints, by title alone (PATCH and
+// POST …/copy: the stored animation is kept, nothing is built again); a duplicate keeps the
+// key point and control point edits. WAKEY_SCREENSHOTS=dir saves the list.
 // Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -91,11 +92,26 @@ test('each saved project has a thumbnail in the list', { timeout: 120_000 }, asy
   if (SHOTS) { mkdirSync(SHOTS, { recursive: true }); await page.screenshot({ path: join(SHOTS, 'webapp-projects.png') }); }
 });
 
+/** The project requests the page sends while `f` runs: "METHOD path". */
+async function projectRequests(f) {
+  const seen = [];
+  const on = (r) => { const u = new URL(r.url()); if (u.pathname.startsWith('/api/projects')) seen.push(`${r.method()} ${u.pathname}`); };
+  page.on('request', on);
+  try { await f(); } finally { page.off('request', on); }
+  return seen;
+}
+
 test('rename another project and the open one from the list', { timeout: 120_000 }, async () => {
-  await page.click(`${row(first)} button[title="Rename"]`);
-  await page.fill(`#project-list input.rename`, 'The first one');
-  await page.press(`#project-list input.rename`, 'Enter');
-  await page.waitForFunction((id) => [...document.querySelectorAll(`#project-list li[data-id="${id}"] .name`)].some((n) => n.textContent === 'The first one'), first, { timeout: 60_000 });
+  const frames = (await project(first)).project.animation.frames;
+  const sent = await projectRequests(async () => {
+    await page.click(`${row(first)} button[title="Rename"]`);
+    await page.fill(`#project-list input.rename`, 'The first one');
+    await page.press(`#project-list input.rename`, 'Enter');
+    await page.waitForFunction((id) => [...document.querySelectorAll(`#project-list li[data-id="${id}"] .name`)].some((n) => n.textContent === 'The first one'), first, { timeout: 60_000 });
+  });
+  assert.ok(sent.includes(`PATCH /api/projects/${first}`), `renamed by PATCH: ${sent}`);
+  assert.ok(!sent.some((r) => r.startsWith('PUT')), `nothing built again: ${sent}`);
+  assert.deepEqual((await project(first)).project.animation.frames, frames, 'the stored animation is kept');
   assert.equal((await project(first)).title, 'The first one');
   assert.equal((await project(second)).title, 'Second', 'the other project keeps its title');
   assert.equal(await page.inputValue('#title'), 'Second', 'the open project is not the renamed one');
@@ -122,8 +138,11 @@ test('duplicate keeps the edits; delete removes the copy', { timeout: 180_000 },
   await idle();
   const before = (await projects()).length;
   await openList();
-  await page.click(`${row(second)} button[title="Duplicate"]`);
-  await page.waitForFunction((n) => document.querySelectorAll('#project-list li[data-id]').length === n, before + 1, { timeout: 60_000 });
+  const sent = await projectRequests(async () => {
+    await page.click(`${row(second)} button[title="Duplicate"]`);
+    await page.waitForFunction((n) => document.querySelectorAll('#project-list li[data-id]').length === n, before + 1, { timeout: 60_000 });
+  });
+  assert.ok(sent.includes(`POST /api/projects/${second}/copy`), `copied on the server: ${sent}`);
   const list = await projects();
   assert.equal(list.length, before + 1);
   const copy = list.find((q) => q.title === 'Second, renamed (copy)');

@@ -48,7 +48,8 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/preview", axum::routing::post(preview))
         .route("/api/outline", axum::routing::post(outline))
         .route("/api/projects", get(list_projects).post(create_project))
-        .route("/api/projects/{id}", get(get_project).put(update_project).delete(delete_project))
+        .route("/api/projects/{id}", get(get_project).put(update_project).patch(rename_project).delete(delete_project))
+        .route("/api/projects/{id}/copy", axum::routing::post(copy_project))
         .route("/api/projects/{id}/export", get(export_project))
         .route("/api/jobs", axum::routing::post(crate::jobs::create))
         .route("/api/jobs/{id}", get(crate::jobs::get).delete(crate::jobs::cancel))
@@ -66,7 +67,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         app = app.layer(
             CorsLayer::new()
                 .allow_origin(AllowOrigin::list(origins))
-                .allow_methods([Method::GET, Method::POST, Method::PUT, Method::DELETE])
+                .allow_methods([Method::GET, Method::POST, Method::PUT, Method::PATCH, Method::DELETE])
                 .allow_headers([header::CONTENT_TYPE]),
         );
     }
@@ -939,6 +940,60 @@ async fn update_project(
         })
         .await?;
     Ok(Json(v))
+}
+
+/// `PATCH /api/projects/{id}` and `POST /api/projects/{id}/copy`: a new title only.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TitleRequest {
+    title: Option<String>,
+}
+
+/// A title from a rename or copy request: control characters become spaces, at most 80
+/// characters, not empty.
+fn title_of(req: &TitleRequest) -> ApiResult<Option<String>> {
+    match req.title.as_deref().map(clean_title) {
+        Some(t) if t.is_empty() => Err(ApiError::invalid("title: empty")),
+        t => Ok(t),
+    }
+}
+
+/// Renames a project; nothing is built again (the stored animation stays).
+async fn rename_project(
+    State(s): St,
+    Path(id): Path<i64>,
+    body: Result<Json<TitleRequest>, JsonRejection>,
+) -> ApiResult<Json<Value>> {
+    let Json(req) = body?;
+    let title = title_of(&req)?.ok_or_else(|| ApiError::invalid("title: missing"))?;
+    let v = blocking(move || {
+        let row = s.store.rename_project(id, &title)?;
+        let (_, json) = s.store.project(id)?;
+        project_json(&row, &json)
+    })
+    .await?;
+    Ok(Json(v))
+}
+
+/// Saves a copy of a project as stored, titled as asked or "… (copy)"; nothing is built
+/// again.
+async fn copy_project(
+    State(s): St,
+    Path(id): Path<i64>,
+    body: Result<Json<TitleRequest>, JsonRejection>,
+) -> ApiResult<Response> {
+    let Json(req) = body?;
+    let title = title_of(&req)?;
+    let v = blocking(move || {
+        let title = match title {
+            Some(t) => t,
+            None => clean_title(&format!("{} (copy)", s.store.project(id)?.0.title)),
+        };
+        let (row, json) = s.store.copy_project(id, &title)?;
+        project_json(&row, &json)
+    })
+    .await?;
+    Ok((StatusCode::CREATED, Json(v)).into_response())
 }
 
 async fn list_projects(State(s): St, Query(q): Query<ListQuery>) -> ApiResult<Json<Value>> {

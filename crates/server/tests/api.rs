@@ -376,6 +376,56 @@ async fn projects_save_reopen_update_export_delete() {
     assert_eq!(get(&app, "/api/projects/abc").await.status, StatusCode::BAD_REQUEST);
 }
 
+/// Rename and copy change the title only: the stored project is kept as it is, not built
+/// again from its request (a marker put into the stored JSON survives both).
+#[tokio::test]
+async fn projects_rename_and_copy_without_building_again() {
+    let app = app();
+    let id = gif_id(&app).await;
+    let r = post_json(&app, Method::POST, "/api/projects", &json!({"gif": id, "text": {"text": "Hi"}})).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&r.body));
+    let pid = r.json()["id"].as_i64().unwrap();
+    let (row, json) = app.state.store.project(pid).unwrap();
+    let mut marked: Value = serde_json::from_str(&json).unwrap();
+    marked["marker"] = json!("kept as stored");
+    app.state.store.update_project(pid, &row.title, &row.gif, &row.font, &marked.to_string()).unwrap();
+
+    let r = post_json(&app, Method::PATCH, &format!("/api/projects/{pid}"), &json!({"title": " New\ntitle "})).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    let renamed = r.json();
+    assert_eq!(renamed["title"], "New title", "control characters become spaces, trimmed");
+    assert_eq!(renamed["id"], pid);
+    assert_eq!(renamed["project"]["marker"], "kept as stored");
+    assert_eq!(renamed["colors"].as_array().unwrap().len(), 10);
+    let got = get(&app, &format!("/api/projects/{pid}")).await.json();
+    assert_eq!(got["title"], "New title");
+    assert_eq!(got["project"], marked);
+
+    let c = post_json(&app, Method::POST, &format!("/api/projects/{pid}/copy"), &json!({})).await;
+    assert_eq!(c.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&c.body));
+    let copy = c.json();
+    assert_ne!(copy["id"], pid);
+    assert_eq!(copy["title"], "New title (copy)");
+    assert_eq!(copy["gif"], id.as_str());
+    assert_eq!(copy["project"], marked);
+    let c2 =
+        post_json(&app, Method::POST, &format!("/api/projects/{pid}/copy"), &json!({"title": "x".repeat(200)})).await;
+    assert_eq!(c2.json()["title"].as_str().unwrap().len(), 80, "titles are cut at 80 characters");
+    let list = get(&app, "/api/projects").await.json();
+    assert_eq!(list["projects"].as_array().unwrap().len(), 3);
+
+    // Bad requests: no title, an empty one, unknown fields, no such project.
+    for body in [json!({}), json!({"title": "  "}), json!({"title": "a", "text": "b"}), json!({"title": 3})] {
+        let r = post_json(&app, Method::PATCH, &format!("/api/projects/{pid}"), &body).await;
+        assert!(r.status.is_client_error(), "{body}: {}", r.status);
+    }
+    let r = post_json(&app, Method::PATCH, "/api/projects/424242", &json!({"title": "a"})).await;
+    assert_eq!(r.status, StatusCode::NOT_FOUND);
+    let r = post_json(&app, Method::POST, "/api/projects/424242/copy", &json!({})).await;
+    assert_eq!(r.status, StatusCode::NOT_FOUND);
+    assert_eq!(get(&app, &format!("/api/projects/{pid}")).await.json()["title"], "New title", "nothing changed");
+}
+
 #[tokio::test]
 async fn bad_project_edits_are_refused() {
     let app = app();

@@ -86,6 +86,18 @@ async fn uploads_and_projects_on_postgres_and_s3() {
     assert!(wakey::motion::decode_gif(&gif.body, &Default::default()).is_ok());
     let list = get(&app, "/api/projects").await.json();
     assert_eq!(list["projects"][0]["id"], pid);
+    // Rename and copy keep the stored animation as it is.
+    let r = post_json(&app, Method::PATCH, &format!("/api/projects/{pid}"), &json!({"title": "Renamed"})).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", String::from_utf8_lossy(&r.body));
+    assert_eq!(r.json()["title"], "Renamed");
+    assert_eq!(r.json()["project"], got["project"]);
+    let c = post_json(&app, Method::POST, &format!("/api/projects/{pid}/copy"), &json!({})).await;
+    assert_eq!(c.status, StatusCode::CREATED, "{}", String::from_utf8_lossy(&c.body));
+    assert_eq!(c.json()["title"], "Renamed (copy)");
+    assert_eq!(c.json()["project"], got["project"]);
+    assert_eq!(delete(&app, &format!("/api/projects/{}", c.json()["id"])).await.status, StatusCode::NO_CONTENT);
+    let r = post_json(&app, Method::PATCH, "/api/projects/999999", &json!({"title": "x"})).await;
+    assert_eq!(r.status, StatusCode::NOT_FOUND);
     let upd = post_json(&app, Method::PUT, "/api/projects/999999", &json!({"gif": id, "text": {"text": "x"}})).await;
     assert_eq!(upd.status, StatusCode::NOT_FOUND);
     assert_eq!(delete(&app, &format!("/api/projects/{pid}")).await.status, StatusCode::NO_CONTENT);

@@ -133,6 +133,9 @@ pub trait Metadata: Send + Sync {
     /// Replaces a project's fields at time `t`; returns its creation time, or `None` when
     /// there is no such project.
     fn update_project(&self, id: i64, p: ProjectFields<'_>, t: i64) -> ApiResult<Option<i64>>;
+    /// Sets a project's title alone at time `t` (its JSON stays as stored); returns its
+    /// summary, or `None` when there is no such project.
+    fn rename_project(&self, id: i64, title: &str, t: i64) -> ApiResult<Option<ProjectRow>>;
     /// A project's summary and its JSON, if there is one with that id.
     fn project(&self, id: i64) -> ApiResult<Option<(ProjectRow, String)>>;
     /// The `limit` most recently saved projects, newest first.
@@ -448,6 +451,19 @@ impl Store {
             .update_project(id, ProjectFields { title, gif, font, json }, t)?
             .ok_or_else(|| ApiError::not_found(format!("no project {id}")))?;
         Ok(ProjectRow { id, title: title.into(), gif: gif.into(), font: font.into(), created_at, updated_at: t })
+    }
+
+    /// Renames a project without building it again; 404 when there is no such project.
+    pub fn rename_project(&self, id: i64, title: &str) -> ApiResult<ProjectRow> {
+        self.meta.rename_project(id, title, now())?.ok_or_else(|| ApiError::not_found(format!("no project {id}")))
+    }
+
+    /// A new project with `id`'s inputs and JSON as stored (nothing is built again) under
+    /// `title`; 404 when there is no such project.
+    pub fn copy_project(&self, id: i64, title: &str) -> ApiResult<(ProjectRow, String)> {
+        let (row, json) = self.project(id)?;
+        let copy = self.create_project(title, &row.gif, &row.font, &json)?;
+        Ok((copy, json))
     }
 
     /// A project's summary and its JSON; 404 when there is no such project.

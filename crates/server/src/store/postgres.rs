@@ -267,6 +267,15 @@ impl Metadata for PgMeta {
         })
     }
 
+    fn rename_project(&self, id: i64, title: &str, t: i64) -> ApiResult<Option<ProjectRow>> {
+        let title = title.to_string();
+        self.run(move |c| async move {
+            let sql =
+                format!("UPDATE projects SET title = $2, updated_at = $3 WHERE id = $1 RETURNING {PROJECT_COLUMNS}");
+            Ok(c.query_opt(&sql, &[&id, &title, &t]).await?.map(|r| row_to_project(&r)))
+        })
+    }
+
     fn project(&self, id: i64) -> ApiResult<Option<(ProjectRow, String)>> {
         self.run(move |c| async move {
             let sql = format!("SELECT {PROJECT_COLUMNS}, json FROM projects WHERE id = $1");

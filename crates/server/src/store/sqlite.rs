@@ -173,6 +173,22 @@ impl Metadata for SqliteMeta {
         Ok(Some(created_at))
     }
 
+    fn rename_project(&self, id: i64, title: &str, t: i64) -> ApiResult<Option<ProjectRow>> {
+        let mut conn = self.conn();
+        let tx = conn.transaction()?;
+        let n = tx.execute("UPDATE projects SET title = ?2, updated_at = ?3 WHERE id = ?1", params![id, title, t])?;
+        if n == 0 {
+            return Ok(None);
+        }
+        let row = tx.query_row(
+            "SELECT id, title, gif, font, created_at, updated_at FROM projects WHERE id = ?1",
+            [id],
+            Self::row_to_project,
+        )?;
+        tx.commit()?;
+        Ok(Some(row))
+    }
+
     fn project(&self, id: i64) -> ApiResult<Option<(ProjectRow, String)>> {
         Ok(self
             .conn()
