@@ -5,16 +5,13 @@
 // Needs target/debug/wakey (cargo build). WAKEY_SCREENSHOTS=dir saves the views there.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
 const W = 1280, H = 800;
-let server, url, browser, page, tmp;
+let app, server, url, browser, page, tmp;
 const pageErrors = [];
 
 async function shot(name) {
@@ -23,7 +20,7 @@ async function shot(name) {
   await page.screenshot({ path: join(SHOTS, `layout-${name}.png`) });
 }
 
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'));
+const idle = () => waitIdle(page);
 
 /** Asserts that each selector's element is visible, inside the 1280×800 window, and is what
  * a click at its centre reaches; and that the page itself does not scroll. */
@@ -47,26 +44,11 @@ async function assertInView(view, selectors) {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-layout-'));
-  const gif = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: W, height: H } });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gif);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  app = await openApp('layout', { errors: pageErrors, viewport: { width: W, height: H } });
+  ({ url, page, tmp, server, browser } = app);
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-});
+after(() => app?.close());
 
 test('Input: Generate is in sight, also with the tracking options open', async () => {
   await page.fill('#text', 'Hello\nrobot');

@@ -7,18 +7,15 @@
 // Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp;
+let app, server, url, browser, page, tmp;
 const pageErrors = [];
 
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+const idle = () => waitIdle(page);
 const drawn = () => page.evaluate(() => window.wakey.pointsDrawn());
 const at = (j) => page.evaluate((j) => window.wakey.controlPointAt(j), j);
 /** Points (of `kind`: 'on', 'off' or 'all') whose position is on the canvas but farther
@@ -71,19 +68,8 @@ async function inkStats(base = null) {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-points-'));
-  const gif = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gif);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  app = await openApp('points', { errors: pageErrors });
+  ({ url, page, tmp, server, browser } = app);
   await page.fill('#text', 'Hello\nrobot');
   await page.waitForFunction(() => [...document.querySelectorAll('#font option')].some((o) => o.value === 'bundled:akronim'));
   await page.selectOption('#font', 'bundled:akronim');
@@ -95,11 +81,7 @@ before(async () => {
   await idle();
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-});
+after(() => app?.close());
 
 test('at fit, only on-curve points are drawn, and they cover little of the glyphs', { timeout: 60_000 }, async () => {
   await page.mouse.move(5, 400); // off the canvas

@@ -6,17 +6,14 @@
 // Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp;
+let app, server, url, browser, page, tmp;
 const pageErrors = [];
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+const idle = () => waitIdle(page);
 const projects = async () => (await (await fetch(new URL('/api/projects', url))).json()).projects;
 const project = async (id) => (await fetch(new URL(`/api/projects/${id}`, url))).json();
 const row = (id) => `#project-list li[data-id="${id}"]`;
@@ -38,27 +35,11 @@ async function openList() {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-projects-'));
-  const gif = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  page.on('dialog', (d) => d.accept());
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gif);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
+  app = await openApp('projects', { errors: pageErrors, dialogs: true });
+  ({ url, page, tmp, server, browser } = app);
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-});
+after(() => app?.close());
 
 let first, second;
 

@@ -3,15 +3,12 @@
 // WAKEY_SCREENSHOTS=dir saves screenshots of the new modes there.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp, gifPath, svgPath;
+let app, server, url, browser, page, tmp, gifPath, svgPath;
 const pageErrors = [];
 
 // A red square (filled), an open zig-zag with only a blue stroke, a gradient circle (flattened, with a warning).
@@ -51,7 +48,7 @@ function gifFrames(buf) {
   }
 }
 
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'));
+const idle = () => waitIdle(page);
 
 /** How many canvas pixels are close to each of the given colours. */
 function countColors(canvasSel, colors) {
@@ -68,27 +65,14 @@ function countColors(canvasSel, colors) {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-shapes-'));
-  gifPath = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gifPath, '--quiet']);
+  app = await openApp('shapes', { errors: pageErrors, pageOptions: { acceptDownloads: true } });
+  ({ url, page, tmp, server, browser } = app);
+  gifPath = app.gif;
   svgPath = join(tmp, 'shape.svg');
   writeFileSync(svgPath, SVG);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gifPath);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-});
+after(() => app?.close());
 
 test('a word cloud: generate, see its colours, download the GIF, reopen', async () => {
   await page.click('#input-mode [data-mode="wordcloud"]');

@@ -5,18 +5,15 @@
 // WAKEY_SCREENSHOTS=dir saves the error as shown. Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { mkdirSync, readFileSync } from 'node:fs';
 import { gunzipSync } from 'node:zlib';
-import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp, hasWebm;
+let app, server, url, browser, page, tmp, hasWebm;
 const pageErrors = [];
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+const idle = () => waitIdle(page);
 
 async function generate(text, font) {
   await page.click('#tab-input');
@@ -38,28 +35,13 @@ async function downloadAs(value, name) {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-stickers-'));
-  const gif = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
+  app = await openApp('stickers', { errors: pageErrors });
+  ({ url, page, tmp, server, browser } = app);
   hasWebm = (await (await fetch(new URL('/api/health', url))).json()).formats.some((f) => f.name === 'webm');
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gif);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
   await page.waitForFunction(() => [...document.querySelectorAll('#font option')].some((o) => o.value === 'bundled:akronim'));
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-});
+after(() => app?.close());
 
 test('the Download menu lists the sticker presets with their rules', async () => {
   const opts = await page.evaluate(() => [...document.querySelectorAll('#format optgroup[label="Stickers"] option')]

@@ -5,18 +5,15 @@
 // WAKEY_SCREENSHOTS=dir saves the Refinement canvas. Needs target/debug/wakey (cargo build).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import omggif from 'omggif';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp;
+let app, server, url, browser, page, tmp;
 const pageErrors = [];
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'), null, { timeout: 60_000 });
+const idle = () => waitIdle(page);
 const ZIGZAG = '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 100">'
   + '<polyline points="10,90 40,10 70,90 100,10 130,90" fill="none" stroke="#cc0000" stroke-width="12"/></svg>';
 const isRed = (r, g, b) => r > 150 && g < 110 && b < 110;
@@ -48,20 +45,9 @@ async function edgeInk(sel) {
 }
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-stroke-'));
-  const gif = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gif, '--quiet']);
+  app = await openApp('stroke', { errors: pageErrors });
+  ({ url, page, tmp, server, browser } = app);
   writeFileSync(join(tmp, 'zigzag.svg'), ZIGZAG);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
-  await page.setInputFiles('#gif-file', gif);
-  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.includes('frames'));
   await page.click('#input-mode [data-mode="svg"]');
   await page.setInputFiles('#svg-file', join(tmp, 'zigzag.svg'));
   await page.waitForFunction(() => /path/.test(document.querySelector('#svg-info').textContent));
@@ -70,11 +56,7 @@ before(async () => {
   await idle();
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-});
+after(() => app?.close());
 
 test('the app\'s canvases draw the whole stroke on every frame', { timeout: 120_000 }, async () => {
   const stroke = await page.evaluate(() => window.wakey.state.preview.outline.parts[0].stroke);

@@ -4,16 +4,14 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, existsSync, mkdirSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { join, resolve, dirname } from 'node:path';
+import { readFileSync, mkdirSync } from 'node:fs';
+import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { launch } from './chromium.mjs';
-import { WAKEY, startServer } from './server.mjs';
+import { openApp, idle as waitIdle } from './server.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
-let server, url, browser, page, tmp, gifPath;
+let app, server, url, browser, page, tmp, gifPath;
 const pageErrors = [];
 
 async function shot(name) {
@@ -52,27 +50,16 @@ async function drag(from, dx, dy) {
   await page.mouse.up();
 }
 
-const idle = () => page.waitForFunction(() => window.wakey.state.preview && !window.wakey.previewing() && !document.querySelector('#busy:not(.hidden)'));
+const idle = () => waitIdle(page);
 
 before(async () => {
-  assert.ok(existsSync(WAKEY), `build the CLI first: cargo build -p wakey-cli (${WAKEY})`);
-  tmp = mkdtempSync(join(tmpdir(), 'wakey-webapp-'));
-  gifPath = join(tmp, 'sample.gif');
-  execFileSync(WAKEY, ['sample', '-o', gifPath, '--quiet']);
-  const s = await startServer(join(tmp, 'data'));
-  server = s.proc;
-  url = s.url;
+  app = await openApp('webapp', { errors: pageErrors, pageOptions: { acceptDownloads: true }, upload: false });
+  ({ url, page, tmp, server, browser } = app);
+  gifPath = app.gif;
   assert.match(url, /^http:\/\/127\.0\.0\.1:\d+\/$/);
-  browser = await launch();
-  page = await browser.newPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  await page.goto(url);
 });
 
-after(async () => {
-  await browser?.close();
-  server?.kill();
-});
+after(() => app?.close());
 
 test('upload a GIF, type text and generate', async () => {
   await page.setInputFiles('#gif-file', gifPath);
