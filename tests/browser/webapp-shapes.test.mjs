@@ -5,6 +5,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
 import { join } from 'node:path';
+import omggif from 'omggif';
 import { openApp, idle as waitIdle } from './server.mjs';
 
 const SHOTS = process.env.WAKEY_SCREENSHOTS;
@@ -25,28 +26,8 @@ async function shot(name) {
   await page.screenshot({ path: join(SHOTS, `${name}.png`) });
 }
 
-/** Counts the frames of a GIF by walking its blocks. */
-function gifFrames(buf) {
-  assert.equal(buf.subarray(0, 3).toString('latin1'), 'GIF');
-  let i = 13;
-  const flags = buf[10];
-  if (flags & 0x80) i += 3 * (1 << ((flags & 7) + 1));
-  const skipSub = () => { while (buf[i] !== 0) { i += buf[i] + 1; assert.ok(i < buf.length, 'truncated'); } i++; };
-  let frames = 0;
-  for (;;) {
-    const b = buf[i++];
-    if (b === 0x3b) return frames;
-    if (b === 0x21) { i++; skipSub(); }
-    else if (b === 0x2c) {
-      const f = buf[i + 8];
-      i += 9;
-      if (f & 0x80) i += 3 * (1 << ((f & 7) + 1));
-      i++;
-      skipSub();
-      frames++;
-    } else assert.fail(`bad GIF block 0x${b?.toString(16)} at ${i - 1}`);
-  }
-}
+/** The frame count of a GIF file, read by omggif. */
+const gifFrames = (buf) => new omggif.GifReader(new Uint8Array(buf)).numFrames();
 
 const idle = () => waitIdle(page);
 

@@ -7,6 +7,7 @@ import { execFileSync } from 'node:child_process';
 import { readFileSync, mkdirSync } from 'node:fs';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import omggif from 'omggif';
 import { openApp, idle as waitIdle } from './server.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
@@ -20,28 +21,8 @@ async function shot(name) {
   await page.screenshot({ path: join(SHOTS, `${name}.png`) });
 }
 
-/** Counts the frames of a GIF by walking its blocks: a structural decode. */
-function gifFrames(buf) {
-  assert.equal(buf.subarray(0, 6).toString('latin1').slice(0, 3), 'GIF');
-  let i = 13;
-  const flags = buf[10];
-  if (flags & 0x80) i += 3 * (1 << ((flags & 7) + 1));
-  const skipSub = () => { while (buf[i] !== 0) { i += buf[i] + 1; assert.ok(i < buf.length, 'truncated'); } i++; };
-  let frames = 0;
-  for (;;) {
-    const b = buf[i++];
-    if (b === 0x3b) return frames;
-    if (b === 0x21) { i++; skipSub(); }
-    else if (b === 0x2c) {
-      const f = buf[i + 8];
-      i += 9;
-      if (f & 0x80) i += 3 * (1 << ((f & 7) + 1));
-      i++; // LZW minimum code size
-      skipSub();
-      frames++;
-    } else assert.fail(`bad GIF block 0x${b?.toString(16)} at ${i - 1}`);
-  }
-}
+/** The frame count of a GIF file, read by omggif. */
+const gifFrames = (buf) => new omggif.GifReader(new Uint8Array(buf)).numFrames();
 
 async function drag(from, dx, dy) {
   await page.mouse.move(from.x, from.y);
