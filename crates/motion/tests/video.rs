@@ -154,17 +154,23 @@ mod ffmpeg {
     }
 
     /// Issue #19's bar, "MP4 within 2 px" on average for what `wakey keypoints` gives (the
-    /// built-in key points with the silhouette fit), on every synthetic family. Measured
-    /// 2026-12-23 (`examples/video_gap.rs synth`, docs/motion.md): 0.75 (bend) to 1.49 px
-    /// (jump); the bundled sample (3.05 px, one waving arm tracked differently) does not
-    /// meet it yet.
+    /// built-in key points with the silhouette fit), on every synthetic family and on the
+    /// bundled sample's own source frames. Measured 2026-12-23 (`examples/video_gap.rs synth`,
+    /// docs/motion.md): 0.75 (bend) to 1.70 px (jump), the sample 1.38 px (3.05 px before the
+    /// limb-end search also tried its core turned by 1.5 rad).
     #[test]
     fn mp4_key_points_within_2_px_of_the_source_frames() {
         if !have_ffmpeg() {
             return;
         }
-        for fam in wakey_synth::FAMILIES {
-            let g = synth(fam);
+        let sample = wakey_synth::sample_blob();
+        let sample = DecodedGif {
+            width: sample.width,
+            height: sample.height,
+            frames: sample.frames.into_iter().map(|f| Frame { rgba: f.rgba, delay_ms: f.delay_ms }).collect(),
+        };
+        let inputs = wakey_synth::FAMILIES.iter().map(|fam| (*fam, synth(fam))).chain([("sample", sample)]);
+        for (fam, g) in inputs {
             let mp4 = encode(&g, 25, &["-c:v", "libx264", "-crf", "12", "-pix_fmt", "yuv420p", "-f", "mp4"], "mp4");
             let d = decode_animation_with(&mp4, &DecodeLimits::default(), Some(&FfmpegDecoder::default())).unwrap();
             let (a, b) = (Tracker::default().keypoints(&g).unwrap(), Tracker::default().keypoints(&d).unwrap());

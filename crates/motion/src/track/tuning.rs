@@ -69,8 +69,11 @@ pub(super) const PART: SearchTuning =
 /// A part's core (a limb's end) when the part matched badly: wider, nearly rigid.
 pub(super) const CORE: SearchTuning =
     SearchTuning { radius: 14, pull: PART.pull, refine: Refine { lambda: 1.0, step: 0.15, rounds: 4 } };
-/// The turns (radians) a core is also tried at: a limb swings about its joint.
-pub(super) const CORE_TURNS: [f64; 4] = [-1.2, -0.6, 0.6, 1.2];
+/// The turns (radians) a core is also tried at: a limb swings about its joint. A waving
+/// hand turns by a quarter turn and more (the bundled sample's, frames 9 to 14): from 1.2 rad
+/// the refinement's few steps reach it in some decodings and not in others (issue #19), so
+/// 1.5 rad is tried too.
+pub(super) const CORE_TURNS: [f64; 6] = [-1.5, -1.2, -0.6, 0.6, 1.2, 1.5];
 
 // ---- Confidence ----
 
