@@ -92,9 +92,10 @@ fn an_mp4_drives_through_ffmpeg_and_a_missing_ffmpeg_says_so() {
     let video = keypoints(&mp4);
     assert_eq!(video.len(), gif.len(), "every frame of the video");
     // H.264's chroma subsampling and ringing move the tracker's points a little; issue #19's
-    // bar is 2 px. With the continuous silhouette fit (23 Dec 2026) the mean is 1.74 px (it
-    // was 3.5 px with the grid-search fit); single points can still be far off where the
-    // waving arm is matched with low confidence (docs/motion.md has the figures).
+    // bar is 2 px. With the continuous silhouette fit (23 Dec 2026) the mean was 1.74 px (3.5
+    // px with the grid-search fit), and is 1.95 px since the limb-end core is also tried
+    // turned by 1.5 rad; single points can still be far off where the waving arm is matched
+    // with low confidence (docs/motion.md has the figures).
     let gaps: Vec<f64> =
         gif.iter().flatten().zip(video.iter().flatten()).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).collect();
     let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
