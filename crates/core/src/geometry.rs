@@ -316,16 +316,23 @@ impl GeometryCheck {
 /// One glyph's segments cut into x-monotone chains: runs of consecutive segments of a
 /// contour along which x never turns back. Two segments of one such chain cannot cross
 /// properly (the chain is the graph of a function of x, and segments that share only an
-/// x coordinate meet at most at an end), so only pairs from different chains are tested,
-/// and for two chains whose boxes meet, the segments are walked in x order together: the
-/// cost is about linear in the segments, where pairs of segments met in a grid's cells
-/// grow with how many segments share a cell.
+/// x coordinate meet at most at an end), so only pairs from different chains are tested.
+/// Each chain is cut into blocks of [`BLOCK`] consecutive segments with their boxes: for
+/// two chains whose boxes meet, only the blocks that meet the other chain's box, and of
+/// those the pairs of blocks whose boxes meet, have their segments paired. The cost is
+/// about linear in the segments, where pairs of segments met in a grid's cells grow with
+/// how many segments share a cell; the blocks skip the runs of a chain that lie beside the
+/// other in y (a rough outline's chains are long and meet mostly near their ends).
 #[derive(Default)]
 struct Chains {
     /// Segments, each with p.x ≤ q.x, chain by chain, each chain's in increasing x.
     segs: Vec<Seg>,
-    /// Per chain: its range in `segs` and its box (x0, y0, x1, y1).
-    chains: Vec<(std::ops::Range<usize>, [f64; 4])>,
+    /// Per chain: its range in `segs`, its box (x0, y0, x1, y1) and its first block.
+    chains: Vec<(std::ops::Range<usize>, [f64; 4], usize)>,
+    /// Per block of [`BLOCK`] segments of a chain (the last one of a chain maybe fewer),
+    /// chain by chain: its box (x0, y0, x1, y1). A chain's blocks have non-decreasing x0
+    /// and x1, as its segments have.
+    blocks: Vec<[f64; 4]>,
     /// The open chain: its first segment in `segs`, its contour and direction in x.
     open: Option<(usize, u32, f64)>,
     /// The index the next segment of the open chain must have.
@@ -334,10 +341,19 @@ struct Chains {
     order: Vec<u32>,
 }
 
+/// Segments per block of a chain ([`Chains`]).
+const BLOCK: usize = 8;
+
+/// Whether boxes (x0, y0, x1, y1) meet (touching included).
+fn boxes_meet(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
 impl Chains {
     fn clear(&mut self) {
         self.segs.clear();
         self.chains.clear();
+        self.blocks.clear();
         self.open = None;
     }
 
@@ -363,24 +379,29 @@ impl Chains {
         self.segs.push(s);
     }
 
-    /// Ends the open chain: in increasing x, with its box.
+    /// Ends the open chain: in increasing x, with its blocks and box.
     fn close(&mut self) {
         let Some((start, _, dir)) = self.open.take() else { return };
         let range = start..self.segs.len();
         if dir < 0.0 {
             self.segs[range.clone()].reverse();
         }
+        let first_block = self.blocks.len();
         let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
-        for s in &self.segs[range.clone()] {
-            b = [b[0].min(s.p.x), b[1].min(s.p.y.min(s.q.y)), b[2].max(s.q.x), b[3].max(s.p.y.max(s.q.y))];
+        for run in self.segs[range.clone()].chunks(BLOCK) {
+            let mut k = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+            for s in run {
+                k = [k[0].min(s.p.x), k[1].min(s.y0), k[2].max(s.q.x), k[3].max(s.y1)];
+            }
+            self.blocks.push(k);
+            b = [b[0].min(k[0]), b[1].min(k[1]), b[2].max(k[2]), b[3].max(k[3])];
         }
-        self.chains.push((range, b));
+        self.chains.push((range, b, first_block));
     }
 
     /// Calls `f` once for every pair of segments from different chains whose x extents
-    /// meet (touching included), in either order, except pairs that lie apart in y from
-    /// the other's chain: every pair that may cross properly. `f` must not depend on the
-    /// order of its two segments.
+    /// meet (touching included) and whose y extents meet, in either order: every pair
+    /// that may cross properly. `f` must not depend on the order of its two segments.
     fn pairs(&mut self, mut f: impl FnMut(&Seg, &Seg)) {
         self.close();
         // The chains by their boxes' left edge, so that each chain meets only those that
@@ -391,6 +412,10 @@ impl Chains {
         let chains = &self.chains;
         self.order
             .sort_unstable_by(|&i, &j| chains[i as usize].1[0].total_cmp(&chains[j as usize].1[0]).then(i.cmp(&j)));
+        let blocks_of = |k: usize| {
+            let (r, _, first) = &chains[k];
+            &self.blocks[*first..*first + r.len().div_ceil(BLOCK)]
+        };
         for (pos, &k) in self.order.iter().enumerate() {
             let bk = chains[k as usize].1;
             for &m in &self.order[pos + 1..] {
@@ -399,34 +424,41 @@ impl Chains {
                 }
                 // Each pair in the order the chains were made, as before the sweep.
                 let (k, m) = (k.min(m) as usize, k.max(m) as usize);
-                let ((ra, ba), (rb, bb)) = (&chains[k], &chains[m]);
-                if ba[0] > bb[2] || bb[0] > ba[2] || ba[1] > bb[3] || bb[1] > ba[3] {
+                let ((ra, ba, _), (rb, bb, _)) = (&chains[k], &chains[m]);
+                if !boxes_meet(ba, bb) {
                     continue;
                 }
-                let (lo, hi) = (ba[0].max(bb[0]), ba[2].min(bb[2]));
-                // The walk goes along the chain taller in y, skipping its segments outside
-                // the other's extent in y (they meet none of its segments, which lie in its
-                // box); `f` is symmetric in its two segments.
-                let (ra, rb, bb) = if ba[3] - ba[1] >= bb[3] - bb[1] { (ra, rb, bb) } else { (rb, ra, ba) };
                 let (a, b) = (&self.segs[ra.clone()], &self.segs[rb.clone()]);
-                let (ylo, yhi) = (bb[1], bb[3]);
-                // Both chains' segments have non-decreasing x extents along the chain.
-                let mut j0 = b.partition_point(|t| t.q.x < lo);
-                for s in &a[a.partition_point(|s| s.q.x < lo)..] {
-                    if s.p.x > hi {
+                let (blocks_a, blocks_b) = (blocks_of(k), blocks_of(m));
+                // A's blocks that meet B's box, each against B's blocks that meet it:
+                // blocks' x extents do not decrease along a chain, so each run is found
+                // by a binary search and ends at the first block past the other's right.
+                for (i, ka) in blocks_a.iter().enumerate().skip(blocks_a.partition_point(|x| x[2] < bb[0])) {
+                    if ka[0] > bb[2] {
                         break;
                     }
-                    while j0 < b.len() && b[j0].q.x < s.p.x {
-                        j0 += 1;
-                    }
-                    if s.y1 < ylo || s.y0 > yhi {
+                    if ka[1] > bb[3] || bb[1] > ka[3] {
                         continue;
                     }
-                    for t in &b[j0..] {
-                        if t.p.x > s.q.x {
+                    let sa = &a[i * BLOCK..((i + 1) * BLOCK).min(a.len())];
+                    for (j, kb) in blocks_b.iter().enumerate().skip(blocks_b.partition_point(|x| x[2] < ka[0])) {
+                        if kb[0] > ka[2] {
                             break;
                         }
-                        f(s, t);
+                        if kb[1] > ka[3] || ka[1] > kb[3] {
+                            continue;
+                        }
+                        let sb = &b[j * BLOCK..((j + 1) * BLOCK).min(b.len())];
+                        for s in sa {
+                            if s.q.x < kb[0] || s.p.x > kb[2] || s.y1 < kb[1] || s.y0 > kb[3] {
+                                continue;
+                            }
+                            for t in sb {
+                                if t.p.x <= s.q.x && s.p.x <= t.q.x {
+                                    f(s, t);
+                                }
+                            }
+                        }
                     }
                 }
             }
