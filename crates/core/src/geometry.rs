@@ -66,11 +66,30 @@ impl Defect {
     }
 }
 
-/// A flattened vertex: a weighted sum of at most four control points.
+/// A flattened vertex: a weighted sum of at most four control points, the first `n`
+/// terms of `idx` and `w` (the terms of zero weight left out, the others in order).
 #[derive(Debug, Clone, Copy)]
 struct Sample {
     idx: [u32; 4],
     w: [f64; 4],
+    n: u8,
+}
+
+impl Sample {
+    /// The sample with its terms of zero weight left out (the others kept in order, so
+    /// that its point sums the same products in the same order as all four terms with
+    /// the zero ones skipped).
+    fn compacted(self) -> Sample {
+        let mut out = Sample { idx: [0; 4], w: [0.0; 4], n: 0 };
+        for k in 0..4 {
+            if self.w[k] != 0.0 {
+                out.idx[out.n as usize] = self.idx[k];
+                out.w[out.n as usize] = self.w[k];
+                out.n += 1;
+            }
+        }
+        out
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -241,12 +260,10 @@ impl GeometryCheck {
             .iter()
             .map(|s| {
                 let mut p = Point::ZERO;
-                for k in 0..4 {
-                    if s.w[k] != 0.0 {
-                        let q = points[s.idx[k] as usize];
-                        p.x += s.w[k] * q.x;
-                        p.y += s.w[k] * q.y;
-                    }
+                for k in 0..s.n as usize {
+                    let q = points[s.idx[k] as usize];
+                    p.x += s.w[k] * q.x;
+                    p.y += s.w[k] * q.y;
                 }
                 p
             })
@@ -275,7 +292,7 @@ impl GeometryCheck {
                     continue;
                 }
                 for i in 0..count {
-                    let (p, q) = (line[i], line[(i + 1) % line.len()]);
+                    let (p, q) = (line[i], line[if i + 1 == line.len() { 0 } else { i + 1 }]);
                     if p == q {
                         continue;
                     }
@@ -502,7 +519,7 @@ impl GlyphShape {
     }
 
     fn segments(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
-        self.lines.iter().filter(|l| l.len() >= 2).flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
+        self.lines.iter().filter(|l| l.len() >= 2).flat_map(|l| closed_segments(l))
     }
 
     /// Whether `p` is in the ink of the glyph moved by `d` (non-zero winding over all its
@@ -647,7 +664,7 @@ fn near_segments(a: &GlyphShape, b: &GlyphShape, d: kurbo::Vec2, limit: f64) -> 
 fn flatten(outline: &Outline, contour: usize) -> FlatContour {
     let c = &outline.contours[contour];
     let mut samples = Vec::new();
-    let one = |i: usize| Sample { idx: [i as u32, 0, 0, 0], w: [1.0, 0.0, 0.0, 0.0] };
+    let one = |i: usize| Sample { idx: [i as u32, 0, 0, 0], w: [1.0, 0.0, 0.0, 0.0], n: 4 };
     let mut k = c.first_point as usize;
     let mut current: Option<usize> = None;
     let mut start: Option<usize> = None;
@@ -673,9 +690,14 @@ fn flatten(outline: &Outline, contour: usize) -> FlatContour {
                         Sample {
                             idx: [p0 as u32, k as u32, (k + 1) as u32, (k + 2) as u32],
                             w: [u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t],
+                            n: 4,
                         }
                     } else {
-                        Sample { idx: [p0 as u32, k as u32, (k + 1) as u32, 0], w: [u * u, 2.0 * u * t, t * t, 0.0] }
+                        Sample {
+                            idx: [p0 as u32, k as u32, (k + 1) as u32, 0],
+                            w: [u * u, 2.0 * u * t, t * t, 0.0],
+                            n: 4,
+                        }
                     });
                 }
                 current = Some(k + v.arity() - 1);
@@ -693,6 +715,7 @@ fn flatten(outline: &Outline, contour: usize) -> FlatContour {
             }
         }
     }
+    let samples = samples.into_iter().map(Sample::compacted).collect();
     FlatContour { part: c.part, closed, samples, rest_area: 0.0 }
 }
 
@@ -701,11 +724,17 @@ fn signed_area(line: &[Point]) -> f64 {
         return 0.0;
     }
     let mut a = 0.0;
-    for i in 0..line.len() {
-        let (p, q) = (line[i], line[(i + 1) % line.len()]);
+    for (p, q) in closed_segments(line) {
         a += p.x * q.y - q.x * p.y;
     }
     0.5 * a
+}
+
+/// The segments of the closed polyline `line`, in order, the one from its last point
+/// back to its first at the end (a single point is one segment of no length).
+fn closed_segments(line: &[Point]) -> impl Iterator<Item = (Point, Point)> + '_ {
+    let wrap = line.last().zip(line.first()).map(|(&p, &q)| (p, q));
+    line.windows(2).map(|w| (w[0], w[1])).chain(wrap)
 }
 
 /// Winding number of the closed polyline around `p` (0 = outside).
@@ -716,8 +745,8 @@ fn winding(line: &[Point], p: Point) -> i32 {
 /// [`winding`] of the polyline moved by `d` (each point moved by the same addition).
 fn winding_at(line: &[Point], d: kurbo::Vec2, p: Point) -> i32 {
     let mut w = 0;
-    for i in 0..line.len() {
-        let (a, b) = (line[i] + d, line[(i + 1) % line.len()] + d);
+    for (a, b) in closed_segments(line) {
+        let (a, b) = (a + d, b + d);
         let side = (b - a).cross(p - a);
         if a.y <= p.y {
             if b.y > p.y && side > 0.0 {
