@@ -3,7 +3,7 @@
 
 use kurbo::{ParamCurve, ParamCurveArclen, Point, Vec2};
 
-use crate::Outline;
+use crate::{Outline, Verb};
 
 /// Temporal jerk: the RMS over frames and control points of the third difference
 /// `C_{f+2} − 3 C_{f+1} + 3 C_f − C_{f−1}` (units per frame³; no wrap-around).
@@ -185,6 +185,69 @@ impl PartSamples {
         path
     }
 
+    /// The segments of [`path`](Self::path) on `positions`, as `BezPath::segments` gives
+    /// them (a close adds a line back to the start when the contour does not end there),
+    /// without building the path.
+    fn segments(&self, outline: &Outline, positions: &[Point]) -> Vec<kurbo::PathSeg> {
+        use kurbo::{CubicBez, Line, PathSeg, QuadBez};
+        let mut segs = Vec::new();
+        // (start, last) as the path's segment iterator tracks them across its contours.
+        let mut at: Option<(Point, Point)> = None;
+        for &c in &self.contours {
+            let contour = &outline.contours[c];
+            let mut k = contour.first_point as usize;
+            for v in &contour.verbs {
+                if at.is_none() {
+                    // The first element opens the iteration at its end point (a close
+                    // cannot open it: it is skipped).
+                    let end = match v {
+                        Verb::Move | Verb::Line => Some(positions[k]),
+                        Verb::Quad => Some(positions[k + 1]),
+                        Verb::Cubic => Some(positions[k + 2]),
+                        Verb::Close => None,
+                    };
+                    at = end.map(|e| (e, e));
+                }
+                if let Some((start, last)) = at.as_mut() {
+                    push_segment(&mut segs, *v, positions, k, start, last);
+                }
+                k += v.arity();
+            }
+        }
+        return segs;
+
+        fn push_segment(
+            segs: &mut Vec<PathSeg>,
+            v: Verb,
+            pos: &[Point],
+            k: usize,
+            start: &mut Point,
+            last: &mut Point,
+        ) {
+            match v {
+                Verb::Move => {
+                    *start = pos[k];
+                    *last = pos[k];
+                }
+                Verb::Line => segs.push(PathSeg::Line(Line::new(std::mem::replace(last, pos[k]), pos[k]))),
+                Verb::Quad => {
+                    segs.push(PathSeg::Quad(QuadBez::new(std::mem::replace(last, pos[k + 1]), pos[k], pos[k + 1])));
+                }
+                Verb::Cubic => segs.push(PathSeg::Cubic(CubicBez::new(
+                    std::mem::replace(last, pos[k + 2]),
+                    pos[k],
+                    pos[k + 1],
+                    pos[k + 2],
+                ))),
+                Verb::Close => {
+                    if *last != *start {
+                        segs.push(PathSeg::Line(Line::new(std::mem::replace(last, *start), *start)));
+                    }
+                }
+            }
+        }
+    }
+
     fn new(outline: &Outline, contours: Vec<usize>) -> Self {
         let mut samples = PartSamples { contours, at: Vec::new(), rest: Vec::new(), centre: Vec2::ZERO, spread: 0.0 };
         let rest_path = samples.path(outline, &outline.points);
@@ -213,7 +276,7 @@ impl PartSamples {
         if frame.len() != outline.len() || self.rest.len() < 2 || self.spread <= 0.0 {
             return None;
         }
-        let segs: Vec<kurbo::PathSeg> = self.path(outline, frame).segments().collect();
+        let segs = self.segments(outline, frame);
         let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| segs[i as usize].eval(t).to_vec2()).collect();
         let (cx, k) = (self.centre, ys.len() as f64);
         let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
@@ -309,6 +372,56 @@ mod tests {
             aligned.iter().map(|f| f.iter().zip(&rest).map(|(a, r)| *r + (*a - *r) * 0.5).collect()).collect();
         assert!((motion_ratio(&rest, &half, &aligned) - 0.5).abs() < 1e-12);
         assert!((motion_correlation(&rest, &half, &aligned) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn part_segments_are_the_paths() {
+        // Two contours of one part: lines, quads and cubics, one closed on its start
+        // point and one not; on random frames a contour's last point leaves its start.
+        let p = Point::new;
+        let mut rng = crate::test_rng::Rng(0x2545_F491_4F6C_DD1D);
+        let outline = Outline {
+            points: vec![
+                p(0.0, 0.0),
+                p(10.0, 0.0),
+                p(12.0, 5.0),
+                p(10.0, 10.0),
+                p(8.0, 14.0),
+                p(3.0, 14.0),
+                p(0.0, 10.0),
+                p(0.0, 0.0),
+                p(3.0, 3.0),
+                p(6.0, 3.0),
+                p(6.0, 6.0),
+                p(4.0, 7.0),
+            ],
+            contours: vec![
+                Contour {
+                    part: 0,
+                    verbs: vec![Verb::Move, Verb::Line, Verb::Quad, Verb::Cubic, Verb::Line, Verb::Close],
+                    first_point: 0,
+                    point_count: 8,
+                },
+                Contour {
+                    part: 0,
+                    verbs: vec![Verb::Move, Verb::Line, Verb::Quad, Verb::Close],
+                    first_point: 8,
+                    point_count: 4,
+                },
+            ],
+            parts: vec![Part { text: "x".into(), ..Part::default() }],
+            layout_box: Rect::new(0.0, 0.0, 12.0, 14.0),
+        };
+        let samples = PartSamples::new(&outline, vec![0, 1]);
+        for round in 0..20 {
+            let frame: Vec<Point> = if round == 0 {
+                outline.points.clone()
+            } else {
+                outline.points.iter().map(|q| p(q.x + rng.next_f64() - 0.5, q.y + rng.next_f64() - 0.5)).collect()
+            };
+            let want: Vec<kurbo::PathSeg> = samples.path(&outline, &frame).segments().collect();
+            assert_eq!(samples.segments(&outline, &frame), want, "round {round}");
+        }
     }
 
     #[test]
