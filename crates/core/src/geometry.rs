@@ -377,8 +377,11 @@ impl Chains {
     /// Adds the next segment of a contour (segments of a contour come in order).
     fn push(&mut self, mut s: Seg) {
         let dx = s.q.x - s.p.x;
+        // The chain goes on unless x turns back: dir is −1, 0 (not yet known) or 1, so
+        // dir · dx < 0 is (dir > 0 and dx < 0) or (dir < 0 and dx > 0), without branches.
         let extends = self.open.is_some_and(|(_, c, dir)| {
-            c == s.contour && s.index == self.next_index && !(dir > 0.0 && dx < 0.0) && !(dir < 0.0 && dx > 0.0)
+            let turns_back = dir * dx < 0.0;
+            c == s.contour && s.index == self.next_index && !turns_back
         });
         if !extends {
             self.close();
