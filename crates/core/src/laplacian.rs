@@ -100,6 +100,8 @@ pub struct LaplacianSolver {
     /// The joint solve's pinned first frame, solved on its own, with what it was solved
     /// from: a guard round or the next deformation that leaves frame 1 alone reuses it.
     pinned: Option<temporal::PinnedFrame>,
+    /// Serves one deformation only ([`LaplacianSolver::set_single_use`]).
+    single_use: bool,
     // Per-frame scratch, kept to avoid reallocating.
     frame_w: Vec<f64>,
     glyph_w: Vec<f64>,
@@ -344,6 +346,7 @@ impl LaplacianSolver {
             temporal: None,
             frame_factors: None,
             pinned: None,
+            single_use: false,
             frame_w: Vec::new(),
             glyph_w: vec![1.0; n],
             motion_w: vec![1.0; n],

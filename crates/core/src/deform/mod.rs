@@ -286,7 +286,7 @@ impl<'a> Deformation<'a> {
                     let edges = contour_edges(self.outline, &nodes.of_point);
                     neighbors::structured(&nodes.rest, &nodes.parts, &edges, params.neighbors, false)
                 };
-                Blocks::new(
+                let blocks = Blocks::new(
                     &nodes.rest,
                     (!params.couple_glyphs).then_some(&nodes.parts[..]),
                     self.outline.parts.len(),
@@ -295,7 +295,13 @@ impl<'a> Deformation<'a> {
                     frames,
                     joint,
                     temporal,
-                )?
+                )?;
+                // Without a cache, nothing is kept for the next deformation.
+                if key.is_some() {
+                    blocks
+                } else {
+                    blocks.for_one_deformation()
+                }
             }
         };
         if joint {

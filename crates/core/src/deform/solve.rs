@@ -127,6 +127,15 @@ impl Blocks {
         }
     }
 
+    /// For one deformation only, not kept by a [`SolverCache`]: the solvers keep only
+    /// what this deformation's guard rounds need ([`LaplacianSolver::set_single_use`]).
+    pub(crate) fn for_one_deformation(mut self) -> Self {
+        for b in &mut self.blocks {
+            b.solver.set_single_use(true);
+        }
+        self
+    }
+
     /// Nodes times frames: what the kept per-frame data grows with.
     fn node_frames(&self) -> usize {
         self.block_of.len() * self.frames
@@ -181,15 +190,16 @@ impl Blocks {
         let gather = |nodes: &[usize], f: usize| -> Vec<Point> { nodes.iter().map(|&n| aligned[f][n]).collect() };
         if self.joint {
             let count = self.blocks.len();
-            for (bi, block) in self.blocks.iter_mut().enumerate() {
-                if !block.dirty.iter().any(|&d| d) {
-                    continue;
-                }
-                stop(Stage::Block { block: bi + 1, of: count, again })?;
+            let (temporal, all_parts) = (&self.temporal, &self.all_parts[..]);
+            // One block's joint solve (blocks are independent).
+            let solve = |block: &mut Block| -> Result<Vec<Vec<Point>>, CoreError> {
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
-                let solved = block.solver.solve_sequence_stiffened(&targets, &self.temporal, stiff)?;
-                let parts = block.part.as_ref().map_or(&self.all_parts[..], std::slice::from_ref);
+                block.solver.solve_sequence_stiffened(&targets, temporal, stiff)
+            };
+            // Its solution into `out`, and the parts it changed into `changed`.
+            let put = |block: &mut Block, solved: &[Vec<Point>], out: &mut [Vec<Point>], changed: &mut [Vec<u32>]| {
+                let parts = block.part.as_ref().map_or(all_parts, std::slice::from_ref);
                 // A re-solve moves only the frames near those stiffened (the joint solve
                 // works on a window around them): the others keep their values exactly,
                 // and need no new checks.
@@ -205,6 +215,24 @@ impl Blocks {
                 }
                 block.dirty.fill(false);
                 block.solved = true;
+            };
+            let dirty = self.blocks.iter_mut().enumerate().filter(|(_, b)| b.dirty.iter().any(|&d| d));
+            let threads = solve_threads(count);
+            if threads <= 1 {
+                for (bi, block) in dirty {
+                    stop(Stage::Block { block: bi + 1, of: count, again })?;
+                    let solved = solve(block)?;
+                    put(block, &solved, out, &mut changed);
+                }
+            } else {
+                #[cfg(not(target_arch = "wasm32"))]
+                on_threads(threads, dirty, &solve, &put, out, &mut changed, &|bi| {
+                    stop(Stage::Block { block: bi + 1, of: count, again })
+                })?;
+                // The parts of each frame in block order, as one thread puts them.
+                for parts in &mut changed {
+                    parts.sort_unstable();
+                }
             }
         } else {
             for f in 0..frames {
@@ -234,6 +262,87 @@ impl Blocks {
             }
         }
         Ok(changed)
+    }
+}
+
+/// Threads that solve blocks at once: up to [`SOLVE_THREADS`], as many as the machine has
+/// cores, one with a single block or in WebAssembly (no threads there).
+fn solve_threads(blocks: usize) -> usize {
+    if cfg!(target_arch = "wasm32") || blocks < 2 {
+        return 1;
+    }
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(SOLVE_THREADS)
+}
+
+/// One block's joint solve, on any thread.
+#[cfg(not(target_arch = "wasm32"))]
+type SolveBlock<'a> = dyn Fn(&mut Block) -> Result<Vec<Vec<Point>>, CoreError> + Sync + 'a;
+/// Puts one block's solution into the frames and the parts it changed.
+#[cfg(not(target_arch = "wasm32"))]
+type PutBlock<'a> = dyn Fn(&mut Block, &[Vec<Point>], &mut [Vec<Point>], &mut [Vec<u32>]) + Sync + 'a;
+
+/// At most this many threads solve blocks at once (each holds one block's temporaries).
+const SOLVE_THREADS: usize = 2;
+
+/// Solves the blocks of `dirty` on `threads` threads, each taking the next block when it
+/// is done with one, and puts each solution (`put`) in turn under a lock. Only this
+/// thread asks `stop(block)`, before each block it takes (the stop check need not be
+/// shared); the others give up when it or a solve fails. Returns the first error.
+#[cfg(not(target_arch = "wasm32"))]
+#[allow(clippy::too_many_arguments, reason = "solve_dirty's parts, named at the one call site")]
+fn on_threads<'b, I>(
+    threads: usize,
+    dirty: I,
+    solve: &SolveBlock<'_>,
+    put: &PutBlock<'_>,
+    out: &mut [Vec<Point>],
+    changed: &mut [Vec<u32>],
+    stop: &dyn Fn(usize) -> Result<(), CoreError>,
+) -> Result<(), CoreError>
+where
+    I: Iterator<Item = (usize, &'b mut Block)> + Send,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Mutex;
+    let queue = Mutex::new(dirty);
+    let sink = Mutex::new((out, changed));
+    let failed = AtomicBool::new(false);
+    let error: Mutex<Option<CoreError>> = Mutex::new(None);
+    let fail = |e: CoreError| {
+        failed.store(true, Ordering::Relaxed);
+        let mut first = error.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        first.get_or_insert(e);
+    };
+    let work = |ask: Option<&dyn Fn(usize) -> Result<(), CoreError>>| {
+        while !failed.load(Ordering::Relaxed) {
+            let next = queue.lock().unwrap_or_else(std::sync::PoisonError::into_inner).next();
+            let Some((bi, block)) = next else { break };
+            if let Some(Err(e)) = ask.map(|ask| ask(bi)) {
+                fail(e);
+                break;
+            }
+            match solve(block) {
+                Ok(solved) => {
+                    let mut guard = sink.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    let (out, changed) = &mut *guard;
+                    put(block, &solved, out, changed);
+                }
+                Err(e) => {
+                    fail(e);
+                    break;
+                }
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 1..threads {
+            scope.spawn(|| work(None));
+        }
+        work(Some(stop));
+    });
+    match error.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner) {
+        Some(e) => Err(e),
+        None => Ok(()),
     }
 }
 

@@ -297,9 +297,11 @@ pub(crate) fn stiffen(
         }
         // What the round may have to give back (see the end of the loop).
         let before = found.clone();
-        // The frames' values the round overwrites: (frame, point, old value), and the
-        // glyphs' fits: (frame, part, old fit).
-        let mut undo: Vec<(u32, u32, Point)> = Vec::new();
+        // The frames' values the round overwrites, the points of each (frame, part) in
+        // `undo_fits` in turn, and the glyphs' fits: (frame, part, old fit). A round can
+        // change every point of every frame (4.25 M on issue #16's word cloud), so the
+        // values are counted first and kept without their indices.
+        let mut undo: Vec<Point> = Vec::new();
         let mut undo_fits: Vec<(u32, u32, Option<SimilarityFit>)> = Vec::new();
         rounds += 1;
         stopped(Stage::GuardRound { round: rounds })?;
@@ -315,6 +317,8 @@ pub(crate) fn stiffen(
             }
         }
         let changed = solution.resolve(stopped)?;
+        let overwritten = changed.iter().flatten().map(|&p| cx.members.of_part(p as usize).len()).sum();
+        undo.reserve_exact(overwritten);
         // Only the glyphs solved again can have changed: update and check just them.
         for (f, parts) in changed.iter().enumerate() {
             if parts.is_empty() {
@@ -324,11 +328,9 @@ pub(crate) fn stiffen(
             for &p in parts {
                 is_changed[p as usize] = true;
                 for &j in cx.members.of_part(p as usize) {
-                    undo.push((f as u32, j as u32, frames[f][j]));
+                    undo.push(frames[f][j]);
                     frames[f][j] = solution.solved[f][nodes.of_point[j]];
                 }
-            }
-            for &p in parts {
                 undo_fits.push((f as u32, p, fits[f][p as usize]));
             }
             found.forget(cx, f, &is_changed);
@@ -341,10 +343,15 @@ pub(crate) fn stiffen(
         // removes none ends the rounds; the blend does the rest.
         let now = found.count();
         if now > best {
-            for &(f, j, p) in undo.iter().rev() {
-                frames[f as usize][j as usize] = p;
-            }
+            // Last overwritten first, as a part could be overwritten twice.
+            let mut end = undo.len();
             for &(f, p, fit) in undo_fits.iter().rev() {
+                let members = cx.members.of_part(p as usize);
+                let start = end - members.len();
+                for (&j, &q) in members.iter().zip(&undo[start..end]) {
+                    frames[f as usize][j] = q;
+                }
+                end = start;
                 fits[f as usize][p as usize] = fit;
             }
             *found = before;

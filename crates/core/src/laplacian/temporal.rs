@@ -147,9 +147,12 @@ struct FrameBlock {
     /// Distinct for each block built from new inputs (a start's residual holds where
     /// its blocks' ids do).
     id: u64,
-    /// The inputs the block was built from (`None`: all ones).
-    aligned: Vec<Point>,
-    stiffness: Option<Vec<f64>>,
+    /// Fingerprints of the inputs the block was built from ([`fingerprint`]; stiffness
+    /// `None`: all ones), to tell a changed input from the same one: the inputs
+    /// themselves would be a copy of every target and stiffness (16 bytes a point and
+    /// frame, 68 MB on issue #16's word cloud).
+    aligned: u64,
+    stiffness: Option<u64>,
     weights: Option<(Vec<f64>, Vec<f64>)>,
     /// M_f's values (its pattern's upper triangle), kept only when the factor alone
     /// cannot give M_f back (faer's supernodal factor of a large system).
@@ -158,6 +161,28 @@ struct FrameBlock {
     l_values: Vec<f64>,
     /// The frame's own right-hand side (n × 2), without the pinned frame's share.
     rhs: Vec<f64>,
+}
+
+/// A 64-bit fingerprint of `values` (their bits, in order): tells a changed input of a
+/// frame block from the same one (the chance that two different inputs share one is
+/// about 2⁻⁶⁴).
+fn fingerprint(values: impl Iterator<Item = f64>) -> u64 {
+    let mut h: u64 = 0x243F_6A88_85A3_08D3;
+    let mut len: u64 = 0;
+    for v in values {
+        // One step of a multiply-xorshift mix (as in splitmix64) per value.
+        let mut x = h ^ v.to_bits();
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        h = x ^ (x >> 31);
+        len += 1;
+    }
+    h ^ len.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// [`fingerprint`] of points' coordinates (x then y of each).
+fn fingerprint_points(points: &[Point]) -> u64 {
+    fingerprint(points.iter().flat_map(|p| [p.x, p.y]))
 }
 
 /// The temporal term without its diagonal: `(f, g, c)` adds `c · time_w · x_g` to
@@ -213,11 +238,19 @@ impl LaplacianSolver {
         block.l_values.resize(sys.factor.len_val(), 0.0);
         sys.factor_into(values, &mut block.l_values)
             .map_err(|e| CoreError::Solve(SolveError::TemporalFrame { frame: f, cause: Box::new(e) }))?;
-        block.aligned.clone_from(&aligned[f]);
-        block.stiffness = (!all_ones(stiff)).then(|| stiff.to_vec());
+        block.aligned = fingerprint_points(&aligned[f]);
+        block.stiffness = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
         block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
         block.values = keep_values.then(|| values.to_vec());
         Ok(())
+    }
+
+    /// Marks the solver as serving one deformation only (no [`crate::deform::SolverCache`]
+    /// keeps it): its joint solves keep only what a later solve of the same deformation
+    /// (a guard round) starts from, not the blocks and start that the next deformation
+    /// would swap back. Results are the same either way.
+    pub fn set_single_use(&mut self, single_use: bool) {
+        self.single_use = single_use;
     }
 
     /// Frees the per-frame factors the joint solve keeps for the next one (the bulk of a
@@ -225,7 +258,14 @@ impl LaplacianSolver {
     /// next joint solve factorises every frame again and gives the same result; the
     /// deformation releases each glyph's factors once solved, so that a long text holds
     /// one glyph's factors at a time.
+    ///
+    /// A [single-use](Self::set_single_use) solver frees its starts as well: its glyph is
+    /// not solved again.
     pub fn release_frame_factors(&mut self) {
+        if self.single_use {
+            self.frame_factors = None;
+            return;
+        }
         if let Some(cache) = &mut self.frame_factors {
             for block in &mut cache.blocks {
                 block.l_values = Vec::new();
@@ -302,11 +342,13 @@ impl LaplacianSolver {
             let k = f - first;
             let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
             let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+            let stiff_print = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
+            let aligned_print = fingerprint_points(&aligned[f]);
+            // A block not built yet has id 0.
             let same = |block: &FrameBlock| {
-                let same_stiffness = block.stiffness.as_deref().map_or(all_ones(stiff), |s| s == stiff);
                 let same_weights =
                     block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-                same_stiffness && same_weights && block.aligned == aligned[f]
+                block.id != 0 && block.stiffness == stiff_print && same_weights && block.aligned == aligned_print
             };
             if same(&cache.blocks[k]) {
                 missing[k] = cache.blocks[k].l_values.is_empty();
@@ -314,6 +356,15 @@ impl LaplacianSolver {
             }
             if let Some(spare) = cache.spare[k].as_mut().filter(|s| !s.l_values.is_empty() && same(s)) {
                 std::mem::swap(&mut cache.blocks[k], spare);
+                continue;
+            }
+            if self.single_use {
+                // No later deformation swaps the old block back: build over it.
+                let block = &mut cache.blocks[k];
+                block.id = 0;
+                self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                block.id = cache.next_id;
+                cache.next_id += 1;
                 continue;
             }
             let mut block = cache.spare[k].take().unwrap_or_default();
@@ -692,6 +743,12 @@ impl LaplacianSolver {
             cache.plain = solved;
         } else {
             cache.stiffened = solved;
+            // Stiffness only grows within a deformation, so a later solve of it differs
+            // from the stiffened start on no more frames than from the plain one, and
+            // starts from the stiffened one: only the next deformation needs the plain.
+            if self.single_use {
+                cache.plain = None;
+            }
         }
         Ok(Some(x))
     }
