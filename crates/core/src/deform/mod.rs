@@ -157,11 +157,15 @@ fn run(
         d.blend(&mut found);
     }
     d.fix()?;
+    let targets = solution.take_targets();
     if let Some((cache, key)) = cache.zip(key) {
         solution.put_memo(memo);
         cache.put(key, solution.into_blocks());
+    } else {
+        // Nothing keeps the solvers: free them before the result is made.
+        drop(solution);
     }
-    Ok(d.finish(found, delays_ms, progress))
+    Ok(d.finish(found, &targets, delays_ms, progress))
 }
 
 /// One deformation on its way through the stages of [`deform_until`]: the inputs, what
@@ -175,7 +179,10 @@ struct Deformation<'a> {
     guards: Guards,
     /// Key points in text units (from [`Deformation::align`]).
     tk: TextKeypoints,
-    /// Per frame, the aligned control points.
+    /// Per frame, the aligned control points, kept only when the target guards change
+    /// the targets: else they are the targets' scattered (coincident rest points align
+    /// alike), made again for the result (68 MB on issue #16's word cloud not held
+    /// through the solve).
     aligned: Vec<Vec<Point>>,
     /// Per frame, the nodes' targets: aligned, after the target guards.
     targets: Vec<Vec<Point>>,
@@ -234,7 +241,8 @@ impl<'a> Deformation<'a> {
             self.stopped(Stage::Aligning { frame: f + 1 })?;
             let aligned = aligner.apply(rest, &self.tk.frames[f])?;
             let target = if self.guards.targets.is_empty() {
-                self.nodes.gather(&aligned)
+                self.targets.push(self.nodes.gather(&aligned));
+                continue;
             } else {
                 let mut t = aligned.clone();
                 let mut fits = self.cx.fitter.fit_all(outline, &t);
@@ -363,7 +371,14 @@ impl<'a> Deformation<'a> {
     }
 
     /// The result, with the defects left and each frame's largest glyph distortion.
-    fn finish(self, found: Findings, delays_ms: &[u32], progress: &mut dyn FnMut(usize, usize)) -> Deformed {
+    /// `targets` are the nodes' targets per frame (the aligned frames when not kept).
+    fn finish(
+        self,
+        found: Findings,
+        targets: &[Vec<Point>],
+        delays_ms: &[u32],
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Deformed {
         let distortion: Vec<f64> =
             self.fits.iter().map(|f| f.iter().flatten().map(|s| s.residual).fold(0.0, f64::max)).collect();
         if self.joint() {
@@ -376,7 +391,11 @@ impl<'a> Deformation<'a> {
         Deformed {
             animation: Animation { outline: outline.clone(), frames: self.frames, delays_ms: delays_ms.to_vec() },
             text_keypoints: self.tk,
-            aligned: self.aligned,
+            aligned: if self.guards.targets.is_empty() {
+                targets.iter().map(|t| self.nodes.scatter(t)).collect()
+            } else {
+                self.aligned
+            },
             flipped,
             defects,
             guard_rounds: self.rounds,

@@ -404,6 +404,11 @@ impl Solution {
         self.blocks.memo = memo;
     }
 
+    /// The nodes' targets per frame, taken out (the solution cannot be solved again).
+    pub(crate) fn take_targets(&mut self) -> Vec<Vec<Point>> {
+        std::mem::take(&mut self.targets)
+    }
+
     /// The blocks, for a [`SolverCache`].
     pub(crate) fn into_blocks(self) -> Blocks {
         self.blocks
