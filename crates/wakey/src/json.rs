@@ -17,6 +17,13 @@ pub(crate) fn to_string_shallow<T: Serialize>(value: &T, depth: usize, capacity:
     String::from_utf8(out).expect("JSON is UTF-8")
 }
 
+/// [`to_string_shallow`] written to `w` as it is made, without the whole text in memory
+/// (a word cloud's project file is 200 MB).
+pub(crate) fn to_writer_shallow<T: Serialize, W: io::Write>(value: &T, depth: usize, w: W) -> io::Result<()> {
+    let mut ser = serde_json::Serializer::with_formatter(w, Shallow { depth: 0, max: depth, has_value: false });
+    value.serialize(&mut ser).map_err(io::Error::other)
+}
+
 /// serde_json's `PrettyFormatter` up to `max` levels, `CompactFormatter` below.
 struct Shallow {
     depth: usize,

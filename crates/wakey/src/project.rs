@@ -98,6 +98,9 @@ impl FontRef {
     }
 }
 
+/// Levels of a project file written indented (down to each frame; a frame is one line).
+const INDENTED_LEVELS: usize = 3;
+
 impl Project {
     /// A project from the settings, the source's reference, the GIF and what the
     /// pipeline made of them ([`crate::generate`] builds it for you).
@@ -132,7 +135,13 @@ impl Project {
     pub fn to_json(&self) -> String {
         // About 47 bytes a control point (`{"x":1234.5678901234567,"y":…},`), plus the settings.
         let points = self.animation.outline.len() * (self.animation.frames.len() + 1);
-        crate::json::to_string_shallow(self, 3, 64 * 1024 + points * 50)
+        crate::json::to_string_shallow(self, INDENTED_LEVELS, 64 * 1024 + points * 50)
+    }
+
+    /// [`Project::to_json`] written to `w` as it is made (buffer `w`): the same bytes,
+    /// without the whole file in memory.
+    pub fn write_json<W: std::io::Write>(&self, w: W) -> std::io::Result<()> {
+        crate::json::to_writer_shallow(self, INDENTED_LEVELS, w)
     }
 
     /// Reads a project file, refusing other files and newer versions with a clear message.
@@ -262,6 +271,15 @@ mod tests {
         assert_eq!(p.animation.frames[0][2], Point::new(0.0, 10.0), "other frames untouched");
         let back = Project::from_json(&p.to_json()).unwrap();
         assert_eq!(back.point_offsets, edits);
+    }
+
+    #[test]
+    fn the_streamed_file_is_the_same_file() {
+        let p = project();
+        let mut streamed = Vec::new();
+        p.write_json(&mut streamed).unwrap();
+        assert!(!streamed.is_empty());
+        assert_eq!(String::from_utf8(streamed).unwrap(), p.to_json());
     }
 
     #[test]

@@ -1,13 +1,17 @@
 //! `wakey wordcloud`: a word cloud whose words move with a GIF's character.
 
+use std::fs;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use wakey::shapes::wordcloud::{self, CloudParams, Scaling};
-use wakey::{export, generate, Budget, Motion, RunOptions, Source};
+use wakey::{export, generate, Budget, Format, Motion, RunOptions, Source};
 
 use crate::args::{CsvArg, ScalingArg, WordcloudArgs};
-use crate::inputs::{file_name, format_for, load_gif, read_input, read_keypoints, resolve_fonts, write_and_print};
+use crate::inputs::{
+    file_name, format_for, is_std, load_gif, read_input, read_keypoints, resolve_fonts, write_and_print,
+};
 use crate::limits::{start_clock, Usage};
 use crate::ui::Ui;
 
@@ -95,14 +99,48 @@ pub fn run(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     let budget = Budget::new(limits, Some(&clock));
     budget.check_time_during("encoding")?;
     let s = ui.spinner("encoding");
-    let bytes = export(&project, format)?;
-    s.finish_and_clear();
-    budget.check_time_during("writing the output")?;
-    write_and_print(&a.output, &bytes)?;
-    ui.note(&format!(
-        "{placed} words placed, {} frames, {} KB",
-        project.animation.frame_count(),
-        bytes.len().div_ceil(1024)
-    ));
+    let size = if format == Format::Json && !is_std(&a.output) {
+        // The project file is written as it is made: a word cloud's is 200 MB, which
+        // would otherwise be held whole next to the project.
+        let size = write_json_streamed(&project, &a.output)?;
+        s.finish_and_clear();
+        println!("{}", a.output.display());
+        size
+    } else {
+        let bytes = export(&project, format)?;
+        s.finish_and_clear();
+        budget.check_time_during("writing the output")?;
+        write_and_print(&a.output, &bytes)?;
+        bytes.len() as u64
+    };
+    ui.note(&format!("{placed} words placed, {} frames, {} KB", project.animation.frame_count(), size.div_ceil(1024)));
     Ok(())
+}
+
+/// Writes `project`'s file to `path` as it is serialised, through a temporary file in the
+/// same folder renamed into place (as [`crate::inputs::write_atomic`] does for bytes), so
+/// a failure never leaves a half-written file; returns its size in bytes.
+fn write_json_streamed(project: &wakey::Project, path: &Path) -> Result<u64> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        bail!("the folder '{}' for the output does not exist", dir.display());
+    }
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<u64> {
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, fs::File::create(&tmp)?);
+        project.write_json(&mut w)?;
+        let f = w.into_inner().map_err(std::io::IntoInnerError::into_error)?;
+        f.sync_all()?;
+        let size = f.metadata()?.len();
+        fs::rename(&tmp, path)?;
+        Ok(size)
+    })();
+    result.or_else(|e| {
+        let _ = fs::remove_file(&tmp);
+        Err(e).with_context(|| format!("cannot write '{}'", path.display()))
+    })
 }
