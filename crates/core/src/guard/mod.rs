@@ -98,7 +98,8 @@ pub(crate) enum Finding {
 }
 
 /// One legibility guard. Only the methods of its [`Phase`] are called.
-pub(crate) trait Guard {
+/// `Sync`: the first checks of a deformation run on several threads natively.
+pub(crate) trait Guard: Sync {
     /// What it is called in a stop check's message ("the spacing guard").
     fn name(&self) -> &'static str;
 

@@ -178,11 +178,20 @@ impl Findings {
         let mut found = Findings { defects: vec![Vec::new(); frames.len()], glyphs: vec![Vec::new(); frames.len()] };
         let mut all_fits = Vec::with_capacity(frames.len());
         let all: Vec<u32> = (0..cx.outline.parts.len() as u32).collect();
+        // Without a memo, each frame's fits and checks on their own, on several threads.
+        let check_one = |points: &[Point]| {
+            let fits = cx.fitter.fit_all(cx.outline, points);
+            let mut one = Findings { defects: vec![Vec::new()], glyphs: vec![Vec::new()] };
+            one.add(cx, checks, 0, &Frame { points, fits: &fits }, None);
+            (one.defects.pop().unwrap_or_default(), one.glyphs.pop().unwrap_or_default(), fits)
+        };
+        let mut checked = if memo.is_none() { map_frames(frames, &check_one) } else { Vec::new() }.into_iter();
         for (f, points) in frames.iter_mut().enumerate() {
             let fits = match memo.as_deref_mut() {
                 None => {
-                    let fits = cx.fitter.fit_all(cx.outline, points);
-                    found.add(cx, checks, f, &Frame { points, fits: &fits }, None);
+                    let (defects, glyphs, fits) = checked.next().unwrap_or_default();
+                    found.defects[f] = defects;
+                    found.glyphs[f] = glyphs;
                     fits
                 }
                 Some(memo) => {
@@ -404,4 +413,35 @@ pub(crate) fn blend(
         defects.extend(cx.check.check_parts(frame, &parts));
         defects.sort_unstable_by_key(defect_order);
     }
+}
+
+/// Threads that check frames at once natively (one in WebAssembly, which has none).
+const CHECK_THREADS: usize = 2;
+
+/// `one` of every frame, in frame order: on up to [`CHECK_THREADS`] threads natively,
+/// each taking a run of consecutive frames.
+fn map_frames<T: Send>(frames: &[Vec<Point>], one: &(dyn Fn(&[Point]) -> T + Sync)) -> Vec<T> {
+    let threads = if cfg!(target_arch = "wasm32") {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(CHECK_THREADS)
+    };
+    if threads <= 1 || frames.len() < 2 {
+        return frames.iter().map(|p| one(p)).collect();
+    }
+    let run = frames.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let mut chunks = frames.chunks(run);
+        let first = chunks.next().unwrap_or_default();
+        let others: Vec<_> =
+            chunks.map(|c| scope.spawn(move || c.iter().map(|p| one(p)).collect::<Vec<T>>())).collect();
+        let mut all: Vec<T> = first.iter().map(|p| one(p)).collect();
+        for h in others {
+            match h.join() {
+                Ok(v) => all.extend(v),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        all
+    })
 }
