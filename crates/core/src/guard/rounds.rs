@@ -178,11 +178,20 @@ impl Findings {
         let mut found = Findings { defects: vec![Vec::new(); frames.len()], glyphs: vec![Vec::new(); frames.len()] };
         let mut all_fits = Vec::with_capacity(frames.len());
         let all: Vec<u32> = (0..cx.outline.parts.len() as u32).collect();
+        // Without a memo, each frame's fits and checks on their own, on several threads.
+        let check_one = |points: &[Point]| {
+            let fits = cx.fitter.fit_all(cx.outline, points);
+            let mut one = Findings { defects: vec![Vec::new()], glyphs: vec![Vec::new()] };
+            one.add(cx, checks, 0, &Frame { points, fits: &fits }, None);
+            (one.defects.pop().unwrap_or_default(), one.glyphs.pop().unwrap_or_default(), fits)
+        };
+        let mut checked = if memo.is_none() { map_frames(frames, &check_one) } else { Vec::new() }.into_iter();
         for (f, points) in frames.iter_mut().enumerate() {
             let fits = match memo.as_deref_mut() {
                 None => {
-                    let fits = cx.fitter.fit_all(cx.outline, points);
-                    found.add(cx, checks, f, &Frame { points, fits: &fits }, None);
+                    let (defects, glyphs, fits) = checked.next().unwrap_or_default();
+                    found.defects[f] = defects;
+                    found.glyphs[f] = glyphs;
                     fits
                 }
                 Some(memo) => {
@@ -297,9 +306,11 @@ pub(crate) fn stiffen(
         }
         // What the round may have to give back (see the end of the loop).
         let before = found.clone();
-        // The frames' values the round overwrites: (frame, point, old value), and the
-        // glyphs' fits: (frame, part, old fit).
-        let mut undo: Vec<(u32, u32, Point)> = Vec::new();
+        // The frames' values the round overwrites, the points of each (frame, part) in
+        // `undo_fits` in turn, and the glyphs' fits: (frame, part, old fit). A round can
+        // change every point of every frame (4.25 M on issue #16's word cloud), so the
+        // values are counted first and kept without their indices.
+        let mut undo: Vec<Point> = Vec::new();
         let mut undo_fits: Vec<(u32, u32, Option<SimilarityFit>)> = Vec::new();
         rounds += 1;
         stopped(Stage::GuardRound { round: rounds })?;
@@ -315,6 +326,8 @@ pub(crate) fn stiffen(
             }
         }
         let changed = solution.resolve(stopped)?;
+        let overwritten = changed.iter().flatten().map(|&p| cx.members.of_part(p as usize).len()).sum();
+        undo.reserve_exact(overwritten);
         // Only the glyphs solved again can have changed: update and check just them.
         for (f, parts) in changed.iter().enumerate() {
             if parts.is_empty() {
@@ -324,11 +337,9 @@ pub(crate) fn stiffen(
             for &p in parts {
                 is_changed[p as usize] = true;
                 for &j in cx.members.of_part(p as usize) {
-                    undo.push((f as u32, j as u32, frames[f][j]));
+                    undo.push(frames[f][j]);
                     frames[f][j] = solution.solved[f][nodes.of_point[j]];
                 }
-            }
-            for &p in parts {
                 undo_fits.push((f as u32, p, fits[f][p as usize]));
             }
             found.forget(cx, f, &is_changed);
@@ -341,10 +352,15 @@ pub(crate) fn stiffen(
         // removes none ends the rounds; the blend does the rest.
         let now = found.count();
         if now > best {
-            for &(f, j, p) in undo.iter().rev() {
-                frames[f as usize][j as usize] = p;
-            }
+            // Last overwritten first, as a part could be overwritten twice.
+            let mut end = undo.len();
             for &(f, p, fit) in undo_fits.iter().rev() {
+                let members = cx.members.of_part(p as usize);
+                let start = end - members.len();
+                for (&j, &q) in members.iter().zip(&undo[start..end]) {
+                    frames[f as usize][j] = q;
+                }
+                end = start;
                 fits[f as usize][p as usize] = fit;
             }
             *found = before;
@@ -397,4 +413,35 @@ pub(crate) fn blend(
         defects.extend(cx.check.check_parts(frame, &parts));
         defects.sort_unstable_by_key(defect_order);
     }
+}
+
+/// Threads that check frames at once natively (one in WebAssembly, which has none).
+const CHECK_THREADS: usize = 2;
+
+/// `one` of every frame, in frame order: on up to [`CHECK_THREADS`] threads natively,
+/// each taking a run of consecutive frames.
+fn map_frames<T: Send>(frames: &[Vec<Point>], one: &(dyn Fn(&[Point]) -> T + Sync)) -> Vec<T> {
+    let threads = if cfg!(target_arch = "wasm32") {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(CHECK_THREADS)
+    };
+    if threads <= 1 || frames.len() < 2 {
+        return frames.iter().map(|p| one(p)).collect();
+    }
+    let run = frames.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let mut chunks = frames.chunks(run);
+        let first = chunks.next().unwrap_or_default();
+        let others: Vec<_> =
+            chunks.map(|c| scope.spawn(move || c.iter().map(|p| one(p)).collect::<Vec<T>>())).collect();
+        let mut all: Vec<T> = first.iter().map(|p| one(p)).collect();
+        for h in others {
+            match h.join() {
+                Ok(v) => all.extend(v),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        all
+    })
 }
