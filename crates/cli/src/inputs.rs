@@ -79,6 +79,14 @@ pub fn write_and_print(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes through a temporary file in the same folder and renames it into place.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
+    write_atomic_with(path, |w| w.write_all(bytes))?;
+    Ok(path.to_path_buf())
+}
+
+/// [`write_atomic`] for a file written as it is made: `write` fills a buffered writer on
+/// the temporary file, which is then synced and renamed into place; returns the file's
+/// size in bytes. A failure removes the temporary file and leaves `path` as it was.
+pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<u64> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -91,17 +99,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     static SEQ: AtomicU64 = AtomicU64::new(0);
     let seq = SEQ.fetch_add(1, Ordering::Relaxed);
     let tmp = dir.join(format!(".{name}.{}-{seq}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+    let result = (|| -> std::io::Result<u64> {
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, fs::File::create(&tmp)?);
+        write(&mut w)?;
+        let f = w.into_inner().map_err(std::io::IntoInnerError::into_error)?;
         f.sync_all()?;
-        fs::rename(&tmp, path)
+        let size = f.metadata()?.len();
+        fs::rename(&tmp, path)?;
+        Ok(size)
     })();
-    if let Err(e) = result {
+    result.or_else(|e| {
         let _ = fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write '{}'", path.display()));
-    }
-    Ok(path.to_path_buf())
+        Err(e).with_context(|| format!("cannot write '{}'", path.display()))
+    })
 }
 
 /// The output format: `--format`, else the extension; `-o -` needs `--format`.

@@ -1,7 +1,5 @@
 //! `wakey wordcloud`: a word cloud whose words move with a GIF's character.
 
-use std::fs;
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
@@ -102,7 +100,7 @@ pub fn run(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     let size = if format == Format::Json && !is_std(&a.output) {
         // The project file is written as it is made: a word cloud's is 200 MB, which
         // would otherwise be held whole next to the project.
-        let size = write_json_streamed(&project, &a.output)?;
+        let size = crate::inputs::write_atomic_with(&a.output, |w| project.write_json(w))?;
         s.finish_and_clear();
         println!("{}", a.output.display());
         size
@@ -115,32 +113,4 @@ pub fn run(ui: &Ui, a: WordcloudArgs) -> Result<()> {
     };
     ui.note(&format!("{placed} words placed, {} frames, {} KB", project.animation.frame_count(), size.div_ceil(1024)));
     Ok(())
-}
-
-/// Writes `project`'s file to `path` as it is serialised, through a temporary file in the
-/// same folder renamed into place (as [`crate::inputs::write_atomic`] does for bytes), so
-/// a failure never leaves a half-written file; returns its size in bytes.
-fn write_json_streamed(project: &wakey::Project, path: &Path) -> Result<u64> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        bail!("the folder '{}' for the output does not exist", dir.display());
-    }
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<u64> {
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, fs::File::create(&tmp)?);
-        project.write_json(&mut w)?;
-        let f = w.into_inner().map_err(std::io::IntoInnerError::into_error)?;
-        f.sync_all()?;
-        let size = f.metadata()?.len();
-        fs::rename(&tmp, path)?;
-        Ok(size)
-    })();
-    result.or_else(|e| {
-        let _ = fs::remove_file(&tmp);
-        Err(e).with_context(|| format!("cannot write '{}'", path.display()))
-    })
 }

@@ -465,7 +465,7 @@ impl BlocksKey {
 /// bit).
 ///
 /// Bounded: at most `max_entries` deformations, and at most `max_node_frames` nodes
-/// times frames in all (the kept data is about 250 bytes per node and frame, more on the
+/// times frames in all (the kept data is about 235 bytes per node and frame, more on the
 /// frames the guard stiffened); the oldest entry goes first, and a deformation larger
 /// than the bound is not kept.
 pub struct SolverCache {
