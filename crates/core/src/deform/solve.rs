@@ -336,7 +336,10 @@ where
     };
     std::thread::scope(|scope| {
         for _ in 1..threads {
-            scope.spawn(|| work(None));
+            // A thread the system will not give is work this one does.
+            if std::thread::Builder::new().spawn_scoped(scope, || work(None)).is_err() {
+                break;
+            }
         }
         work(Some(stop));
     });

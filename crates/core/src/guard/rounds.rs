@@ -433,13 +433,22 @@ fn map_frames<T: Send>(frames: &[Vec<Point>], one: &(dyn Fn(&[Point]) -> T + Syn
     std::thread::scope(|scope| {
         let mut chunks = frames.chunks(run);
         let first = chunks.next().unwrap_or_default();
-        let others: Vec<_> =
-            chunks.map(|c| scope.spawn(move || c.iter().map(|p| one(p)).collect::<Vec<T>>())).collect();
+        // A run whose thread the system will not give is checked on this one.
+        let others: Vec<_> = chunks
+            .map(|c| {
+                std::thread::Builder::new()
+                    .spawn_scoped(scope, move || c.iter().map(|p| one(p)).collect::<Vec<T>>())
+                    .map_err(|_| c)
+            })
+            .collect();
         let mut all: Vec<T> = first.iter().map(|p| one(p)).collect();
         for h in others {
-            match h.join() {
-                Ok(v) => all.extend(v),
-                Err(panic) => std::panic::resume_unwind(panic),
+            match h {
+                Ok(h) => match h.join() {
+                    Ok(v) => all.extend(v),
+                    Err(panic) => std::panic::resume_unwind(panic),
+                },
+                Err(c) => all.extend(c.iter().map(|p| one(p))),
             }
         }
         all
