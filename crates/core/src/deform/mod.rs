@@ -240,19 +240,18 @@ impl<'a> Deformation<'a> {
         for f in 0..total {
             self.stopped(Stage::Aligning { frame: f + 1 })?;
             let aligned = aligner.apply(rest, &self.tk.frames[f])?;
-            let target = if self.guards.targets.is_empty() {
+            if self.guards.targets.is_empty() {
+                // The targets are the aligned frame gathered; `finish` scatters them again.
                 self.targets.push(self.nodes.gather(&aligned));
-                continue;
             } else {
                 let mut t = aligned.clone();
                 let mut fits = self.cx.fitter.fit_all(outline, &t);
                 for g in &self.guards.targets {
                     g.fix(&self.cx, &mut t, &mut fits);
                 }
-                self.nodes.gather(&t)
-            };
-            self.targets.push(target);
-            self.aligned.push(aligned);
+                self.targets.push(self.nodes.gather(&t));
+                self.aligned.push(aligned);
+            }
         }
         Ok(())
     }
