@@ -985,11 +985,10 @@ async fn copy_project(
     let Json(req) = body?;
     let title = title_of(&req)?;
     let v = blocking(move || {
-        let title = match title {
-            Some(t) => t,
-            None => clean_title(&format!("{} (copy)", s.store.project(id)?.0.title)),
-        };
-        let (row, json) = s.store.copy_project(id, &title)?;
+        // The stored project is read once, for its title and its copy.
+        let (row, json) = s
+            .store
+            .copy_project(id, |original| title.unwrap_or_else(|| clean_title(&format!("{} (copy)", original.title))))?;
         project_json(&row, &json)
     })
     .await?;

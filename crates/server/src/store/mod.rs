@@ -458,11 +458,11 @@ impl Store {
         self.meta.rename_project(id, title, now())?.ok_or_else(|| ApiError::not_found(format!("no project {id}")))
     }
 
-    /// A new project with `id`'s inputs and JSON as stored (nothing is built again) under
-    /// `title`; 404 when there is no such project.
-    pub fn copy_project(&self, id: i64, title: &str) -> ApiResult<(ProjectRow, String)> {
+    /// A new project with `id`'s inputs and JSON as stored (nothing is built again), titled
+    /// `title(original)`; 404 when there is no such project.
+    pub fn copy_project(&self, id: i64, title: impl FnOnce(&ProjectRow) -> String) -> ApiResult<(ProjectRow, String)> {
         let (row, json) = self.project(id)?;
-        let copy = self.create_project(title, &row.gif, &row.font, &json)?;
+        let copy = self.create_project(&title(&row), &row.gif, &row.font, &json)?;
         Ok((copy, json))
     }
 
