@@ -265,14 +265,27 @@ impl Blocks {
     }
 }
 
-/// Threads that solve blocks at once: up to [`SOLVE_THREADS`], as many as the machine has
-/// cores, one with a single block or in WebAssembly (no threads there).
+/// Threads that solve blocks at once: [`threads`], one with a single block.
 fn solve_threads(blocks: usize) -> usize {
-    if cfg!(target_arch = "wasm32") || blocks < 2 {
+    if blocks < 2 {
+        1
+    } else {
+        threads()
+    }
+}
+
+/// Threads the deformation's parallel stages (the blocks' solves, the first checks) use:
+/// up to [`THREADS`], as many as the machine has cores, one in WebAssembly (no threads
+/// there).
+pub(crate) fn threads() -> usize {
+    if cfg!(target_arch = "wasm32") {
         return 1;
     }
-    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(SOLVE_THREADS)
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(THREADS)
 }
+
+/// At most this many threads work at once (each solve holds one block's temporaries).
+const THREADS: usize = 2;
 
 /// One block's joint solve, on any thread.
 #[cfg(not(target_arch = "wasm32"))]
@@ -280,9 +293,6 @@ type SolveBlock<'a> = dyn Fn(&mut Block) -> Result<Vec<Vec<Point>>, CoreError> +
 /// Puts one block's solution into the frames and the parts it changed.
 #[cfg(not(target_arch = "wasm32"))]
 type PutBlock<'a> = dyn Fn(&mut Block, &[Vec<Point>], &mut [Vec<Point>], &mut [Vec<u32>]) + Sync + 'a;
-
-/// At most this many threads solve blocks at once (each holds one block's temporaries).
-const SOLVE_THREADS: usize = 2;
 
 /// Solves the blocks of `dirty` on `threads` threads, each taking the next block when it
 /// is done with one, and puts each solution (`put`) in turn under a lock. Only this

@@ -415,17 +415,10 @@ pub(crate) fn blend(
     }
 }
 
-/// Threads that check frames at once natively (one in WebAssembly, which has none).
-const CHECK_THREADS: usize = 2;
-
-/// `one` of every frame, in frame order: on up to [`CHECK_THREADS`] threads natively,
-/// each taking a run of consecutive frames.
+/// `one` of every frame, in frame order: on the deformation's threads
+/// ([`crate::deform::solve::threads`]), each taking a run of consecutive frames.
 fn map_frames<T: Send>(frames: &[Vec<Point>], one: &(dyn Fn(&[Point]) -> T + Sync)) -> Vec<T> {
-    let threads = if cfg!(target_arch = "wasm32") {
-        1
-    } else {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(CHECK_THREADS)
-    };
+    let threads = crate::deform::solve::threads();
     if threads <= 1 || frames.len() < 2 {
         return frames.iter().map(|p| one(p)).collect();
     }
