@@ -280,7 +280,11 @@ fn a_job_saves_over_its_project(store: &Store) {
     let first = ProjectFields { title: "first", gif: "g", font: "bundled:inter", json: r#"{"v":1}"# };
     let project = store.create_project(first.title, first.gif, first.font, first.json).unwrap();
     let job = q.enqueue_job("{}", 10).unwrap().unwrap();
+    assert_eq!(q.job(job).unwrap().unwrap().stage, None, "a queued job has no stage yet");
     assert_eq!(q.claim_job("w", 60_000).unwrap().unwrap().id, job);
+    // Running from its claim on, before its worker reports: the web app's pill shows a stage.
+    let running = q.job(job).unwrap().unwrap();
+    assert_eq!((running.state, running.stage.as_deref()), (JobState::Running, Some("preparing")));
     let second = ProjectFields { title: "second", gif: "g2", font: "bundled:akronim", json: r#"{"v":2}"# };
     assert_eq!(q.finish_job(job, "other", Some(project.id), second, 5).unwrap(), Finished::Lost);
     assert_eq!(store.project(project.id).unwrap().0.title, "first", "a lost job saves nothing");
@@ -289,7 +293,7 @@ fn a_job_saves_over_its_project(store: &Store) {
     assert_eq!((row.title.as_str(), row.gif.as_str(), json.as_str()), ("second", "g2", r#"{"v":2}"#));
     assert_eq!(row.created_at, project.created_at);
     let done = q.job(job).unwrap().unwrap();
-    assert_eq!((done.state, done.project), (JobState::Done, Some(project.id)));
+    assert_eq!((done.state, done.project, done.stage), (JobState::Done, Some(project.id), None));
     assert_eq!(store.projects(10).unwrap().len(), 1, "saved over, not beside");
     // Over a project deleted while the job ran.
     let job = q.enqueue_job("{}", 10).unwrap().unwrap();

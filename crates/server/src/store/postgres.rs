@@ -326,7 +326,7 @@ impl Metadata for PgMeta {
             // SKIP LOCKED: servers claiming at once each get a different job, none waits.
             let sql = format!(
                 "UPDATE jobs SET state = 'running', owner = $1, lease_until = {NOW} + $2, attempts = attempts + 1,
-                     progress = 0, stage = NULL, updated_at = {NOW}
+                     progress = 0, stage = 'preparing', updated_at = {NOW}
                  WHERE id = (SELECT id FROM jobs
                              WHERE state = 'queued' OR (state = 'running' AND lease_until < {NOW})
                              ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED)

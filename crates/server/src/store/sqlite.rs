@@ -249,7 +249,7 @@ impl Metadata for SqliteMeta {
             .conn()
             .query_row(
                 "UPDATE jobs SET state = 'running', owner = ?1, lease_until = ?2 + ?3, attempts = attempts + 1,
-                     progress = 0, stage = NULL, updated_at = ?2
+                     progress = 0, stage = 'preparing', updated_at = ?2
                  WHERE id = (SELECT id FROM jobs
                              WHERE state = 'queued' OR (state = 'running' AND lease_until < ?2)
                              ORDER BY id LIMIT 1)
