@@ -316,6 +316,8 @@ pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f6
     let min_h = sizes.iter().map(|s| s.1).fold(f64::INFINITY, f64::min).max(1.0);
     let step = (min_h / 4.0).max(0.5);
     let mut last_hit = 0usize;
+    // The most the stretched spiral moves a centre per unit of arc on the round spiral.
+    let stretch = aspect.sqrt().max(1.0 / aspect.sqrt());
     sizes
         .iter()
         .map(|&(w, h)| {
@@ -338,26 +340,51 @@ pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f6
                 // Stretch the spiral to the frame's shape so it fills it evenly.
                 let c = centre + Vec2::new(r * a.cos() * aspect.sqrt(), r * a.sin() / aspect.sqrt());
                 let cand = Rect::new(c.x - pw / 2.0, c.y - ph / 2.0, c.x + pw / 2.0, c.y + ph / 2.0);
+                // How far the centre may move with the box still on the one that blocks it.
+                let mut depth = 0.0;
                 if cand.x0 >= 0.0 && cand.y0 >= 0.0 && cand.x1 <= frame_w && cand.y1 <= frame_h {
                     // The box that blocked the last candidate most likely blocks this one.
-                    let hit = placed.get(last_hit).is_some_and(|p| overlaps(p, &cand))
-                        || match placed.iter().position(|p| overlaps(p, &cand)) {
-                            Some(i) => {
-                                last_hit = i;
-                                true
-                            }
-                            None => false,
-                        };
-                    if !hit {
+                    let blocker = if placed.get(last_hit).is_some_and(|p| overlaps(p, &cand)) {
+                        Some(last_hit)
+                    } else {
+                        placed.iter().position(|p| overlaps(p, &cand)).inspect(|&i| last_hit = i)
+                    };
+                    let Some(i) = blocker else {
                         placed.push(cand);
                         return Some(Point::new(cand.x0 + padding, cand.y0 + padding));
+                    };
+                    depth = depth_within(&placed[i], c, pw, ph);
+                }
+                // Advance by about `step` along the arc (at least a small angle near the
+                // centre), past every candidate that the blocking box certainly blocks too:
+                // those the centre reaches by moving less than `depth`. The θ walked is the
+                // same, so the result is the one testing each candidate would give.
+                let mut moved = 0.0;
+                loop {
+                    let dt = (step / (b * theta).max(step)).min(0.5);
+                    theta += dt;
+                    let r = b * theta;
+                    moved += stretch * (b * b + r * r).sqrt() * dt * (1.0 + 1e-9);
+                    if moved >= depth - SKIP_MARGIN || r > max_r {
+                        break;
                     }
                 }
-                // Advance by about `step` along the arc (at least a small angle near the centre).
-                theta += (step / r.max(step)).min(0.5);
             }
         })
         .collect()
+}
+
+/// Rounding kept clear of when skipping candidates ([`place_boxes`]), in frame units: the
+/// candidates' coordinates are within about 1e-12 of exact on frames of thousands of units.
+const SKIP_MARGIN: f64 = 1e-6;
+
+/// How far the centre `c` of a `pw` × `ph` box overlapping `placed` can move in any
+/// direction with the boxes still overlapping ([`overlaps`]): its depth inside the region
+/// of centres that overlap.
+fn depth_within(placed: &Rect, c: Point, pw: f64, ph: f64) -> f64 {
+    let x = (c.x - (placed.x0 - pw / 2.0)).min(placed.x1 + pw / 2.0 - c.x);
+    let y = (c.y - (placed.y0 - ph / 2.0)).min(placed.y1 + ph / 2.0 - c.y);
+    x.min(y)
 }
 
 fn overlaps(a: &Rect, b: &Rect) -> bool {

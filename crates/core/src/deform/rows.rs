@@ -81,15 +81,20 @@ pub(crate) const LINE_WINDOW: usize = 3;
 /// slopes, then the median intercept. Robust, so that a glyph that left the line drags
 /// neither its own line nor its neighbours' along.
 pub(crate) fn robust_lines(glyphs: &[(usize, Point, Affine)]) -> Vec<Affine> {
+    /// Glyphs in a window, and pairs of them.
+    const WIDTH: usize = 2 * LINE_WINDOW + 1;
+    const PAIRS: usize = WIDTH * (WIDTH - 1) / 2;
     let coeffs = |t: &Affine| {
         let c = t.as_coeffs();
         [c[0], c[1], c[4], c[5]]
     };
     let values: Vec<[f64; 4]> = glyphs.iter().map(|g| coeffs(&g.2)).collect();
     let n = glyphs.len();
-    let width = (2 * LINE_WINDOW + 1).min(n);
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
+    let width = WIDTH.min(n);
+    // The median of a window's values (a sort of at most PAIRS values on the stack: the
+    // same order as a stable sort, as values equal under total_cmp are the same value).
+    let median = |v: &mut [f64]| {
+        v.sort_unstable_by(f64::total_cmp);
         let m = v.len() / 2;
         if v.len() % 2 == 1 {
             v[m]
@@ -97,26 +102,51 @@ pub(crate) fn robust_lines(glyphs: &[(usize, Point, Affine)]) -> Vec<Affine> {
             0.5 * (v[m - 1] + v[m])
         }
     };
+    // Per coefficient, the median pairwise slope of the window starting at `start`. The
+    // glyphs near a row's ends share their window (all of a short row's do): its slopes
+    // are computed once.
+    let slopes_of = |start: usize| -> [f64; 4] {
+        std::array::from_fn(|k| {
+            let mut slopes = [0.0; PAIRS];
+            let mut count = 0;
+            for i in start..start + width {
+                for j in i + 1..start + width {
+                    let dx = glyphs[j].1.x - glyphs[i].1.x;
+                    if dx.abs() > 1e-9 {
+                        slopes[count] = (values[j][k] - values[i][k]) / dx;
+                        count += 1;
+                    }
+                }
+            }
+            if count == 0 {
+                0.0
+            } else {
+                median(&mut slopes[..count])
+            }
+        })
+    };
+    let mut window: Option<(usize, [f64; 4])> = None;
     (0..n)
         .map(|g| {
             let start = g.saturating_sub(LINE_WINDOW).min(n - width);
-            let window = start..start + width;
+            let slopes = match window {
+                Some((s, slopes)) if s == start => slopes,
+                _ => {
+                    let slopes = slopes_of(start);
+                    window = Some((start, slopes));
+                    slopes
+                }
+            };
             let x = glyphs[g].1.x;
             let at = |k: usize| {
-                let mut slopes = Vec::new();
-                for i in window.clone() {
-                    for j in i + 1..window.end {
-                        let dx = glyphs[j].1.x - glyphs[i].1.x;
-                        if dx.abs() > 1e-9 {
-                            slopes.push((values[j][k] - values[i][k]) / dx);
-                        }
-                    }
+                let mut icepts = [0.0; WIDTH];
+                for (v, i) in icepts.iter_mut().zip(start..start + width) {
+                    *v = values[i][k] - slopes[k] * (glyphs[i].1.x - x);
                 }
-                let slope = if slopes.is_empty() { 0.0 } else { median(&mut slopes) };
-                let mut icepts: Vec<f64> = window.clone().map(|i| values[i][k] - slope * (glyphs[i].1.x - x)).collect();
-                median(&mut icepts)
+                median(&mut icepts[..width])
             };
-            Affine::new([at(0), at(1), -at(1), at(0), at(2), at(3)])
+            let (a, b) = (at(0), at(1));
+            Affine::new([a, b, -b, a, at(2), at(3)])
         })
         .collect()
 }

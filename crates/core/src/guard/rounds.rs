@@ -395,11 +395,13 @@ pub(crate) fn blend(
         for &part in &parts {
             let Some(fit) = fits[part as usize] else { continue };
             let floor = checks.iter().map(|g| g.blend_floor(&fit)).fold(0.0, f64::max);
-            let solved = frame.clone();
+            // The glyph's own solved points (a whole frame is 42k points on a word cloud).
+            let members = cx.members.of_part(part as usize);
+            let solved: Vec<Point> = members.iter().map(|&j| frame[j]).collect();
             let steps = std::iter::once(floor).chain(GUARD_BLEND.into_iter().filter(|&t| t > floor));
             for t in steps {
-                for &j in cx.members.of_part(part as usize) {
-                    frame[j] = solved[j].lerp(fit.transform * rest[j], t);
+                for (&j, &s) in members.iter().zip(&solved) {
+                    frame[j] = s.lerp(fit.transform * rest[j], t);
                 }
                 if part_is_valid(cx, frame, part) {
                     break;

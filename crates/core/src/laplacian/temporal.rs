@@ -833,12 +833,6 @@ impl LaplacianSolver {
         let unknowns = (frames - first) * n;
         let var = |f: usize, j: usize| (f >= first).then(|| (f - first) * n + j);
 
-        let per_row: usize = (0..n).map(|j| (self.neighbors(j).len() + 1).pow(2)).sum();
-        let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(frames * (per_row + 7 * n));
-        let mut rhs = vec![0.0; 2 * unknowns];
-        let push = |r: usize, c: usize, v: f64, triplets: &mut Vec<Triplet<usize, usize, f64>>| {
-            triplets.push(Triplet::new(r.min(c), r.max(c), v));
-        };
         let mut w = Vec::new();
         // Per frame and point, the IRLS weights at the per-frame solution (1 at e = 2).
         let mut glyph_w = vec![1.0; frames * n];
@@ -890,6 +884,12 @@ impl LaplacianSolver {
             return Ok(out);
         }
         // The iteration did not converge (a very large λ): factorise the joint system.
+        let per_row: usize = (0..n).map(|j| (self.neighbors(j).len() + 1).pow(2)).sum();
+        let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(frames * (per_row + 7 * n));
+        let mut rhs = vec![0.0; 2 * unknowns];
+        let push = |r: usize, c: usize, v: f64, triplets: &mut Vec<Triplet<usize, usize, f64>>| {
+            triplets.push(Triplet::new(r.min(c), r.max(c), v));
+        };
         for f in first..frames {
             let a = &aligned[f];
             self.weights_into(a, &mut w);
