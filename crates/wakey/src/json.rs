@@ -18,10 +18,15 @@ pub(crate) fn to_string_shallow<T: Serialize>(value: &T, depth: usize, capacity:
 }
 
 /// [`to_string_shallow`] written to `w` as it is made, without the whole text in memory
-/// (a word cloud's project file is 200 MB).
+/// (a word cloud's project file is 200 MB). The serialiser's many small writes (a few a
+/// coordinate) go to a buffer of its own, so that a `w` behind `dyn Write` is called once
+/// a buffer-full.
 pub(crate) fn to_writer_shallow<T: Serialize, W: io::Write>(value: &T, depth: usize, w: W) -> io::Result<()> {
-    let mut ser = serde_json::Serializer::with_formatter(w, Shallow { depth: 0, max: depth, has_value: false });
-    value.serialize(&mut ser).map_err(io::Error::other)
+    let mut buffered = io::BufWriter::with_capacity(1 << 16, w);
+    let mut ser =
+        serde_json::Serializer::with_formatter(&mut buffered, Shallow { depth: 0, max: depth, has_value: false });
+    value.serialize(&mut ser).map_err(io::Error::other)?;
+    io::Write::flush(&mut buffered)
 }
 
 /// serde_json's `PrettyFormatter` up to `max` levels, `CompactFormatter` below.

@@ -138,7 +138,7 @@ impl Project {
         crate::json::to_string_shallow(self, INDENTED_LEVELS, 64 * 1024 + points * 50)
     }
 
-    /// [`Project::to_json`] written to `w` as it is made (buffer `w`): the same bytes,
+    /// [`Project::to_json`] written to `w` as it is made, 64 KB at a time: the same bytes,
     /// without the whole file in memory.
     pub fn write_json<W: std::io::Write>(&self, w: W) -> std::io::Result<()> {
         crate::json::to_writer_shallow(self, INDENTED_LEVELS, w)
