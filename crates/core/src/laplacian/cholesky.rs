@@ -55,7 +55,12 @@ pub(super) struct Simplicial {
     update_at: Vec<u32>,
     /// Scratch: the permuted right-hand sides.
     work: Vec<[f64; 2]>,
+    /// Scratch of [`Factor::solve_batch`]: per position, [`BATCH`] systems' right-hand sides.
+    work_batch: Vec<[[f64; 2]; BATCH]>,
 }
+
+/// Systems of one pattern that [`Factor::solve_batch`] solves in one pass over it.
+pub(super) const BATCH: usize = 4;
 
 impl Factor {
     /// The symbolic factorisation of the n × n symmetric matrix whose upper triangle is
@@ -150,6 +155,7 @@ impl Factor {
                 row_col,
                 update_at,
                 work: vec![[0.0; 2]; n],
+                work_batch: vec![[[0.0; 2]; BATCH]; n],
             }));
         }
         let req = StackReq::any_of(&[
@@ -219,6 +225,21 @@ impl Factor {
                 let llt = LltRef::new(symbolic, l_values);
                 let rhs = MatMut::from_column_major_slice_mut(rhs, n, 2);
                 llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(scratch));
+            }
+        }
+    }
+
+    /// [`Factor::solve`] for [`BATCH`] systems of this pattern at once, each with its own
+    /// factor `l_values[b]` and right-hand sides `rhs[b]`. Each system's arithmetic is
+    /// [`Factor::solve`]'s, in the same order, so the results are the same to the bit; one
+    /// pass over the pattern serves them all, and their independent sums overlap.
+    pub(super) fn solve_batch(&mut self, l_values: [&[f64]; BATCH], rhs: [&mut [f64]; BATCH]) {
+        match self {
+            Factor::Simplicial(s) => s.solve_batch(l_values, rhs),
+            Factor::Faer { .. } => {
+                for (l, r) in l_values.into_iter().zip(rhs) {
+                    self.solve(l, r);
+                }
             }
         }
     }
@@ -303,6 +324,59 @@ impl Simplicial {
             let v = w[p as usize];
             x[i] = v[0];
             y[i] = v[1];
+        }
+    }
+
+    fn solve_batch(&mut self, l: [&[f64]; BATCH], rhs: [&mut [f64]; BATCH]) {
+        let n = self.fwd.len();
+        let w = &mut self.work_batch;
+        for (b, r) in rhs.iter().enumerate() {
+            let (x, y) = r.split_at(n);
+            for (wi, &f) in w.iter_mut().zip(&self.fwd) {
+                wi[b] = [x[f as usize], y[f as usize]];
+            }
+        }
+        // As in `solve`: L u = w by rows, then Lᵀ v = u by columns of L.
+        for j in 0..n {
+            let rows = self.row_ptr[j] as usize..self.row_ptr[j + 1] as usize;
+            let mut acc = w[j];
+            for (&pos, &k) in self.row_pos[rows.clone()].iter().zip(&self.row_col[rows]) {
+                let wk = w[k as usize];
+                for b in 0..BATCH {
+                    let v = l[b][pos as usize];
+                    acc[b][0] -= v * wk[b][0];
+                    acc[b][1] -= v * wk[b][1];
+                }
+            }
+            let d = self.col_ptr[j] as usize;
+            for b in 0..BATCH {
+                let r = l[b][d];
+                w[j][b] = [acc[b][0] * r, acc[b][1] * r];
+            }
+        }
+        for j in (0..n).rev() {
+            let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
+            let mut acc = w[j];
+            for (p, &i) in (s + 1..e).zip(&self.row_idx[s + 1..e]) {
+                let wi = w[i as usize];
+                for b in 0..BATCH {
+                    let v = l[b][p];
+                    acc[b][0] -= v * wi[b][0];
+                    acc[b][1] -= v * wi[b][1];
+                }
+            }
+            for b in 0..BATCH {
+                let r = l[b][s];
+                w[j][b] = [acc[b][0] * r, acc[b][1] * r];
+            }
+        }
+        for (b, r) in rhs.into_iter().enumerate() {
+            let (x, y) = r.split_at_mut(n);
+            for (i, &p) in self.inv.iter().enumerate() {
+                let v = w[p as usize][b];
+                x[i] = v[0];
+                y[i] = v[1];
+            }
         }
     }
 
@@ -394,6 +468,43 @@ mod tests {
             }
         }
         worst
+    }
+
+    /// The batched solve is the single one, to the bit, for each of its systems (four
+    /// factors of one pattern, as a glyph's frames are). faer's factors (larger systems)
+    /// are solved one at a time by it.
+    #[test]
+    fn a_batch_solves_each_system_as_alone() {
+        let mut rng = Rng(0x5eed_ba7c);
+        for (n, links) in [(1, 0), (7, 2), (60, 3), (300, 3)] {
+            let (pattern, values, _) = spd(n, links, 0.05, &mut rng);
+            let mut f = Factor::new(pattern.as_ref()).unwrap();
+            assert!(f.is_simplicial());
+            let ls: Vec<Vec<f64>> = (0..BATCH)
+                .map(|b| {
+                    let scaled: Vec<f64> = values.iter().map(|v| v * (1.0 + 0.25 * b as f64)).collect();
+                    let mut l = vec![0.0; f.len_val()];
+                    f.factor(pattern.as_ref(), &scaled, &mut l).unwrap();
+                    l
+                })
+                .collect();
+            let rhs: Vec<Vec<f64>> = (0..BATCH).map(|_| (0..2 * n).map(|_| rng.next_f64() - 0.5).collect()).collect();
+            let alone: Vec<Vec<f64>> = ls
+                .iter()
+                .zip(&rhs)
+                .map(|(l, b)| {
+                    let mut x = b.clone();
+                    f.solve(l, &mut x);
+                    x
+                })
+                .collect();
+            let mut batch = rhs.clone();
+            let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
+            f.solve_batch(std::array::from_fn(|i| &ls[i][..]), [a, b, c, d]);
+            for (x, y) in batch.iter().zip(&alone) {
+                assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}");
+            }
+        }
     }
 
     #[test]

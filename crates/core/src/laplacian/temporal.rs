@@ -23,6 +23,7 @@
 use faer::sparse::Triplet;
 use kurbo::Point;
 
+use super::cholesky::BATCH;
 use super::{LaplacianSolver, NormalSystem, IRLS_FLOOR};
 use crate::error::{ParameterError, SolveError};
 use crate::CoreError;
@@ -207,6 +208,32 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
         }
     }
     merged
+}
+
+/// The preconditioner on frames `ks` (distinct) of `src` into `z` (2n values a frame): each
+/// frame's own block M_k, factorised, solved for; [`BATCH`] frames at a time, which gives
+/// the same values as one at a time.
+fn precondition(sys: &mut NormalSystem, blocks: &[FrameBlock], ks: &[usize], src: &[f64], z: &mut [f64], n: usize) {
+    let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
+    for &k in ks {
+        z[frame(k)].copy_from_slice(&src[frame(k)]);
+    }
+    let mut groups = ks.chunks_exact(BATCH);
+    for g in &mut groups {
+        match z.get_disjoint_mut(std::array::from_fn::<_, BATCH, _>(|i| frame(g[i]))) {
+            Ok(parts) => sys.solve_batch_with(std::array::from_fn(|i| &blocks[g[i]].l_values[..]), parts),
+            // Not distinct after all: one at a time, each from `src` again.
+            Err(_) => {
+                for &k in g {
+                    z[frame(k)].copy_from_slice(&src[frame(k)]);
+                    sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+                }
+            }
+        }
+    }
+    for &k in groups.remainder() {
+        sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+    }
 }
 
 impl LaplacianSolver {
@@ -521,9 +548,8 @@ impl LaplacianSolver {
                 }
             }
             let mut s = 0;
+            precondition(sys, &cache.blocks, upto(0), &rp, &mut z, n);
             for &k in upto(0) {
-                z[frame(k)].copy_from_slice(&rp[frame(k)]);
-                sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
                 p[frame(k)].copy_from_slice(&z[frame(k)]);
                 mp[frame(k)].copy_from_slice(&rp[frame(k)]);
             }
@@ -579,9 +605,8 @@ impl LaplacianSolver {
                         let block = &mut cache.blocks[k];
                         self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
                     }
-                    z[frame(k)].copy_from_slice(&rp[frame(k)]);
-                    sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
                 }
+                precondition(sys, &cache.blocks, next, &rp, &mut z, n);
                 for (c, rzc) in rz.iter_mut().enumerate() {
                     let rz_new = dot(&rp, &z, c, next);
                     let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
@@ -652,9 +677,8 @@ impl LaplacianSolver {
                         v[frame(k)].fill(0.0);
                     }
                 }
+                precondition(sys, &cache.blocks, &window, &r, &mut z, n);
                 for &k in &window {
-                    z[frame(k)].copy_from_slice(&r[frame(k)]);
-                    sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
                     p[frame(k)].copy_from_slice(&z[frame(k)]);
                     mp[frame(k)].copy_from_slice(&r[frame(k)]);
                 }
@@ -712,10 +736,7 @@ impl LaplacianSolver {
                             }
                         }
                     }
-                    for &k in &window {
-                        z[frame(k)].copy_from_slice(&r[frame(k)]);
-                        sys.solve_with(&cache.blocks[k].l_values, &mut z[frame(k)]);
-                    }
+                    precondition(sys, &cache.blocks, &window, &r, &mut z, n);
                     for (c, rzc) in rz.iter_mut().enumerate() {
                         let rz_new = dot(&r, &z, c, &window);
                         let beta = if *rzc > 0.0 { rz_new / *rzc } else { 0.0 };
