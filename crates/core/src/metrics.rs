@@ -167,11 +167,35 @@ impl SimilarityFitter {
 struct PartSamples {
     /// The part's contours, in outline order (so its path is [`Outline::part_path`]'s).
     contours: Vec<usize>,
+    /// The path's segments by their points ([`PartSamples::segment_points`]).
+    segs: Vec<SegPoints>,
+    /// The samples: (segment, t).
     at: Vec<(u32, f64)>,
     rest: Vec<Vec2>,
     centre: Vec2,
     /// Σ |x − centre|² over the rest samples.
     spread: f64,
+}
+
+/// One path segment by the indices of its points.
+#[derive(Debug, Clone, Copy)]
+enum SegPoints {
+    Line([u32; 2]),
+    Quad([u32; 3]),
+    Cubic([u32; 4]),
+}
+
+impl SegPoints {
+    /// The segment on `pos`.
+    fn on(self, pos: &[Point]) -> kurbo::PathSeg {
+        use kurbo::{CubicBez, Line, PathSeg, QuadBez};
+        let p = |i: u32| pos[i as usize];
+        match self {
+            SegPoints::Line([a, b]) => PathSeg::Line(Line::new(p(a), p(b))),
+            SegPoints::Quad([a, b, c]) => PathSeg::Quad(QuadBez::new(p(a), p(b), p(c))),
+            SegPoints::Cubic([a, b, c, d]) => PathSeg::Cubic(CubicBez::new(p(a), p(b), p(c), p(d))),
+        }
+    }
 }
 
 impl PartSamples {
@@ -185,71 +209,59 @@ impl PartSamples {
         path
     }
 
-    /// The segments of [`path`](Self::path) on `positions`, as `BezPath::segments` gives
-    /// them (a close adds a line back to the start when the contour does not end there),
-    /// without building the path.
-    fn segments(&self, outline: &Outline, positions: &[Point]) -> Vec<kurbo::PathSeg> {
-        use kurbo::{CubicBez, Line, PathSeg, QuadBez};
+    /// The part's path segments on `positions`, as [`kurbo::BezPath::segments`] gives them
+    /// for [`PartSamples::path`] (a closing line where the rest shape has one).
+    #[cfg(test)]
+    fn segments(&self, positions: &[Point]) -> Vec<kurbo::PathSeg> {
+        self.segs.iter().map(|s| s.on(positions)).collect()
+    }
+
+    /// The segments of the part's path by their points' indices, as
+    /// [`kurbo::BezPath::segments`] walks [`PartSamples::path`] on `rest`: a frame's
+    /// segments are these on its points, with no path built.
+    fn segment_points(outline: &Outline, contours: &[usize], rest: &[Point]) -> Vec<SegPoints> {
         let mut segs = Vec::new();
         // (start, last) as the path's segment iterator tracks them across its contours.
-        let mut at: Option<(Point, Point)> = None;
-        for &c in &self.contours {
+        let mut at: Option<(u32, u32)> = None;
+        for &c in contours {
             let contour = &outline.contours[c];
-            let mut k = contour.first_point as usize;
+            let mut k = contour.first_point;
             for v in &contour.verbs {
                 if at.is_none() {
                     // The first element opens the iteration at its end point (a close
                     // cannot open it: it is skipped).
                     let end = match v {
-                        Verb::Move | Verb::Line => Some(positions[k]),
-                        Verb::Quad => Some(positions[k + 1]),
-                        Verb::Cubic => Some(positions[k + 2]),
+                        Verb::Move | Verb::Line => Some(k),
+                        Verb::Quad => Some(k + 1),
+                        Verb::Cubic => Some(k + 2),
                         Verb::Close => None,
                     };
                     at = end.map(|e| (e, e));
                 }
                 if let Some((start, last)) = at.as_mut() {
-                    push_segment(&mut segs, *v, positions, k, start, last);
-                }
-                k += v.arity();
-            }
-        }
-        return segs;
-
-        fn push_segment(
-            segs: &mut Vec<PathSeg>,
-            v: Verb,
-            pos: &[Point],
-            k: usize,
-            start: &mut Point,
-            last: &mut Point,
-        ) {
-            match v {
-                Verb::Move => {
-                    *start = pos[k];
-                    *last = pos[k];
-                }
-                Verb::Line => segs.push(PathSeg::Line(Line::new(std::mem::replace(last, pos[k]), pos[k]))),
-                Verb::Quad => {
-                    segs.push(PathSeg::Quad(QuadBez::new(std::mem::replace(last, pos[k + 1]), pos[k], pos[k + 1])));
-                }
-                Verb::Cubic => segs.push(PathSeg::Cubic(CubicBez::new(
-                    std::mem::replace(last, pos[k + 2]),
-                    pos[k],
-                    pos[k + 1],
-                    pos[k + 2],
-                ))),
-                Verb::Close => {
-                    if *last != *start {
-                        segs.push(PathSeg::Line(Line::new(std::mem::replace(last, *start), *start)));
+                    match v {
+                        Verb::Move => (*start, *last) = (k, k),
+                        Verb::Line => segs.push(SegPoints::Line([std::mem::replace(last, k), k])),
+                        Verb::Quad => segs.push(SegPoints::Quad([std::mem::replace(last, k + 1), k, k + 1])),
+                        Verb::Cubic => segs.push(SegPoints::Cubic([std::mem::replace(last, k + 2), k, k + 1, k + 2])),
+                        Verb::Close => {
+                            if rest[*last as usize] != rest[*start as usize] {
+                                segs.push(SegPoints::Line([*last, *start]));
+                            }
+                            *last = *start;
+                        }
                     }
                 }
+                k += v.arity() as u32;
             }
         }
+        segs
     }
 
     fn new(outline: &Outline, contours: Vec<usize>) -> Self {
-        let mut samples = PartSamples { contours, at: Vec::new(), rest: Vec::new(), centre: Vec2::ZERO, spread: 0.0 };
+        let segs = Self::segment_points(outline, &contours, &outline.points);
+        let mut samples =
+            PartSamples { contours, segs, at: Vec::new(), rest: Vec::new(), centre: Vec2::ZERO, spread: 0.0 };
         let rest_path = samples.path(outline, &outline.points);
         let size = {
             let b = kurbo::Shape::bounding_box(&rest_path);
@@ -257,7 +269,7 @@ impl PartSamples {
         };
         let h = size / 64.0;
         let (mut at, mut rest) = (Vec::new(), Vec::new());
-        for (i, r) in rest_path.segments().enumerate() {
+        for (i, r) in rest_path.segments().enumerate().take(samples.segs.len()) {
             let n = ((r.arclen(1e-3) / h).ceil() as usize).clamp(1, 1000);
             for k in 0..n {
                 let t = k as f64 / n as f64;
@@ -276,8 +288,7 @@ impl PartSamples {
         if frame.len() != outline.len() || self.rest.len() < 2 || self.spread <= 0.0 {
             return None;
         }
-        let segs = self.segments(outline, frame);
-        let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| segs[i as usize].eval(t).to_vec2()).collect();
+        let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| self.segs[i as usize].on(frame).eval(t).to_vec2()).collect();
         let (cx, k) = (self.centre, ys.len() as f64);
         let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
         // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
@@ -377,7 +388,9 @@ mod tests {
     #[test]
     fn part_segments_are_the_paths() {
         // Two contours of one part: lines, quads and cubics, one closed on its start
-        // point and one not; on random frames a contour's last point leaves its start.
+        // point and one not, on random frames that move coincident points alike (as the
+        // deformation's nodes do; a frame that moves them apart keeps the rest's segments,
+        // `a_frame_that_closes_a_contour_onto_its_start_is_fitted`).
         let p = Point::new;
         let mut rng = crate::test_rng::Rng(0x2545_F491_4F6C_DD1D);
         let outline = Outline {
@@ -417,11 +430,41 @@ mod tests {
             let frame: Vec<Point> = if round == 0 {
                 outline.points.clone()
             } else {
-                outline.points.iter().map(|q| p(q.x + rng.next_f64() - 0.5, q.y + rng.next_f64() - 0.5)).collect()
+                // Coincident points move alike (as nodes do): a point's move is its rest
+                // position's.
+                let moves: Vec<(Point, Point)> =
+                    outline.points.iter().map(|&q| (q, p(rng.next_f64() - 0.5, rng.next_f64() - 0.5))).collect();
+                let move_of = |q: Point| moves.iter().find(|(r, _)| *r == q).map_or(Point::ZERO, |m| m.1);
+                outline.points.iter().map(|&q| q + move_of(q).to_vec2()).collect()
             };
             let want: Vec<kurbo::PathSeg> = samples.path(&outline, &frame).segments().collect();
-            assert_eq!(samples.segments(&outline, &frame), want, "round {round}");
+            assert_eq!(samples.segments(&frame), want, "round {round}");
         }
+    }
+
+    /// A frame that moves a contour's last point onto its start keeps the rest shape's
+    /// closing line (of length 0 there): the samples stay on their segments, and the fit
+    /// does not run past the frame's segments.
+    #[test]
+    fn a_frame_that_closes_a_contour_onto_its_start_is_fitted() {
+        let p = Point::new;
+        let outline = Outline {
+            points: vec![p(0.0, 0.0), p(10.0, 0.0), p(10.0, 20.0), p(5.0, 25.0), p(0.0, 20.0)],
+            contours: vec![Contour {
+                part: 0,
+                verbs: vec![Verb::Move, Verb::Line, Verb::Quad, Verb::Line, Verb::Close],
+                first_point: 0,
+                point_count: 5,
+            }],
+            parts: vec![Part { text: "x".into(), ..Part::default() }],
+            layout_box: Rect::new(0.0, 0.0, 10.0, 25.0),
+        };
+        let mut frame = outline.points.clone();
+        frame[4] = frame[0];
+        let fit = SimilarityFitter::new(&outline).fit(&outline, 0, &frame).expect("a fit");
+        assert!(fit.residual.is_finite() && fit.residual > 0.0, "{fit:?}");
+        let samples = PartSamples::new(&outline, vec![0]);
+        assert_eq!(samples.segments(&frame).len(), samples.segments(&outline.points).len());
     }
 
     #[test]
