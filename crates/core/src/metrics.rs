@@ -187,6 +187,7 @@ enum SegPoints {
 
 impl SegPoints {
     /// The segment on `pos`.
+    #[cfg(test)]
     fn on(self, pos: &[Point]) -> kurbo::PathSeg {
         use kurbo::{CubicBez, Line, PathSeg, QuadBez};
         let p = |i: u32| pos[i as usize];
@@ -194,6 +195,18 @@ impl SegPoints {
             SegPoints::Line([a, b]) => PathSeg::Line(Line::new(p(a), p(b))),
             SegPoints::Quad([a, b, c]) => PathSeg::Quad(QuadBez::new(p(a), p(b), p(c))),
             SegPoints::Cubic([a, b, c, d]) => PathSeg::Cubic(CubicBez::new(p(a), p(b), p(c), p(d))),
+        }
+    }
+
+    /// The segment on `pos` at `t`: `self.on(pos).eval(t)`, without the enum between.
+    #[inline]
+    fn eval(self, pos: &[Point], t: f64) -> Point {
+        use kurbo::{CubicBez, Line, ParamCurve, QuadBez};
+        let p = |i: u32| pos[i as usize];
+        match self {
+            SegPoints::Line([a, b]) => Line::new(p(a), p(b)).eval(t),
+            SegPoints::Quad([a, b, c]) => QuadBez::new(p(a), p(b), p(c)).eval(t),
+            SegPoints::Cubic([a, b, c, d]) => CubicBez::new(p(a), p(b), p(c), p(d)).eval(t),
         }
     }
 }
@@ -288,7 +301,7 @@ impl PartSamples {
         if frame.len() != outline.len() || self.rest.len() < 2 || self.spread <= 0.0 {
             return None;
         }
-        let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| self.segs[i as usize].on(frame).eval(t).to_vec2()).collect();
+        let ys: Vec<Vec2> = self.at.iter().map(|&(i, t)| self.segs[i as usize].eval(frame, t).to_vec2()).collect();
         let (cx, k) = (self.centre, ys.len() as f64);
         let cy = ys.iter().fold(Vec2::ZERO, |a, v| a + *v) / k;
         // Best a = s·e^{iθ} in complex form: a = Σ conj(x) y / Σ |x|².
