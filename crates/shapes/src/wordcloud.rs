@@ -590,6 +590,75 @@ mod tests {
         assert!((size_for(2.0, 1.0, 5.0, &lin) - 20.0).abs() < 1e-9);
     }
 
+    /// The placement as it was before it skipped candidates: every candidate on the spiral
+    /// tested in turn.
+    fn place_boxes_one_by_one(
+        sizes: &[(f64, f64)],
+        frame_w: f64,
+        frame_h: f64,
+        padding: f64,
+        seed: u64,
+    ) -> Vec<Option<Point>> {
+        let mut rng = Rng(seed ^ 0x5eed_c10d);
+        let mut placed: Vec<Rect> = Vec::new();
+        let aspect = frame_w / frame_h.max(1e-9);
+        let centre = Point::new(frame_w / 2.0, frame_h / 2.0);
+        let max_r = frame_w.hypot(frame_h) / 2.0;
+        let min_h = sizes.iter().map(|s| s.1).fold(f64::INFINITY, f64::min).max(1.0);
+        let step = (min_h / 4.0).max(0.5);
+        let b = step / std::f64::consts::TAU;
+        let mut out = Vec::new();
+        for &(w, h) in sizes {
+            let (pw, ph) = (w + 2.0 * padding, h + 2.0 * padding);
+            if pw > frame_w || ph > frame_h || !(w.is_finite() && h.is_finite()) {
+                out.push(None);
+                continue;
+            }
+            let phase = rng.unit() * std::f64::consts::TAU;
+            let dir = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
+            let mut theta = 0.0f64;
+            out.push(loop {
+                let r = b * theta;
+                if r > max_r {
+                    break None;
+                }
+                let a = phase + dir * theta;
+                let c = centre + Vec2::new(r * a.cos() * aspect.sqrt(), r * a.sin() / aspect.sqrt());
+                let cand = Rect::new(c.x - pw / 2.0, c.y - ph / 2.0, c.x + pw / 2.0, c.y + ph / 2.0);
+                let inside = cand.x0 >= 0.0 && cand.y0 >= 0.0 && cand.x1 <= frame_w && cand.y1 <= frame_h;
+                if inside && !placed.iter().any(|p| overlaps(p, &cand)) {
+                    placed.push(cand);
+                    break Some(Point::new(cand.x0 + padding, cand.y0 + padding));
+                }
+                theta += (step / r.max(step)).min(0.5);
+            });
+        }
+        out
+    }
+
+    /// Skipping the candidates a blocking box certainly blocks gives every box the place that
+    /// testing each candidate gives, to the bit: frames wide, tall and square, few and many
+    /// boxes, some that do not fit.
+    #[test]
+    fn skipping_candidates_places_every_box_as_testing_each_does() {
+        let mut rng = Rng(11);
+        for (frame_w, frame_h, count, padding) in
+            [(600.0, 340.0, 120, 2.0), (300.0, 900.0, 60, 0.0), (500.0, 500.0, 100, 3.5)]
+        {
+            let sizes: Vec<(f64, f64)> =
+                (0..count).map(|_| (6.0 + rng.unit() * 120.0, 5.0 + rng.unit() * 40.0)).collect();
+            for seed in [1, 2] {
+                let fast = place_boxes(&sizes, frame_w, frame_h, padding, seed);
+                let slow = place_boxes_one_by_one(&sizes, frame_w, frame_h, padding, seed);
+                let bits = |v: &[Option<Point>]| -> Vec<Option<(u64, u64)>> {
+                    v.iter().map(|p| p.map(|p| (p.x.to_bits(), p.y.to_bits()))).collect()
+                };
+                assert_eq!(bits(&fast), bits(&slow), "{frame_w}×{frame_h}, {count} boxes, seed {seed}");
+                assert!(fast.iter().any(Option::is_some));
+            }
+        }
+    }
+
     #[test]
     fn boxes_never_overlap_and_stay_inside() {
         let mut rng = Rng(7);
