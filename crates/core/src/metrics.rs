@@ -455,13 +455,10 @@ mod tests {
         }
     }
 
-    /// A frame that moves a contour's last point onto its start keeps the rest shape's
-    /// closing line (of length 0 there): the samples stay on their segments, and the fit
-    /// does not run past the frame's segments.
-    #[test]
-    fn a_frame_that_closes_a_contour_onto_its_start_is_fitted() {
+    /// One glyph, a house of five points: lines, a quad, and a close back to its start.
+    fn house() -> Outline {
         let p = Point::new;
-        let outline = Outline {
+        Outline {
             points: vec![p(0.0, 0.0), p(10.0, 0.0), p(10.0, 20.0), p(5.0, 25.0), p(0.0, 20.0)],
             contours: vec![Contour {
                 part: 0,
@@ -471,7 +468,15 @@ mod tests {
             }],
             parts: vec![Part { text: "x".into(), ..Part::default() }],
             layout_box: Rect::new(0.0, 0.0, 10.0, 25.0),
-        };
+        }
+    }
+
+    /// A frame that moves a contour's last point onto its start keeps the rest shape's
+    /// closing line (of length 0 there): the samples stay on their segments, and the fit
+    /// does not run past the frame's segments.
+    #[test]
+    fn a_frame_that_closes_a_contour_onto_its_start_is_fitted() {
+        let outline = house();
         let mut frame = outline.points.clone();
         frame[4] = frame[0];
         let fit = SimilarityFitter::new(&outline).fit(&outline, 0, &frame).expect("a fit");
@@ -483,17 +488,7 @@ mod tests {
     #[test]
     fn similarity_has_no_distortion_and_a_shear_has_some() {
         let p = Point::new;
-        let outline = Outline {
-            points: vec![p(0.0, 0.0), p(10.0, 0.0), p(10.0, 20.0), p(5.0, 25.0), p(0.0, 20.0)],
-            contours: vec![Contour {
-                part: 0,
-                verbs: vec![Verb::Move, Verb::Line, Verb::Quad, Verb::Line, Verb::Close],
-                first_point: 0,
-                point_count: 5,
-            }],
-            parts: vec![Part { text: "x".into(), ..Part::default() }],
-            layout_box: Rect::new(0.0, 0.0, 10.0, 25.0),
-        };
+        let outline = house();
         let (c, s) = (0.3f64.cos(), 0.3f64.sin());
         let sim: Vec<Point> =
             outline.points.iter().map(|q| p(2.0 * (c * q.x - s * q.y) + 5.0, 2.0 * (s * q.x + c * q.y))).collect();

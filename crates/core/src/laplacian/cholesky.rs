@@ -53,9 +53,9 @@ pub(super) struct Simplicial {
     /// where each product L(i, k) L(j, k), i ≥ j, lands in column j. Fixed by the pattern,
     /// so the factorisation scatters without a row map.
     update_at: Vec<u32>,
-    /// Scratch: the permuted right-hand sides.
+    /// Scratch of `mul_add`: the permuted x.
     work: Vec<[f64; 2]>,
-    /// Scratch of [`Factor::solve_batch`]: per position, [`BATCH`] systems' right-hand sides.
+    /// Scratch of the solves: per position, up to [`BATCH`] systems' permuted right-hand sides.
     work_batch: Vec<[[f64; 2]; BATCH]>,
 }
 
@@ -290,44 +290,19 @@ impl Simplicial {
     }
 
     fn solve(&mut self, l: &[f64], rhs: &mut [f64]) {
-        let n = self.fwd.len();
-        let (x, y) = rhs.split_at_mut(n);
-        let w = &mut self.work;
-        for (wi, &f) in w.iter_mut().zip(&self.fwd) {
-            *wi = [x[f as usize], y[f as usize]];
-        }
-        // L u = w, by rows (independent loads, where going by columns chains stores).
-        for j in 0..n {
-            let rows = self.row_ptr[j] as usize..self.row_ptr[j + 1] as usize;
-            let mut acc = w[j];
-            for (&pos, &k) in self.row_pos[rows.clone()].iter().zip(&self.row_col[rows]) {
-                let (v, wk) = (l[pos as usize], w[k as usize]);
-                acc[0] -= v * wk[0];
-                acc[1] -= v * wk[1];
-            }
-            let r = l[self.col_ptr[j] as usize];
-            w[j] = [acc[0] * r, acc[1] * r];
-        }
-        // Lᵀ v = u, by columns of L (rows of Lᵀ).
-        for j in (0..n).rev() {
-            let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let mut acc = w[j];
-            for (&i, &v) in self.row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
-                let wi = w[i as usize];
-                acc[0] -= v * wi[0];
-                acc[1] -= v * wi[1];
-            }
-            let r = l[s];
-            w[j] = [acc[0] * r, acc[1] * r];
-        }
-        for (i, &p) in self.inv.iter().enumerate() {
-            let v = w[p as usize];
-            x[i] = v[0];
-            y[i] = v[1];
-        }
+        self.solve_lanes([l], [rhs]);
     }
 
     fn solve_batch(&mut self, l: [&[f64]; BATCH], rhs: [&mut [f64]; BATCH]) {
+        self.solve_lanes(l, rhs);
+    }
+
+    /// Solves `B` ≤ [`BATCH`] systems of the pattern, one a lane of the scratch: for each, the
+    /// permuted right-hand sides, L u = w by rows (independent loads, where going by columns
+    /// chains stores), then Lᵀ v = u by columns of L (rows of Lᵀ), and back. One system's
+    /// arithmetic does not depend on `B`.
+    fn solve_lanes<const B: usize>(&mut self, l: [&[f64]; B], rhs: [&mut [f64]; B]) {
+        const { assert!(B <= BATCH) };
         let n = self.fwd.len();
         let w = &mut self.work_batch;
         for (b, r) in rhs.iter().enumerate() {
@@ -336,20 +311,19 @@ impl Simplicial {
                 wi[b] = [x[f as usize], y[f as usize]];
             }
         }
-        // As in `solve`: L u = w by rows, then Lᵀ v = u by columns of L.
         for j in 0..n {
             let rows = self.row_ptr[j] as usize..self.row_ptr[j + 1] as usize;
             let mut acc = w[j];
             for (&pos, &k) in self.row_pos[rows.clone()].iter().zip(&self.row_col[rows]) {
                 let wk = w[k as usize];
-                for b in 0..BATCH {
+                for b in 0..B {
                     let v = l[b][pos as usize];
                     acc[b][0] -= v * wk[b][0];
                     acc[b][1] -= v * wk[b][1];
                 }
             }
             let d = self.col_ptr[j] as usize;
-            for b in 0..BATCH {
+            for b in 0..B {
                 let r = l[b][d];
                 w[j][b] = [acc[b][0] * r, acc[b][1] * r];
             }
@@ -359,13 +333,13 @@ impl Simplicial {
             let mut acc = w[j];
             for (p, &i) in (s + 1..e).zip(&self.row_idx[s + 1..e]) {
                 let wi = w[i as usize];
-                for b in 0..BATCH {
+                for b in 0..B {
                     let v = l[b][p];
                     acc[b][0] -= v * wi[b][0];
                     acc[b][1] -= v * wi[b][1];
                 }
             }
-            for b in 0..BATCH {
+            for b in 0..B {
                 let r = l[b][s];
                 w[j][b] = [acc[b][0] * r, acc[b][1] * r];
             }
