@@ -78,22 +78,86 @@ async function loadSettings() {
   return { lastGif, pendingGif };
 }
 
-/** Takes GIF bytes: decodes (once) and tracks (once), then generates. */
+// Videos (MP4, WebM) are decoded by the browser itself: sampled at this rate, as the
+// frames of the animation the engine tracks (its limits on frames and pixels still hold).
+const VIDEO_FPS = 15;
+const MAX_VIDEO_PIXELS = 200_000_000; // the engine's limit on the pixels of all frames
+
+/** The MIME type of a driving animation from its first bytes (as the engine tells them). */
+function animationType(b) {
+  if (b.length >= 8 && String.fromCharCode(b[4], b[5], b[6], b[7]) === 'ftyp') return 'video/mp4';
+  if (b.length >= 4 && b[0] === 0x1a && b[1] === 0x45 && b[2] === 0xdf && b[3] === 0xa3) return 'video/webm';
+  if (b.length >= 8 && b[0] === 0x89 && b[1] === 0x50) return 'image/png';
+  if (b.length >= 12 && String.fromCharCode(b[8], b[9], b[10], b[11]) === 'WEBP') return 'image/webp';
+  return 'image/gif';
+}
+
+/** A video's frames through a <video> element: seeks to each sample time and reads the
+ * frame back from a canvas. Resolves to the engine's `Gif`, throws a readable error. */
+async function videoGif(bytes, type, name) {
+  const url = URL.createObjectURL(new Blob([bytes], { type }));
+  const v = document.createElement('video');
+  v.muted = true;
+  v.preload = 'auto';
+  try {
+    await new Promise((resolve, reject) => {
+      v.addEventListener('loadeddata', resolve, { once: true });
+      v.addEventListener('error', () => reject(new Error('this browser cannot decode the video (or it is damaged)')), { once: true });
+      v.src = url;
+    });
+    const { videoWidth: w, videoHeight: h, duration } = v;
+    if (!w || !h || !Number.isFinite(duration) || duration <= 0) throw new Error('the video has no frames this browser can show');
+    const n = Math.max(1, Math.round(duration * VIDEO_FPS));
+    if (w * h * n > MAX_VIDEO_PIXELS) {
+      throw new Error(`the video is too long or too large: ${n} frames of ${w}×${h} at ${VIDEO_FPS} fps are over the limit of ${MAX_VIDEO_PIXELS / 1e6} million pixels; cut it shorter or smaller`);
+    }
+    const canvas = document.createElement('canvas');
+    canvas.width = w;
+    canvas.height = h;
+    const ctx = canvas.getContext('2d', { willReadFrequently: true });
+    const rgba = new Uint8Array(w * h * 4 * n);
+    for (let i = 0; i < n; i++) {
+      const t = Math.min((i + 0.5) / VIDEO_FPS, duration - 1e-3);
+      await new Promise((resolve, reject) => {
+        v.addEventListener('seeked', resolve, { once: true });
+        v.addEventListener('error', () => reject(new Error('the video could not be read to its end')), { once: true });
+        v.currentTime = t;
+      });
+      ctx.clearRect(0, 0, w, h);
+      ctx.drawImage(v, 0, 0, w, h);
+      rgba.set(ctx.getImageData(0, 0, w, h).data, i * w * h * 4);
+      if (i % 5 === 0) setStatus(`Reading ${name}: frame ${i + 1} of ${n}…`, 'busy');
+    }
+    const gif = Gif.fromFrames(w, h, rgba, new Uint32Array(n).fill(Math.round(1000 / VIDEO_FPS)));
+    ctx.putImageData(new ImageData(new Uint8ClampedArray(rgba.buffer, 0, w * h * 4), w, h), 0, 0);
+    return { gif, thumb: canvas.toDataURL('image/png') };
+  } finally {
+    v.removeAttribute('src');
+    v.load();
+    URL.revokeObjectURL(url);
+  }
+}
+
+/** Takes a driving animation's bytes (GIF, APNG, WebP, or a video the browser decodes):
+ * decodes (once) and tracks (once), then generates. */
 async function useGif(bytes, name, remember = true) {
   // A run in progress must not touch the GIF freed here: it stops at its next pause.
   if (state.busy) state.again = true;
   state.gif?.free();
   state.tracks?.free();
   state.gif = state.tracks = null;
+  const type = animationType(bytes);
+  let thumb = null;
   try {
-    state.gif = new Gif(bytes);
+    if (type.startsWith('video/')) ({ gif: state.gif, thumb } = await videoGif(bytes, type, name));
+    else state.gif = new Gif(bytes);
   } catch (e) {
     setStatus(`${name}: ${e.message}`, 'error');
     return;
   }
   state.gifName = name;
-  URL.revokeObjectURL(ui.thumb.src);
-  ui.thumb.src = URL.createObjectURL(new Blob([bytes], { type: 'image/gif' }));
+  if (ui.thumb.src.startsWith('blob:')) URL.revokeObjectURL(ui.thumb.src);
+  ui.thumb.src = thumb || URL.createObjectURL(new Blob([bytes], { type }));
   ui.thumb.hidden = false;
   ui.dropText.innerHTML = '';
   const b = document.createElement('strong');
@@ -321,7 +385,7 @@ async function main() {
     return;
   }
   document.body.dataset.engine = 'ready';
-  setStatus('Choose a GIF to start');
+  setStatus('Choose a GIF (or an APNG, a WebP, a video) to start');
 
   ui.file.addEventListener('change', () => fromFile(ui.file.files[0]));
   for (const el of [ui.drop, document.body]) {

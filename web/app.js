@@ -193,6 +193,8 @@ async function uploadGif(file) {
     if (u.kind === 'font') throw new Error('That file is a font, not a GIF. Use "Upload a font…" for fonts.');
     if (u.kind !== 'gif') throw new Error(`That file is an ${u.kind.toUpperCase()}, not a GIF. Use the SVG mode for drawings.`);
     selectGif(u);
+    // A video comes back as the animated PNG of its frames: say so.
+    if (u.warnings?.length) toast(`${u.name}: ${u.warnings.join('; ')}.`, 'info');
     await loadRecent();
   } catch (e) { fail(e); }
 }
@@ -1531,7 +1533,7 @@ function wire() {
   drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); uploadGif(e.dataTransfer.files[0]); });
   drop.addEventListener('click', (e) => { if (e.target === drop) $('#gif-file').click(); });
   document.addEventListener('paste', (e) => {
-    const f = [...(e.clipboardData?.files || [])].find((x) => x.type === 'image/gif');
+    const f = [...(e.clipboardData?.files || [])].find((x) => /^(image|video)\//.test(x.type));
     if (f) { e.preventDefault(); uploadGif(f); }
   });
   $('#font-upload-btn').addEventListener('click', () => $('#font-file').click());
@@ -1702,6 +1704,13 @@ async function init() {
     // FOMM is offered only when the server has its weights.
     $('#detector-row').hidden = !(health.detectors || []).includes('fomm');
     $('#nkeypoints').closest('label').hidden = false;
+    // The driving formats this server reads (videos where it has ffmpeg), for the file picker.
+    const inputs = health.inputs || [];
+    if (inputs.length) {
+      $('#gif-file').accept = inputs.flatMap((f) => [f.mime, ...f.extensions.map((x) => `.${x}`)]).join(',');
+      $('#drop-hint p').title = `Driving animations: ${inputs.map((f) => f.name).join(', ')}`;
+      if (!inputs.some((f) => f.mime.startsWith('video/'))) $('#drop-formats').textContent = '(or an animated WebP or APNG)';
+    }
     $('#drop-hint').append(h('p', { class: 'hint' },
       `Up to ${(health.limits.max_upload_bytes / 1048576).toFixed(0)} MB, ${health.limits.max_dimension}×${health.limits.max_dimension} px, ${health.limits.max_frames} frames.`));
     await Promise.all([loadFonts(), loadRecent()]);

@@ -3,7 +3,9 @@
 // through the service worker. Needs ./scripts/build-wasm.sh (it fills extension/pkg).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { existsSync, readFileSync } from 'node:fs';
+import { execFileSync } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { gunzipSync } from 'node:zlib';
 import { launchPersistent } from './chromium.mjs';
@@ -122,8 +124,59 @@ test('popup: a file that is not a GIF gives a readable error', async () => {
   const { page } = await popup();
   await page.setInputFiles('#file', { name: 'note.gif', mimeType: 'image/gif', buffer: Buffer.from('not a gif') });
   await page.waitForSelector('body[data-state=error]');
-  assert.match(await page.textContent('#status'), /note\.gif: cannot use the GIF/);
+  assert.match(await page.textContent('#status'), /note\.gif: cannot use the animation/);
   await page.close();
+});
+
+test('popup: an APNG, an animated WebP and a WebM video drive the text too', async () => {
+  // The test GIF made into each by ffmpeg (scripts/setup.sh installs it; a missing ffmpeg
+  // fails this test rather than skipping it).
+  const dir = mkdtempSync(join(tmpdir(), 'wakey-ext-'));
+  try {
+    const gif = join(dir, 'c.gif');
+    writeFileSync(gif, gifBytes);
+    const make = (name, args) => {
+      execFileSync('ffmpeg', ['-v', 'error', '-y', '-i', gif, ...args, join(dir, name)]);
+      return readFileSync(join(dir, name));
+    };
+    const inputs = [
+      ['c.apng', 'image/apng', make('c.apng', ['-f', 'apng', '-plays', '0'])],
+      ['c.webp', 'image/webp', make('c.webp', ['-c:v', 'libwebp_anim', '-lossless', '1', '-loop', '0'])],
+      ['c.webm', 'video/webm', make('c.webm', ['-c:v', 'libvpx-vp9', '-pix_fmt', 'yuv420p', '-b:v', '1M'])],
+    ];
+    const { page, errors } = await popup();
+    for (const [name, mimeType, buffer] of inputs) {
+      await page.setInputFiles('#file', { name, mimeType, buffer });
+      await page.waitForFunction(
+        (n) => document.body.dataset.state === 'ready' && document.getElementById('drop').textContent.includes(n),
+        name, { timeout: 60_000 });
+      const frames = Number(await page.evaluate(() => document.body.dataset.frames));
+      const thumb = await page.$eval('#thumb', (i) => i.src);
+      if (mimeType.startsWith('video/')) {
+        // Decoded by the browser, sampled at 15 fps: the 0.98 s clip gives 14 to 16 frames,
+        // and the thumbnail is its first frame.
+        assert.ok(frames >= 14 && frames <= 16, `${name}: ${frames} frames`);
+        assert.match(thumb, /^data:image\/png/);
+      } else if (name.endsWith('.webp')) {
+        // libwebp's animation encoder merges frames that repeat the one before (12 of 14 here).
+        assert.ok(frames >= FRAMES - 2 && frames <= FRAMES, `${name}: ${frames} frames`);
+        assert.match(thumb, /^blob:/);
+      } else {
+        assert.equal(frames, FRAMES, `${name}: every frame, as the GIF`);
+        assert.match(thumb, /^blob:/);
+      }
+      assert.match(await page.textContent('#status'), new RegExp(`${frames} frames`));
+    }
+    // A video the browser cannot decode: a readable error, and the last animation stays.
+    const junk = Buffer.concat([Buffer.from([0x1a, 0x45, 0xdf, 0xa3]), Buffer.alloc(400, 7)]);
+    await page.setInputFiles('#file', { name: 'junk.webm', mimeType: 'video/webm', buffer: junk });
+    await page.waitForSelector('body[data-state=error]', { timeout: 20_000 });
+    assert.match(await page.textContent('#status'), /junk\.webm: this browser cannot decode the video/);
+    assert.deepEqual(errors, []);
+    await page.close();
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
 });
 
 test('context menu: the service worker fetches the image and opens Wakey with it', async () => {

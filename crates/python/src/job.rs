@@ -134,9 +134,11 @@ fn system_font(name: &str) -> Result<Font> {
     )))
 }
 
-/// Decodes GIF bytes within the default [`Limits`] (a decompression bomb is an error).
+/// Decodes a driving animation within the default [`Limits`] (a decompression bomb is an
+/// error): GIF, APNG, animated WebP, and MP4, MOV or WebM through the ffmpeg program (the
+/// `video` feature), told apart by their first bytes.
 pub fn decode(bytes: &[u8]) -> Result<DecodedGif> {
-    Limits::default().decode_gif(bytes).map_err(|e| Error::Other(format!("cannot use the GIF: {e}")))
+    Limits::default().decode_animation(bytes).map_err(|e| Error::Other(format!("cannot use the animation: {e}")))
 }
 
 /// The default limits on the GIF and the text, and no clock: a Python caller interrupts a

@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use wakey::core::keypoints::KeypointFile;
 use wakey::core::{KeypointTracks, Outline, Verb};
-use wakey::motion::DecodedGif;
+use wakey::motion::{DecodedGif, Format as AnimationFormat};
 use wakey::shapes::wordcloud::{self, CloudParams};
 use wakey::shapes::{svg_outline, SvgOptions};
 use wakey::text::{bundled, Font, FontFormat};
@@ -115,17 +115,38 @@ async fn health(State(s): St) -> Response {
         "detectors": if s.fomm.is_some() { vec!["tracker", "fomm"] } else { vec!["tracker"] },
         // What the export offers: every format, MP4 and WebM only where ffmpeg runs.
         "formats": export_formats().iter().map(|f| json!({"name": f.name(), "extension": f.extension(), "mime": f.mime()})).collect::<Vec<_>>(),
+        // What an upload may drive the text with; videos only where they can be decoded.
+        "inputs": driving_inputs().iter().map(|(name, extensions, mime)| json!({"name": name, "extensions": extensions, "mime": mime})).collect::<Vec<_>>(),
     }));
     let code = if ready { StatusCode::OK } else { StatusCode::SERVICE_UNAVAILABLE };
     (code, body).into_response()
 }
 
-/// The formats `GET /api/projects/{id}/export` writes here: [`Format::ALL`], then MP4 and
-/// WebM when the ffmpeg program runs (asked once per process).
-fn export_formats() -> Vec<Format> {
+/// Whether the ffmpeg program runs here (asked once per process).
+fn ffmpeg_runs() -> bool {
     static VIDEO: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let video = *VIDEO.get_or_init(|| wakey::ffmpeg::Ffmpeg::default().available());
+    *VIDEO.get_or_init(|| wakey::ffmpeg::Ffmpeg::default().available())
+}
+
+/// The formats `GET /api/projects/{id}/export` writes here: [`Format::ALL`], then MP4 and
+/// WebM when the ffmpeg program runs.
+fn export_formats() -> Vec<Format> {
+    let video = ffmpeg_runs();
     Format::ALL.into_iter().chain(Format::VIDEO.into_iter().filter(|_| video)).collect()
+}
+
+/// The driving inputs an upload takes here (name, file extensions, MIME type): GIF, APNG and
+/// WebP always; MP4, MOV and WebM when this build decodes video and ffmpeg runs.
+fn driving_inputs() -> Vec<(&'static str, &'static [&'static str], &'static str)> {
+    let still: [(&'static str, &'static [&'static str], &'static str); 3] =
+        [("GIF", &["gif"], "image/gif"), ("APNG", &["apng", "png"], "image/apng"), ("WebP", &["webp"], "image/webp")];
+    let video: [(&'static str, &'static [&'static str], &'static str); 3] = [
+        ("MP4", &["mp4", "m4v"], "video/mp4"),
+        ("MOV", &["mov"], "video/quicktime"),
+        ("WebM", &["webm", "mkv"], "video/webm"),
+    ];
+    let decodes_video = cfg!(feature = "video") && ffmpeg_runs();
+    still.into_iter().chain(video.into_iter().filter(|_| decodes_video)).collect()
 }
 
 /// The parameter schema (`wakey::settings::PARAMS`): name, type, default, range, off value,
@@ -190,14 +211,23 @@ async fn upload(
                 family: None,
                 created_at: 0,
             };
-            if body.starts_with(b"GIF87a") || body.starts_with(b"GIF89a") {
-                let gif = st.config.limits.job().decode_gif(&body).map_err(ApiError::from)?;
+            if let Some(format) = AnimationFormat::detect(&body) {
+                // GIF, APNG, WebP as they are; a video (through ffmpeg) stored as the APNG of
+                // its decoded frames, so that every later decode (and the browser's) needs no
+                // video decoder and sees exactly these frames.
+                let gif = st.config.limits.job().decode_animation(&body).map_err(video_error)?;
+                let (stored, warnings) = if format.is_video() {
+                    let apng = animation_apng(&gif)?;
+                    (apng, vec![format!("the {format} video was converted to an animated PNG of its {} frames", gif.frames.len())])
+                } else {
+                    (body.to_vec(), vec![])
+                };
                 meta.width = Some(gif.width);
                 meta.height = Some(gif.height);
                 meta.frames = Some(gif.frames.len() as u32);
-                let m = st.store.put_upload(&body, meta)?;
+                let m = st.store.put_upload(&stored, meta)?;
                 st.gifs.put(m.id.clone(), Arc::new(gif));
-                Ok((m, vec![]))
+                Ok((m, warnings))
             } else if FontFormat::sniff(&body).is_some() {
                 // Font::from_bytes also refuses a file cut short (wakey-text's table check).
                 let font = Font::from_bytes(body.to_vec(), 0).map_err(|e| ApiError::invalid(e.to_string()))?;
@@ -218,7 +248,7 @@ async fn upload(
                 Err(ApiError::new(
                     StatusCode::UNSUPPORTED_MEDIA_TYPE,
                     "unsupported_type",
-                    "this is neither a GIF, an SVG nor a font (TTF, OTF, TTC, WOFF, WOFF2)",
+                    "this is neither a driving animation (GIF, APNG, WebP, MP4, MOV, WebM), an SVG nor a font (TTF, OTF, TTC, WOFF, WOFF2)",
                 ))
             }
         })
@@ -226,6 +256,40 @@ async fn upload(
     let mut v = serde_json::to_value(&meta).map_err(|e| ApiError::internal(e.to_string()))?;
     v["warnings"] = json!(warnings);
     Ok((StatusCode::CREATED, Json(v)).into_response())
+}
+
+/// A driving animation's frames as a lossless APNG (pixel for pixel what was decoded).
+fn animation_apng(gif: &DecodedGif) -> ApiResult<Vec<u8>> {
+    let frames: Vec<wakey::render::Rgba> = gif
+        .frames
+        .iter()
+        .map(|f| wakey::render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
+        .collect();
+    let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
+    wakey::render::encode_apng(&frames, &delays).map_err(|e| ApiError::internal(e.to_string()))
+}
+
+/// A video this server cannot decode (no ffmpeg, or a build without video) is not the
+/// client's fault in the way a corrupt file is: 415 with its own code and the reason.
+fn video_error(e: wakey::Error) -> ApiError {
+    use wakey::motion::MotionError;
+    match &e {
+        wakey::Error::Motion(MotionError::VideoDecoder(_) | MotionError::NeedsVideoDecoder(_)) => ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "no_video_decoder",
+            format!("this server cannot read videos: {e}"),
+        ),
+        _ => ApiError::from(e),
+    }
+}
+
+/// The MIME type of a stored driving animation, from its first bytes.
+fn animation_mime(bytes: &[u8]) -> &'static str {
+    match AnimationFormat::detect(bytes) {
+        Some(AnimationFormat::Png) => "image/png",
+        Some(AnimationFormat::WebP) => "image/webp",
+        _ => "image/gif",
+    }
 }
 
 /// Largest SVG upload: every control point is solved on every frame, so far below the GIF limit.
@@ -270,7 +334,7 @@ async fn upload_file(State(s): St, Path(id): Path<String>) -> ApiResult<Response
     })
     .await?;
     let mime = match meta.kind {
-        Kind::Gif => "image/gif",
+        Kind::Gif => animation_mime(&bytes),
         Kind::Font => "application/octet-stream",
         Kind::Svg => "image/svg+xml",
     };
@@ -302,7 +366,7 @@ fn load_gif(s: &AppState, id: &str) -> ApiResult<Arc<DecodedGif>> {
         return Ok(g);
     }
     let (_, bytes) = s.store.upload_bytes(id, Kind::Gif)?;
-    let gif = Arc::new(s.config.limits.job().decode_gif(&bytes).map_err(ApiError::from)?);
+    let gif = Arc::new(s.config.limits.job().decode_animation(&bytes).map_err(ApiError::from)?);
     s.gifs.put(id.to_string(), gif.clone());
     Ok(gif)
 }

@@ -95,10 +95,37 @@ impl Options {
     }
 }
 
-/// Decodes GIF bytes within the default [`wakey::Limits`], as the CLI does (a bomb is an
-/// error, not an out-of-memory abort).
+/// Decodes a driving animation (GIF, APNG or animated WebP, told apart by its first bytes)
+/// within the default [`wakey::Limits`], as the CLI does (a bomb is an error, not an
+/// out-of-memory abort). A video is refused: the browser build has no video decoder.
 pub fn decode(bytes: &[u8]) -> Result<DecodedGif> {
-    Limits::default().decode_gif(bytes).map_err(|e| format!("cannot use the GIF: {e}"))
+    Limits::default().decode_animation_with(bytes, None).map_err(|e| format!("cannot use the animation: {e}"))
+}
+
+/// An animation from frames the caller decoded (the extension's videos, which the browser
+/// decodes): `delays_ms.len()` frames of `width × height` straight RGBA, one after another in
+/// `rgba`, within the default [`wakey::Limits`].
+pub fn from_frames(width: u32, height: u32, rgba: &[u8], delays_ms: &[u32]) -> Result<DecodedGif> {
+    let n = delays_ms.len();
+    if width == 0 || height == 0 || n == 0 {
+        return Err(format!("cannot use the animation: it has {width}×{height} pixels and {n} frames"));
+    }
+    let size = width as usize * height as usize * 4;
+    if size.checked_mul(n) != Some(rgba.len()) {
+        return Err(format!(
+            "cannot use the animation: {n} frames of {width}×{height} RGBA are {} bytes, not {}",
+            size.saturating_mul(n),
+            rgba.len()
+        ));
+    }
+    let frames = rgba
+        .chunks_exact(size)
+        .zip(delays_ms)
+        .map(|(f, &d)| wakey::motion::Frame { rgba: f.to_vec(), delay_ms: d.max(10) })
+        .collect();
+    let gif = DecodedGif { width, height, frames };
+    Limits::default().check_gif(&gif).map_err(|e| format!("cannot use the animation: {e}"))?;
+    Ok(gif)
 }
 
 /// Tracks key points with the built-in tracker (`keypoints`, `keypointRim`, `gifBackground`).
@@ -386,6 +413,44 @@ mod tests {
         assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
         let direct = generate(&bytes, &o, "gif", None).unwrap();
         assert_eq!(decode(&direct).unwrap().frames.len(), gif.frames.len());
+    }
+
+    #[test]
+    fn apng_and_webp_drive_like_the_gif_and_a_video_is_refused() {
+        let gif = decode(&sample_gif()).unwrap();
+        let frames: Vec<wakey::render::Rgba> = gif
+            .frames
+            .iter()
+            .map(|f| wakey::render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
+            .collect();
+        let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
+        for bytes in [
+            wakey::render::encode_apng(&frames, &delays).unwrap(),
+            wakey::render::encode_webp(&frames, &delays).unwrap(),
+        ] {
+            let a = decode(&bytes).unwrap();
+            assert_eq!((a.width, a.height, a.frames.len()), (gif.width, gif.height, gif.frames.len()));
+            assert!(a.frames.iter().zip(&gif.frames).all(|(p, q)| p.rgba == q.rgba && p.delay_ms == q.delay_ms));
+            assert!(decode(&bytes[..bytes.len() / 2]).is_err());
+        }
+        // An MP4's first box: recognised, and refused with the reason.
+        let mp4 = [&[0, 0, 0, 24][..], b"ftypisom", &[0; 12]].concat();
+        let e = decode(&mp4).unwrap_err();
+        assert!(e.starts_with("cannot use the animation") && e.contains("MP4"), "{e}");
+    }
+
+    #[test]
+    fn frames_decoded_elsewhere_make_an_animation_within_the_limits() {
+        let gif = decode(&sample_gif()).unwrap();
+        let rgba: Vec<u8> = gif.frames.iter().flat_map(|f| f.rgba.iter().copied()).collect();
+        let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
+        assert_eq!(from_frames(gif.width, gif.height, &rgba, &delays).unwrap(), gif);
+        assert!(from_frames(gif.width, gif.height, &rgba[1..], &delays).unwrap_err().contains("bytes"));
+        assert!(from_frames(0, gif.height, &[], &delays).is_err());
+        assert!(from_frames(gif.width, gif.height, &[], &[]).is_err());
+        // Over the frame limit (2,000 by default) of one-pixel frames.
+        let e = from_frames(1, 1, &vec![0; 4 * 2001], &[40; 2001]).unwrap_err();
+        assert!(e.contains("frames"), "{e}");
     }
 
     #[test]

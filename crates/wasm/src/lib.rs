@@ -187,10 +187,19 @@ pub struct Gif {
 
 #[wasm_bindgen]
 impl Gif {
-    /// Decodes GIF bytes. Throws on anything that is not a usable GIF.
+    /// Decodes a driving animation: GIF, APNG or animated WebP, told apart by its first bytes.
+    /// Throws on anything else (a video too: decode it in the browser and use `fromFrames`).
     #[wasm_bindgen(constructor)]
     pub fn new(bytes: &[u8]) -> Result<Gif, JsError> {
         Ok(Gif { inner: engine::decode(bytes).map_err(err)? })
+    }
+
+    /// An animation from frames decoded elsewhere (a video through the browser's decoder):
+    /// `delaysMs.length` frames of `width × height` straight RGBA one after another in `rgba`.
+    /// Throws when the sizes disagree or the frames are over the limits.
+    #[wasm_bindgen(js_name = fromFrames)]
+    pub fn from_frames(width: u32, height: u32, rgba: &[u8], delays_ms: &[u32]) -> Result<Gif, JsError> {
+        Ok(Gif { inner: engine::from_frames(width, height, rgba, delays_ms).map_err(err)? })
     }
 
     /// Width in pixels.
