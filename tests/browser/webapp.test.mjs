@@ -297,3 +297,32 @@ test('key points placed towards the rim are tracked again and kept in the projec
   assert.equal(await page.evaluate(() => window.wakey.state.params.keypoint_rim), 0.85);
   assert.deepEqual(pageErrors, []);
 });
+
+test('an MP4 or an animated WebP drives the text like a GIF', async () => {
+  await page.click('#tab-input');
+  // The sample made into each by ffmpeg (scripts/setup.sh installs it; the server has it too).
+  const mp4 = join(tmp, 'dance.mp4'), webp = join(tmp, 'dance.webp');
+  execFileSync('ffmpeg', ['-v', 'error', '-y', '-i', gifPath, '-c:v', 'libx264', '-pix_fmt', 'yuv420p', '-crf', '12', mp4]);
+  execFileSync('ffmpeg', ['-v', 'error', '-y', '-i', gifPath, '-c:v', 'libwebp_anim', '-lossless', '1', '-loop', '0', webp]);
+  // The file picker offers what the server reads (/api/health's inputs).
+  const accept = await page.$eval('#gif-file', (i) => i.accept);
+  for (const t of ['image/gif', 'image/webp', 'image/apng', 'video/mp4', 'video/webm', '.mov']) assert.ok(accept.includes(t), `${t} in ${accept}`);
+  await page.setInputFiles('#gif-file', webp);
+  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.startsWith('dance.webp'));
+  await page.setInputFiles('#gif-file', mp4);
+  await page.waitForFunction(() => document.querySelector('#gif-info').textContent.startsWith('dance.mp4'));
+  const frames = gifFrames(readFileSync(gifPath));
+  assert.match(await page.textContent('#gif-info'), new RegExp(`${frames} frames`));
+  // The server kept the video as the APNG of its frames, and says so.
+  assert.match(await page.textContent('#toast'), new RegExp(`dance\\.mp4: the MP4/MOV video was converted to an animated PNG of its ${frames} frames`));
+  await page.waitForFunction(() => { const i = document.querySelector('#gif-preview'); return i.complete && i.naturalWidth > 0; });
+  await shot('input-video');
+  // Generate runs on it, and the correction view steps through its frames.
+  await page.click('#generate');
+  await page.waitForSelector('#view-correct.active');
+  await idle();
+  assert.equal(await page.evaluate(() => window.wakey.state.preview.frames.length), frames);
+  await page.waitForFunction(() => window.wakey.state.images.every((i) => i.complete && i.naturalWidth > 0));
+  await shot('correction-video');
+  assert.deepEqual(pageErrors, []);
+});
