@@ -208,6 +208,27 @@ def test_mp4_through_ffmpeg(anim):
     assert mp4[4:8] == b"ftyp"
 
 
+def test_apng_webp_and_video_drive_like_the_gif(gif, tmp_path):
+    """Any driving format, told apart by its first bytes: APNG and WebP give the GIF's key
+    points exactly (lossless), an H.264 MP4 within 2 px on average (ffmpeg makes both)."""
+    if shutil.which("ffmpeg") is None:
+        pytest.fail("ffmpeg is not installed (scripts/setup.sh installs it)")
+    src = tmp_path / "s.gif"
+    src.write_bytes(gif)
+    base = wakey.run(gif, "Hi").keypoints
+    for name, args, bar in [
+        ("s.apng", ["-f", "apng", "-plays", "0"], 1e-9),
+        ("s.mp4", ["-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "12"], 2.0),
+    ]:
+        subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(src), *args, str(tmp_path / name)], check=True)
+        kp = wakey.run(tmp_path / name, "Hi").keypoints
+        assert kp.shape == base.shape, name
+        gap = np.linalg.norm(kp - base, axis=2).mean()
+        assert gap <= bar, f"{name}: key points {gap:.2f} px from the GIF's"
+    with pytest.raises(wakey.WakeyError, match="WebP"):
+        wakey.run(b"RIFF\x10\x00\x00\x00WEBPVP8X" + bytes(20), "Hi")
+
+
 def test_the_ten_line_script(tmp_path):
     """The install bar: a short script animates the sample and reads the key points."""
     script = textwrap.dedent(

@@ -40,6 +40,12 @@ async fn health_and_fonts() {
     if !video {
         eprintln!("NOTE: ffmpeg is not installed: the MP4/WebM export is not offered and not tested here");
     }
+    // The driving inputs: GIF, APNG and WebP always, videos where ffmpeg runs.
+    let inputs: Vec<&str> = h["inputs"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
+    let expected: &[&str] =
+        if video { &["GIF", "APNG", "WebP", "MP4", "MOV", "WebM"] } else { &["GIF", "APNG", "WebP"] };
+    assert_eq!(inputs, expected);
+    assert!(h["inputs"].as_array().unwrap().iter().all(|f| f["mime"].is_string() && f["extensions"][0].is_string()));
     let f = get(&app, "/api/fonts").await.json();
     assert!(f["bundled"].as_array().unwrap().iter().any(|b| b["id"] == "bundled:inter"));
 }

@@ -84,20 +84,26 @@ async fn broken_and_hostile_gifs() {
     if let Some(max) = health["limits"]["max_frames"].as_u64() {
         assert!(r.json()["message"].as_str().unwrap().contains(&max.to_string()), "{}", r.json());
     }
-    // Other files behind a .gif name.
+    // Other files behind a .gif name. The upload is recognised by its contents (as the CLI's
+    // input), so a still PNG is the one-frame driving animation it is; the rest are refused.
     for (label, bytes) in bad::not_gifs() {
         let name = format!("{label}.gif");
         let r = upload(&app, &name, bytes);
+        if label == "png" {
+            let v = expect(&app, label, r.await, StatusCode::CREATED, "", "").await;
+            assert_eq!((v["kind"].as_str(), v["frames"].as_u64()), (Some("gif"), Some(1)), "{v}");
+            continue;
+        }
         let (status, code, word) = if label == "empty" {
             (StatusCode::BAD_REQUEST, "bad_request", "empty")
         } else {
-            (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_type", "neither a gif")
+            (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_type", "neither a driving animation")
         };
         expect(&app, label, r.await, status, code, word).await;
     }
-    assert_eq!(uploads(&get(&app, "/api/uploads").await.json()), 0, "nothing refused was stored");
+    assert_eq!(uploads(&get(&app, "/api/uploads").await.json()), 1, "nothing refused was stored (the PNG is)");
     let files = std::fs::read_dir(app.state.config.data_dir.join("files")).unwrap().count();
-    assert_eq!(files, 0, "and no file was left behind");
+    assert_eq!(files, 1, "and no file was left behind");
 
     // One frame: a still GIF is valid; it tracks and previews as one frame.
     let r = upload(&app, "still.gif", bad::one_frame_gif()).await;
