@@ -420,7 +420,8 @@ async function generate() {
     storeThumb(p.id);
     warmEngine();
     $('#tab-correct').disabled = false; $('#tab-refine').disabled = false; $('#save').disabled = false;
-    clearToast('error');
+    // A stale error goes; one raised while the job ran (a bad upload, say) stays.
+    clearToast('error', started);
     show('correct');
   } catch (e) { fail(e); } finally {
     generating = false;
