@@ -1,11 +1,12 @@
-// Service worker: the "Animate text with this GIF" context menu. It fetches the image
+// Service worker: the "Animate text with this GIF" context menu, on images (GIF, APNG, WebP)
+// and videos (GIPHY and others serve their "GIFs" as MP4 in a <video>). It fetches the file
 // (host permission, so no CORS trouble and no server), hands the bytes to the popup page
 // through chrome.storage.local and opens that page in a tab.
 const MENU_ID = 'wakey-animate-gif';
 const MAX_BYTES = 20 * 1024 * 1024;
 
 chrome.runtime.onInstalled.addListener(() => {
-  chrome.contextMenus.create({ id: MENU_ID, title: 'Animate text with this GIF', contexts: ['image'] });
+  chrome.contextMenus.create({ id: MENU_ID, title: 'Animate text with this GIF', contexts: ['image', 'video'] });
 });
 
 function toBase64(bytes) {

@@ -187,4 +187,20 @@ test('context menu: the service worker fetches the image and opens Wakey with it
   assert.match(page.url(), /popup\.html\?from=menu/);
   await page.waitForSelector(`body[data-frames="${FRAMES}"][data-state=ready]`, { timeout: 20_000 });
   await page.close();
+  // The menu is on videos too (GIPHY's "GIFs" are MP4s): the popup decodes the fetched video.
+  const dir = mkdtempSync(join(tmpdir(), 'wakey-menu-'));
+  try {
+    const gif = join(dir, 'c.gif'), webm = join(dir, 'c.webm');
+    writeFileSync(gif, gifBytes);
+    execFileSync('ffmpeg', ['-v', 'error', '-y', '-i', gif, '-c:v', 'libvpx-vp9', '-pix_fmt', 'yuv420p', '-b:v', '1M', webm]);
+    const video = `data:video/webm;base64,${readFileSync(webm).toString('base64')}`;
+    const again = ctx.waitForEvent('page', { timeout: 20_000 });
+    await worker.evaluate((srcUrl) => globalThis.wakeyOnMenu({ menuItemId: 'wakey-animate-gif', srcUrl }), video);
+    const p2 = await again;
+    await p2.waitForFunction(() => document.body.dataset.state === 'ready' && Number(document.body.dataset.frames) >= 14, null, { timeout: 60_000 });
+    assert.match(await p2.$eval('#thumb', (i) => i.src), /^data:image\/png/, 'the video\'s first frame');
+    await p2.close();
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
 });
