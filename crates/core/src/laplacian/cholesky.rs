@@ -57,6 +57,9 @@ pub(super) struct Simplicial {
     work: Vec<[f64; 2]>,
     /// Scratch of the solves: per position, up to [`BATCH`] systems' permuted right-hand sides.
     work_batch: Vec<[[f64; 2]; BATCH]>,
+    /// Scratch of [`Factor::factor_batch`]: per value of L, the [`BATCH`] factors' (empty
+    /// until first used).
+    work_factor: Vec<[f64; BATCH]>,
 }
 
 /// Systems of one pattern that [`Factor::solve_batch`] solves in one pass over it.
@@ -156,6 +159,7 @@ impl Factor {
                 update_at,
                 work: vec![[0.0; 2]; n],
                 work_batch: vec![[[0.0; 2]; BATCH]; n],
+                work_factor: Vec::new(),
             }));
         }
         let req = StackReq::any_of(&[
@@ -213,6 +217,20 @@ impl Factor {
                     .map_err(|e| CoreError::Solve(SolveError::Numeric(e.to_string())))?;
                 Ok(())
             }
+        }
+    }
+
+    /// [`Factor::factor`] for [`BATCH`] matrices of this pattern at once, each with its
+    /// upper-triangle `values[b]` into `l_values[b]` (each `len_val` long). Each matrix's
+    /// arithmetic is [`Factor::factor`]'s, in the same order, so the factors are the same
+    /// to the bit; one pass over the pattern serves them all, and their independent
+    /// updates overlap. Returns `false` when a matrix is not positive definite (the
+    /// factors are then unspecified: factorise one at a time for the error) and for faer's
+    /// factor, which this does not batch.
+    pub(super) fn factor_batch(&mut self, values: [&[f64]; BATCH], l_values: [&mut [f64]; BATCH]) -> bool {
+        match self {
+            Factor::Simplicial(s) => s.factor_batch(values, l_values),
+            Factor::Faer { .. } => false,
         }
     }
 
@@ -287,6 +305,56 @@ impl Simplicial {
             }
         }
         Ok(())
+    }
+
+    /// [`Simplicial::factor`] for [`BATCH`] matrices, one a lane of the scratch: the same
+    /// steps for each, in the same order.
+    fn factor_batch(&mut self, values: [&[f64]; BATCH], l: [&mut [f64]; BATCH]) -> bool {
+        let n = self.fwd.len();
+        let w = &mut self.work_factor;
+        w.clear();
+        w.resize(self.row_idx.len(), [0.0; BATCH]);
+        for (i, &at) in self.a_to_l.iter().enumerate() {
+            let slot = &mut w[at as usize];
+            for b in 0..BATCH {
+                slot[b] += values[b][i];
+            }
+        }
+        let mut next = 0usize;
+        for j in 0..n {
+            let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
+            let rows = self.row_ptr[j] as usize..self.row_ptr[j + 1] as usize;
+            for (&pos, &end) in self.row_pos[rows.clone()].iter().zip(&self.row_end[rows]) {
+                let (pos, end) = (pos as usize, end as usize);
+                let ljk = w[pos];
+                let targets = &self.update_at[next..next + (end - pos)];
+                next += end - pos;
+                for (p, &at) in (pos..end).zip(targets) {
+                    let lp = w[p];
+                    let t = &mut w[at as usize];
+                    for b in 0..BATCH {
+                        t[b] -= lp[b] * ljk[b];
+                    }
+                }
+            }
+            let d = w[s];
+            if !d.iter().all(|&d| d > 0.0 && d.is_finite()) {
+                return false;
+            }
+            let r: [f64; BATCH] = std::array::from_fn(|b| 1.0 / d[b].sqrt());
+            w[s] = r;
+            for v in &mut w[s + 1..e] {
+                for b in 0..BATCH {
+                    v[b] *= r[b];
+                }
+            }
+        }
+        for (b, lb) in l.into_iter().enumerate() {
+            for (x, v) in lb.iter_mut().zip(w.iter()) {
+                *x = v[b];
+            }
+        }
+        true
     }
 
     fn solve(&mut self, l: &[f64], rhs: &mut [f64]) {
@@ -478,6 +546,43 @@ mod tests {
             for (x, y) in batch.iter().zip(&alone) {
                 assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}");
             }
+        }
+    }
+
+    /// The batched factorisation is the single one, to the bit, for each of its matrices;
+    /// one matrix that is not positive definite fails the batch.
+    #[test]
+    fn a_batch_factorises_each_matrix_as_alone() {
+        let mut rng = Rng(0x5eed_fac7);
+        for (n, links) in [(1, 0), (7, 2), (60, 3), (300, 3)] {
+            let (pattern, values, _) = spd(n, links, 0.05, &mut rng);
+            let mut f = Factor::new(pattern.as_ref()).unwrap();
+            let scaled: Vec<Vec<f64>> = (0..BATCH)
+                .map(|b| values.iter().map(|v| v * (1.0 + 0.3 * b as f64 + 0.01 * rng.next_f64())).collect())
+                .collect();
+            let alone: Vec<Vec<f64>> = scaled
+                .iter()
+                .map(|v| {
+                    let mut l = vec![0.0; f.len_val()];
+                    f.factor(pattern.as_ref(), v, &mut l).unwrap();
+                    l
+                })
+                .collect();
+            let mut batch = vec![vec![f64::NAN; f.len_val()]; BATCH];
+            let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
+            assert!(f.factor_batch(std::array::from_fn(|i| &scaled[i][..]), [a, b, c, d]), "n = {n}");
+            for (x, y) in batch.iter().zip(&alone) {
+                assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}");
+            }
+            // The last diagonal entry of one matrix negated: that one alone fails, and so
+            // does the batch.
+            let mut bad = scaled.clone();
+            let last = values.len() - 1;
+            bad[2][last] = -bad[2][last];
+            let mut l = vec![0.0; f.len_val()];
+            assert!(f.factor(pattern.as_ref(), &bad[2], &mut l).is_err());
+            let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
+            assert!(!f.factor_batch(std::array::from_fn(|i| &bad[i][..]), [a, b, c, d]), "n = {n}");
         }
     }
 

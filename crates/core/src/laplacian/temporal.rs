@@ -164,6 +164,17 @@ struct FrameBlock {
     rhs: Vec<f64>,
 }
 
+/// What a joint solve does with a frame's kept block ([`FrameFactors`]).
+#[derive(Clone, Copy, PartialEq)]
+enum Plan {
+    /// It serves as it is.
+    Keep,
+    /// The spare serves: the two swap.
+    Swap,
+    /// A block is built, with these fingerprints of its aligned frame and stiffness.
+    Build(u64, Option<u64>),
+}
+
 /// A 64-bit fingerprint of `values` (their bits, in order): tells a changed input of a
 /// frame block from the same one (the chance that two different inputs share one is
 /// about 2⁻⁶⁴).
@@ -251,25 +262,60 @@ impl LaplacianSolver {
         keep_values: bool,
         block: &mut FrameBlock,
     ) -> Result<(), CoreError> {
-        let n = self.len();
-        let ones = vec![1.0; n];
-        let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
-        let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
-        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-        self.weights_into(&aligned[f], w);
-        block.rhs.resize(2 * n, 0.0);
-        self.assemble(w, gw, mw, stiff, &aligned[f], values, &mut block.rhs);
-        for (i, t) in j.time_w.iter().enumerate() {
-            values[self.diag_pos[i] as usize] += t * diag[f];
-        }
+        self.assemble_block(aligned, j, f, diag, values, w, &mut block.rhs);
         block.l_values.resize(sys.factor.len_val(), 0.0);
         sys.factor_into(values, &mut block.l_values)
             .map_err(|e| CoreError::Solve(SolveError::TemporalFrame { frame: f, cause: Box::new(e) }))?;
-        block.aligned = fingerprint_points(&aligned[f]);
-        block.stiffness = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
-        block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
-        block.values = keep_values.then(|| values.to_vec());
+        self.finish_block(aligned, j, f, None, keep_values.then_some(values), block);
         Ok(())
+    }
+
+    /// Frame `f`'s block M_f into `values` (its pattern's upper triangle) and its own
+    /// right-hand side into `rhs`, not yet factorised.
+    #[allow(clippy::too_many_arguments, reason = "one frame's terms of the joint system, as build_block's")]
+    fn assemble_block(
+        &self,
+        aligned: &[Vec<Point>],
+        j: &Joint<'_>,
+        f: usize,
+        diag: &[f64],
+        values: &mut [f64],
+        w: &mut Vec<f64>,
+        rhs: &mut Vec<f64>,
+    ) {
+        let n = self.len();
+        let ones = vec![1.0; n];
+        let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
+        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        self.weights_into(&aligned[f], w);
+        rhs.resize(2 * n, 0.0);
+        self.assemble(w, gw, mw, stiff, &aligned[f], values, rhs);
+        for (i, t) in j.time_w.iter().enumerate() {
+            values[self.diag_pos[i] as usize] += t * diag[f];
+        }
+    }
+
+    /// What a factorised block of frame `f` keeps besides its factor and right-hand side:
+    /// the fingerprints of its inputs (`prints`, the aligned frame's and the stiffness's,
+    /// when already taken) and its weights, and its values when given.
+    fn finish_block(
+        &self,
+        aligned: &[Vec<Point>],
+        j: &Joint<'_>,
+        f: usize,
+        prints: Option<(u64, Option<u64>)>,
+        values: Option<&[f64]>,
+        block: &mut FrameBlock,
+    ) {
+        let n = self.len();
+        let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
+        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        (block.aligned, block.stiffness) = prints.unwrap_or_else(|| {
+            let stiff = j.stiffness.map(|s| &s[f * n..(f + 1) * n]).filter(|s| !all_ones(s));
+            (fingerprint_points(&aligned[f]), stiff.map(|s| fingerprint(s.iter().copied())))
+        });
+        block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
+        block.values = values.map(<[f64]>::to_vec);
     }
 
     /// Marks the solver as serving one deformation only (no [`crate::deform::SolverCache`]
@@ -365,41 +411,109 @@ impl LaplacianSolver {
         // but whose inputs are the same: they are factorised again only when the window
         // reaches them (every frame on a cold start), and get the same factor.
         let mut missing = vec![false; unknown];
-        for f in first..frames {
-            let k = f - first;
-            let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
-            let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-            let stiff_print = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
-            let aligned_print = fingerprint_points(&aligned[f]);
-            // A block not built yet has id 0.
-            let same = |block: &FrameBlock| {
-                let same_weights =
-                    block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-                block.id != 0 && block.stiffness == stiff_print && same_weights && block.aligned == aligned_print
+        // What each frame's block needs: kept, its spare swapped in, or built (with the
+        // fingerprints of its aligned frame and stiffness). Deciding reads only the frame's
+        // own blocks, so it is done for all frames before any is changed.
+        let plan: Vec<Plan> = (first..frames)
+            .map(|f| {
+                let k = f - first;
+                let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
+                let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+                let stiff_print = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
+                let aligned_print = fingerprint_points(&aligned[f]);
+                // A block not built yet has id 0.
+                let same = |block: &FrameBlock| {
+                    let same_weights =
+                        block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
+                    block.id != 0 && block.stiffness == stiff_print && same_weights && block.aligned == aligned_print
+                };
+                if same(&cache.blocks[k]) {
+                    Plan::Keep
+                } else if cache.spare[k].as_ref().is_some_and(|s| !s.l_values.is_empty() && same(s)) {
+                    Plan::Swap
+                } else {
+                    Plan::Build(aligned_print, stiff_print)
+                }
+            })
+            .collect();
+        // Frame k's block as the plan says; a block to build is built here unless `built`
+        // gives its factor and right-hand side (swapped out of a batch's scratch).
+        let mut apply = |k: usize,
+                         built: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
+                         sys: &mut NormalSystem,
+                         values: &mut [f64],
+                         w: &mut Vec<f64>,
+                         cache: &mut FrameFactors|
+         -> Result<(), CoreError> {
+            let f = k + first;
+            let Plan::Build(aligned_print, stiff_print) = plan[k] else {
+                if plan[k] == Plan::Keep {
+                    missing[k] = cache.blocks[k].l_values.is_empty();
+                } else if let Some(spare) = cache.spare[k].as_mut() {
+                    std::mem::swap(&mut cache.blocks[k], spare);
+                }
+                return Ok(());
             };
-            if same(&cache.blocks[k]) {
-                missing[k] = cache.blocks[k].l_values.is_empty();
-                continue;
-            }
-            if let Some(spare) = cache.spare[k].as_mut().filter(|s| !s.l_values.is_empty() && same(s)) {
-                std::mem::swap(&mut cache.blocks[k], spare);
-                continue;
-            }
+            let build =
+                |block: &mut FrameBlock, sys: &mut NormalSystem, values: &mut [f64], w: &mut Vec<f64>| match built {
+                    Some((l_values, rhs)) => {
+                        std::mem::swap(&mut block.l_values, l_values);
+                        std::mem::swap(&mut block.rhs, rhs);
+                        self.finish_block(aligned, j, f, Some((aligned_print, stiff_print)), None, block);
+                        Ok(())
+                    }
+                    None => self.build_block(aligned, j, f, &diag, sys, values, w, keep_values, block),
+                };
             if self.single_use {
                 // No later deformation swaps the old block back: build over it.
                 let block = &mut cache.blocks[k];
                 block.id = 0;
-                self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                build(block, sys, values, w)?;
                 block.id = cache.next_id;
                 cache.next_id += 1;
-                continue;
+                return Ok(());
             }
             let mut block = cache.spare[k].take().unwrap_or_default();
-            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, &mut block)?;
+            build(&mut block, sys, values, w)?;
             block.id = cache.next_id;
             cache.next_id += 1;
             let old = std::mem::replace(&mut cache.blocks[k], block);
             cache.spare[k] = (!old.l_values.is_empty()).then_some(old);
+            Ok(())
+        };
+        // The blocks to build, [`BATCH`] frames' factorisations at a time (each the same
+        // as alone); the frames up to a batch's last are then updated in order, as one at a
+        // time would. A batch with a matrix that is not positive definite, and the frames
+        // after the last batch, go one at a time (which gives the error of the first such).
+        let mut done = 0;
+        if sys.factor.is_simplicial() {
+            let builds: Vec<usize> = (0..unknown).filter(|&k| matches!(plan[k], Plan::Build(..))).collect();
+            let len_val = sys.factor.len_val();
+            let mut scratch: [(Vec<f64>, Vec<f64>, Vec<f64>); BATCH] =
+                std::array::from_fn(|_| (vec![0.0; values.len()], Vec::new(), Vec::new()));
+            for batch in builds.chunks_exact(BATCH) {
+                for (&k, (v, l, rhs)) in batch.iter().zip(&mut scratch) {
+                    self.assemble_block(aligned, j, k + first, &diag, v, &mut w, rhs);
+                    l.resize(len_val, 0.0);
+                }
+                let [a, b, c, d] = &mut scratch;
+                if !sys.factor.factor_batch([&a.0, &b.0, &c.0, &d.0], [&mut a.1, &mut b.1, &mut c.1, &mut d.1]) {
+                    break;
+                }
+                let mut lanes = scratch.iter_mut();
+                for (k, todo) in plan.iter().enumerate().take(batch[BATCH - 1] + 1).skip(done) {
+                    let built = if matches!(todo, Plan::Build(..)) {
+                        lanes.next().map(|(_, l, rhs)| (l, rhs))
+                    } else {
+                        None
+                    };
+                    apply(k, built, sys, &mut values, &mut w, cache)?;
+                }
+                done = batch[BATCH - 1] + 1;
+            }
+        }
+        for k in done..unknown {
+            apply(k, None, sys, &mut values, &mut w, cache)?;
         }
         // The start: the kept solution whose blocks differ from these on the fewest
         // frames (of the same kind on a tie), or a cold start.
