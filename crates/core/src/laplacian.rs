@@ -178,12 +178,6 @@ impl NormalSystem {
         self.factor.solve(l_values, rhs);
     }
 
-    /// [`solve_with`](Self::solve_with) for [`cholesky::BATCH`] systems at once (the same
-    /// results to the bit).
-    fn solve_batch_with(&mut self, l_values: [&[f64]; cholesky::BATCH], rhs: [&mut [f64]; cholesky::BATCH]) {
-        self.factor.solve_batch(l_values, rhs);
-    }
-
     /// `y += A x` for the symmetric matrix with `values` (this pattern, upper triangle)
     /// and column-major n × 2 `x` and `y`.
     fn mul_add(&self, values: &[f64], x: &[f64], y: &mut [f64]) {

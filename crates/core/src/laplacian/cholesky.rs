@@ -53,9 +53,8 @@ pub(super) struct Simplicial {
     /// where each product L(i, k) L(j, k), i ≥ j, lands in column j. Fixed by the pattern,
     /// so the factorisation scatters without a row map.
     update_at: Vec<u32>,
-    /// Scratch of `mul_add`: the permuted x.
-    work: Vec<[f64; 2]>,
-    /// Scratch of the solves: per position, up to [`BATCH`] systems' permuted right-hand sides.
+    /// Scratch of the solves and of `mul_add`: per position, up to [`BATCH`] systems'
+    /// permuted right-hand sides (or x).
     work_batch: Vec<[[f64; 2]; BATCH]>,
     /// Scratch of [`Factor::factor_batch`]: per value of L, the [`BATCH`] factors' (empty
     /// until first used).
@@ -157,7 +156,6 @@ impl Factor {
                 row_end,
                 row_col,
                 update_at,
-                work: vec![[0.0; 2]; n],
                 work_batch: vec![[[0.0; 2]; BATCH]; n],
                 work_factor: Vec::new(),
             }));
@@ -220,16 +218,16 @@ impl Factor {
         }
     }
 
-    /// [`Factor::factor`] for [`BATCH`] matrices of this pattern at once, each with its
+    /// [`Factor::factor`] for `B` ≤ [`BATCH`] matrices of this pattern at once, each with its
     /// upper-triangle `values[b]` into `l_values[b]` (each `len_val` long). Each matrix's
     /// arithmetic is [`Factor::factor`]'s, in the same order, so the factors are the same
     /// to the bit; one pass over the pattern serves them all, and their independent
     /// updates overlap. Returns `false` when a matrix is not positive definite (the
     /// factors are then unspecified: factorise one at a time for the error) and for faer's
     /// factor, which this does not batch.
-    pub(super) fn factor_batch(&mut self, values: [&[f64]; BATCH], l_values: [&mut [f64]; BATCH]) -> bool {
+    pub(super) fn factor_lanes<const B: usize>(&mut self, values: [&[f64]; B], l_values: [&mut [f64]; B]) -> bool {
         match self {
-            Factor::Simplicial(s) => s.factor_batch(values, l_values),
+            Factor::Simplicial(s) => s.factor_lanes(values, l_values),
             Factor::Faer { .. } => false,
         }
     }
@@ -247,13 +245,13 @@ impl Factor {
         }
     }
 
-    /// [`Factor::solve`] for [`BATCH`] systems of this pattern at once, each with its own
+    /// [`Factor::solve`] for `B` ≤ [`BATCH`] systems of this pattern at once, each with its own
     /// factor `l_values[b]` and right-hand sides `rhs[b]`. Each system's arithmetic is
     /// [`Factor::solve`]'s, in the same order, so the results are the same to the bit; one
     /// pass over the pattern serves them all, and their independent sums overlap.
-    pub(super) fn solve_batch(&mut self, l_values: [&[f64]; BATCH], rhs: [&mut [f64]; BATCH]) {
+    pub(super) fn solve_batch<const B: usize>(&mut self, l_values: [&[f64]; B], rhs: [&mut [f64]; B]) {
         match self {
-            Factor::Simplicial(s) => s.solve_batch(l_values, rhs),
+            Factor::Simplicial(s) => s.solve_lanes(l_values, rhs),
             Factor::Faer { .. } => {
                 for (l, r) in l_values.into_iter().zip(rhs) {
                     self.solve(l, r);
@@ -266,7 +264,16 @@ impl Factor {
     /// simplicial factor; does nothing otherwise.
     pub(super) fn mul_add(&mut self, l_values: &[f64], x: &[f64], y: &mut [f64]) {
         if let Factor::Simplicial(s) = self {
-            s.mul_add(l_values, x, y);
+            s.mul_add_lanes([l_values], [x], [y]);
+        }
+    }
+
+    /// [`Factor::mul_add`] for `B` ≤ [`BATCH`] factors of this pattern at once, each
+    /// with its own `x[b]` and `y[b]`: each one's arithmetic is the single one's, in the
+    /// same order, so the same sums to the bit.
+    pub(super) fn mul_add_batch<const B: usize>(&mut self, l_values: [&[f64]; B], x: [&[f64]; B], y: [&mut [f64]; B]) {
+        if let Factor::Simplicial(s) = self {
+            s.mul_add_lanes(l_values, x, y);
         }
     }
 }
@@ -307,16 +314,17 @@ impl Simplicial {
         Ok(())
     }
 
-    /// [`Simplicial::factor`] for [`BATCH`] matrices, one a lane of the scratch: the same
-    /// steps for each, in the same order.
-    fn factor_batch(&mut self, values: [&[f64]; BATCH], l: [&mut [f64]; BATCH]) -> bool {
+    /// [`Simplicial::factor`] for `B` ≤ [`BATCH`] matrices, one a lane of the scratch: the
+    /// same steps for each, in the same order.
+    fn factor_lanes<const B: usize>(&mut self, values: [&[f64]; B], l: [&mut [f64]; B]) -> bool {
+        const { assert!(B <= BATCH) };
         let n = self.fwd.len();
         let w = &mut self.work_factor;
         w.clear();
         w.resize(self.row_idx.len(), [0.0; BATCH]);
         for (i, &at) in self.a_to_l.iter().enumerate() {
             let slot = &mut w[at as usize];
-            for b in 0..BATCH {
+            for b in 0..B {
                 slot[b] += values[b][i];
             }
         }
@@ -332,19 +340,19 @@ impl Simplicial {
                 for (p, &at) in (pos..end).zip(targets) {
                     let lp = w[p];
                     let t = &mut w[at as usize];
-                    for b in 0..BATCH {
+                    for b in 0..B {
                         t[b] -= lp[b] * ljk[b];
                     }
                 }
             }
             let d = w[s];
-            if !d.iter().all(|&d| d > 0.0 && d.is_finite()) {
+            if !d[..B].iter().all(|&d| d > 0.0 && d.is_finite()) {
                 return false;
             }
-            let r: [f64; BATCH] = std::array::from_fn(|b| 1.0 / d[b].sqrt());
-            w[s] = r;
+            let r: [f64; B] = std::array::from_fn(|b| 1.0 / d[b].sqrt());
+            w[s][..B].copy_from_slice(&r);
             for v in &mut w[s + 1..e] {
-                for b in 0..BATCH {
+                for b in 0..B {
                     v[b] *= r[b];
                 }
             }
@@ -359,10 +367,6 @@ impl Simplicial {
 
     fn solve(&mut self, l: &[f64], rhs: &mut [f64]) {
         self.solve_lanes([l], [rhs]);
-    }
-
-    fn solve_batch(&mut self, l: [&[f64]; BATCH], rhs: [&mut [f64]; BATCH]) {
-        self.solve_lanes(l, rhs);
     }
 
     /// Solves `B` ≤ [`BATCH`] systems of the pattern, one a lane of the scratch: for each, the
@@ -422,43 +426,61 @@ impl Simplicial {
         }
     }
 
-    fn mul_add(&mut self, l: &[f64], x: &[f64], y: &mut [f64]) {
+    /// `y[b] += L_b L_bᵀ x[b]` for `B` ≤ [`BATCH`] factors of the pattern, one a lane of
+    /// the scratch. One product's arithmetic does not depend on `B`.
+    fn mul_add_lanes<const B: usize>(&mut self, l: [&[f64]; B], x: [&[f64]; B], y: [&mut [f64]; B]) {
+        const { assert!(B <= BATCH) };
         let n = self.fwd.len();
-        let (x0, x1) = x.split_at(n);
-        let (y0, y1) = y.split_at_mut(n);
-        let w = &mut self.work;
-        for (wi, &f) in w.iter_mut().zip(&self.fwd) {
-            *wi = [x0[f as usize], x1[f as usize]];
+        let w = &mut self.work_batch;
+        for (b, xb) in x.iter().enumerate() {
+            let (x0, x1) = xb.split_at(n);
+            for (wi, &f) in w.iter_mut().zip(&self.fwd) {
+                wi[b] = [x0[f as usize], x1[f as usize]];
+            }
         }
         // u = Lᵀ w: row j of Lᵀ is column j of L. Ascending j reads only later entries,
         // which are still w's.
         for j in 0..n {
             let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let d = 1.0 / l[s];
-            let mut acc = [w[j][0] * d, w[j][1] * d];
-            for (&i, &v) in self.row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
-                let wi = w[i as usize];
-                acc[0] += v * wi[0];
-                acc[1] += v * wi[1];
+            let mut acc = [[0.0; 2]; B];
+            for b in 0..B {
+                let d = 1.0 / l[b][s];
+                acc[b] = [w[j][b][0] * d, w[j][b][1] * d];
             }
-            w[j] = acc;
+            for (p, &i) in (s + 1..e).zip(&self.row_idx[s + 1..e]) {
+                let wi = w[i as usize];
+                for b in 0..B {
+                    let v = l[b][p];
+                    acc[b][0] += v * wi[b][0];
+                    acc[b][1] += v * wi[b][1];
+                }
+            }
+            w[j][..B].copy_from_slice(&acc);
         }
         // L u, by columns from the last: column j adds to rows below j, which are done.
         for j in (0..n).rev() {
             let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
             let u = w[j];
-            for (&i, &v) in self.row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
+            for (p, &i) in (s + 1..e).zip(&self.row_idx[s + 1..e]) {
                 let wi = &mut w[i as usize];
-                wi[0] += v * u[0];
-                wi[1] += v * u[1];
+                for b in 0..B {
+                    let v = l[b][p];
+                    wi[b][0] += v * u[b][0];
+                    wi[b][1] += v * u[b][1];
+                }
             }
-            let d = 1.0 / l[s];
-            w[j] = [u[0] * d, u[1] * d];
+            for b in 0..B {
+                let d = 1.0 / l[b][s];
+                w[j][b] = [u[b][0] * d, u[b][1] * d];
+            }
         }
-        for (i, &p) in self.inv.iter().enumerate() {
-            let v = w[p as usize];
-            y0[i] += v[0];
-            y1[i] += v[1];
+        for (b, yb) in y.into_iter().enumerate() {
+            let (y0, y1) = yb.split_at_mut(n);
+            for (i, &p) in self.inv.iter().enumerate() {
+                let v = w[p as usize][b];
+                y0[i] += v[0];
+                y1[i] += v[1];
+            }
         }
     }
 }
@@ -570,7 +592,7 @@ mod tests {
                 .collect();
             let mut batch = vec![vec![f64::NAN; f.len_val()]; BATCH];
             let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
-            assert!(f.factor_batch(std::array::from_fn(|i| &scaled[i][..]), [a, b, c, d]), "n = {n}");
+            assert!(f.factor_lanes(std::array::from_fn(|i| &scaled[i][..]), [a, b, c, d]), "n = {n}");
             for (x, y) in batch.iter().zip(&alone) {
                 assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}");
             }
@@ -582,7 +604,53 @@ mod tests {
             let mut l = vec![0.0; f.len_val()];
             assert!(f.factor(pattern.as_ref(), &bad[2], &mut l).is_err());
             let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
-            assert!(!f.factor_batch(std::array::from_fn(|i| &bad[i][..]), [a, b, c, d]), "n = {n}");
+            assert!(!f.factor_lanes(std::array::from_fn(|i| &bad[i][..]), [a, b, c, d]), "n = {n}");
+        }
+    }
+
+    /// The batched product L Lᵀ x is the single one, to the bit, for each factor, on
+    /// two to four factors at once; so are the solves of fewer than [`BATCH`] systems.
+    #[test]
+    fn batched_products_and_short_batches_are_each_as_alone() {
+        let mut rng = Rng(0x5eed_3a11);
+        for (n, links) in [(1, 0), (7, 2), (60, 3), (300, 3)] {
+            let (pattern, values, _) = spd(n, links, 0.05, &mut rng);
+            let mut f = Factor::new(pattern.as_ref()).unwrap();
+            let ls: Vec<Vec<f64>> = (0..BATCH)
+                .map(|b| {
+                    let scaled: Vec<f64> = values.iter().map(|v| v * (1.0 + 0.25 * b as f64)).collect();
+                    let mut l = vec![0.0; f.len_val()];
+                    f.factor(pattern.as_ref(), &scaled, &mut l).unwrap();
+                    l
+                })
+                .collect();
+            let xs: Vec<Vec<f64>> = (0..BATCH).map(|_| (0..2 * n).map(|_| rng.next_f64() - 0.5).collect()).collect();
+            let (products, solved): (Vec<Vec<f64>>, Vec<Vec<f64>>) = ls
+                .iter()
+                .zip(&xs)
+                .map(|(l, x)| {
+                    let mut y: Vec<f64> = x.iter().map(|v| v * 0.5).collect();
+                    f.mul_add(l, x, &mut y);
+                    let mut s = x.clone();
+                    f.solve(l, &mut s);
+                    (y, s)
+                })
+                .unzip();
+            let same = |a: &[Vec<f64>], b: &[Vec<f64>]| {
+                a.iter().zip(b).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
+            };
+            let mut ys: Vec<Vec<f64>> = xs.iter().map(|x| x.iter().map(|v| v * 0.5).collect()).collect();
+            let [a, b, c, d] = &mut ys[..] else { unreachable!("BATCH is 4") };
+            f.mul_add_batch([&ls[0][..], &ls[1], &ls[2], &ls[3]], [&xs[0][..], &xs[1], &xs[2], &xs[3]], [a, b, c, d]);
+            assert!(same(&ys, &products), "n = {n}: four products");
+            let mut ys: Vec<Vec<f64>> = xs.iter().map(|x| x.iter().map(|v| v * 0.5).collect()).collect();
+            let [a, b, ..] = &mut ys[..] else { unreachable!("BATCH is 4") };
+            f.mul_add_batch([&ls[0][..], &ls[1]], [&xs[0][..], &xs[1]], [a, b]);
+            assert!(same(&ys[..2], &products[..2]), "n = {n}: two products");
+            let mut s = xs.clone();
+            let [a, b, c, ..] = &mut s[..] else { unreachable!("BATCH is 4") };
+            f.solve_batch([&ls[0][..], &ls[1], &ls[2]], [a, b, c]);
+            assert!(same(&s[..3], &solved[..3]), "n = {n}: three solves");
         }
     }
 

@@ -222,29 +222,66 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
 }
 
 /// The preconditioner on frames `ks` (distinct) of `src` into `z` (2n values a frame): each
-/// frame's own block M_k, factorised, solved for; [`BATCH`] frames at a time, which gives
-/// the same values as one at a time.
+/// frame's own block M_k, factorised, solved for; [`BATCH`] frames at a time (the last
+/// fewer), which gives the same values as one at a time.
 fn precondition(sys: &mut NormalSystem, blocks: &[FrameBlock], ks: &[usize], src: &[f64], z: &mut [f64], n: usize) {
     let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
     for &k in ks {
         z[frame(k)].copy_from_slice(&src[frame(k)]);
     }
-    let mut groups = ks.chunks_exact(BATCH);
-    for g in &mut groups {
-        match z.get_disjoint_mut(std::array::from_fn::<_, BATCH, _>(|i| frame(g[i]))) {
-            Ok(parts) => sys.solve_batch_with(std::array::from_fn(|i| &blocks[g[i]].l_values[..]), parts),
-            // Not distinct after all: one at a time, each from `src` again.
-            Err(_) => {
+    for g in ks.chunks(BATCH) {
+        match g.len() {
+            4 => solve_group::<4>(sys, blocks, g, src, z, n),
+            3 => solve_group::<3>(sys, blocks, g, src, z, n),
+            2 => solve_group::<2>(sys, blocks, g, src, z, n),
+            _ => {
                 for &k in g {
-                    z[frame(k)].copy_from_slice(&src[frame(k)]);
                     sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
                 }
             }
         }
     }
-    for &k in groups.remainder() {
-        sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+}
+
+/// [`precondition`] on the `B` frames `g` (their `z` already a copy of `src`).
+fn solve_group<const B: usize>(
+    sys: &mut NormalSystem,
+    blocks: &[FrameBlock],
+    g: &[usize],
+    src: &[f64],
+    z: &mut [f64],
+    n: usize,
+) {
+    let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
+    match z.get_disjoint_mut(std::array::from_fn::<_, B, _>(|i| frame(g[i]))) {
+        Ok(parts) => sys.factor.solve_batch::<B>(std::array::from_fn(|i| &blocks[g[i]].l_values[..]), parts),
+        // Not distinct after all: one at a time, each from `src` again.
+        Err(_) => {
+            for &k in g {
+                z[frame(k)].copy_from_slice(&src[frame(k)]);
+                sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+            }
+        }
     }
+}
+
+/// `M_k x_k` of the `B` frames `g` (simplicial factors) into `ys` (2n values a frame, zero
+/// before), as `Factor::mul_add` gives each.
+fn mul_add_group<const B: usize>(
+    sys: &mut NormalSystem,
+    blocks: &[FrameBlock],
+    g: &[usize],
+    x: &[f64],
+    ys: &mut [f64],
+    n: usize,
+) {
+    let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
+    let mut out = ys.chunks_exact_mut(2 * n);
+    sys.factor.mul_add_batch::<B>(
+        std::array::from_fn(|i| &blocks[g[i]].l_values[..]),
+        std::array::from_fn(|i| &x[frame(g[i])]),
+        std::array::from_fn(|_| out.next().expect("ys holds B frames")),
+    );
 }
 
 impl LaplacianSolver {
@@ -481,35 +518,39 @@ impl LaplacianSolver {
             cache.spare[k] = (!old.l_values.is_empty()).then_some(old);
             Ok(())
         };
-        // The blocks to build, [`BATCH`] frames' factorisations at a time (each the same
-        // as alone); the frames up to a batch's last are then updated in order, as one at a
-        // time would. A batch with a matrix that is not positive definite, and the frames
-        // after the last batch, go one at a time (which gives the error of the first such).
+        // The blocks to build, [`BATCH`] frames' factorisations at a time (the last batch
+        // fewer; each the same as alone); the frames up to a batch's last are then updated
+        // in order, as one at a time would. From a batch with a matrix that is not positive
+        // definite on, frames go one at a time (which gives the error of the first such).
         let mut done = 0;
         if sys.factor.is_simplicial() {
             let builds: Vec<usize> = (0..unknown).filter(|&k| matches!(plan[k], Plan::Build(..))).collect();
             let len_val = sys.factor.len_val();
             let mut scratch: [(Vec<f64>, Vec<f64>, Vec<f64>); BATCH] =
                 std::array::from_fn(|_| (vec![0.0; values.len()], Vec::new(), Vec::new()));
-            for batch in builds.chunks_exact(BATCH) {
+            for batch in builds.chunks(BATCH) {
                 for (&k, (v, l, rhs)) in batch.iter().zip(&mut scratch) {
                     self.assemble_block(aligned, j, k + first, &diag, v, &mut w, rhs);
                     l.resize(len_val, 0.0);
                 }
                 let [a, b, c, d] = &mut scratch;
-                if !sys.factor.factor_batch([&a.0, &b.0, &c.0, &d.0], [&mut a.1, &mut b.1, &mut c.1, &mut d.1]) {
+                let ok = match batch.len() {
+                    4 => sys.factor.factor_lanes([&a.0, &b.0, &c.0, &d.0], [&mut a.1, &mut b.1, &mut c.1, &mut d.1]),
+                    3 => sys.factor.factor_lanes([&a.0, &b.0, &c.0], [&mut a.1, &mut b.1, &mut c.1]),
+                    2 => sys.factor.factor_lanes([&a.0, &b.0], [&mut a.1, &mut b.1]),
+                    _ => sys.factor.factor_lanes([&a.0], [&mut a.1]),
+                };
+                if !ok {
                     break;
                 }
+                let last = batch[batch.len() - 1];
                 let mut lanes = scratch.iter_mut();
-                for (k, todo) in plan.iter().enumerate().take(batch[BATCH - 1] + 1).skip(done) {
-                    let built = if matches!(todo, Plan::Build(..)) {
-                        lanes.next().map(|(_, l, rhs)| (l, rhs))
-                    } else {
-                        None
-                    };
+                for (k, todo) in plan.iter().enumerate().take(last + 1).skip(done) {
+                    let built =
+                        if matches!(todo, Plan::Build(..)) { lanes.next().map(|(_, l, rhs)| (l, rhs)) } else { None };
                     apply(k, built, sys, &mut values, &mut w, cache)?;
                 }
-                done = batch[BATCH - 1] + 1;
+                done = last + 1;
             }
         }
         for k in done..unknown {
@@ -562,13 +603,8 @@ impl LaplacianSolver {
             coupled[f].push((g, c));
         }
         // Row block k of A x: M_k x_k + Σ_g T_kg x_g, into `y` (2n values).
-        let row = |sys: &mut NormalSystem, blocks: &[FrameBlock], k: usize, x: &[f64], y: &mut [f64]| {
-            y.fill(0.0);
-            let bl = &blocks[k];
-            match &bl.values {
-                Some(v) => sys.mul_add(v, &x[frame(k)], y),
-                None => sys.factor.mul_add(&bl.l_values, &x[frame(k)], y),
-            }
+        // The temporal term's share of row block k: y += Σ_g T_kg x_g.
+        let couple = |k: usize, x: &[f64], y: &mut [f64]| {
             for &(g, c) in &coupled[k] {
                 for (ys, xs) in y.chunks_exact_mut(n).zip(x[frame(g)].chunks_exact(n)) {
                     for ((yv, xv), t) in ys.iter_mut().zip(xs).zip(time_w) {
@@ -577,6 +613,19 @@ impl LaplacianSolver {
                 }
             }
         };
+        let row = |sys: &mut NormalSystem, blocks: &[FrameBlock], k: usize, x: &[f64], y: &mut [f64]| {
+            y.fill(0.0);
+            let bl = &blocks[k];
+            match &bl.values {
+                Some(v) => sys.mul_add(v, &x[frame(k)], y),
+                None => sys.factor.mul_add(&bl.l_values, &x[frame(k)], y),
+            }
+            couple(k, x, y);
+        };
+        // Scratch of the rows taken [`BATCH`] frames at a time (simplicial factors only:
+        // faer's give their blocks back from the values).
+        let simplicial = sys.factor.is_simplicial();
+        let mut ys = if simplicial { vec![0.0; BATCH * 2 * n] } else { Vec::new() };
         let dot = |a: &[f64], b: &[f64], c: usize, rows: &[usize]| -> f64 {
             rows.iter()
                 .map(|&k| {
@@ -767,10 +816,30 @@ impl LaplacianSolver {
             // M z = r, so only the temporal term is multiplied.
             'restart: loop {
                 if x.iter().any(|&v| v != 0.0) {
-                    for &k in &reach {
-                        row(sys, &cache.blocks, k, &x, &mut y);
-                        for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
-                            *rv = bv - yv;
+                    for g in reach.chunks(BATCH) {
+                        if !simplicial {
+                            for &k in g {
+                                row(sys, &cache.blocks, k, &x, &mut y);
+                                for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
+                                    *rv = bv - yv;
+                                }
+                            }
+                            continue;
+                        }
+                        // `row` of [`BATCH`] frames at a time: the same products.
+                        let ys = &mut ys[..g.len() * 2 * n];
+                        ys.fill(0.0);
+                        match g.len() {
+                            4 => mul_add_group::<4>(sys, &cache.blocks, g, &x, ys, n),
+                            3 => mul_add_group::<3>(sys, &cache.blocks, g, &x, ys, n),
+                            2 => mul_add_group::<2>(sys, &cache.blocks, g, &x, ys, n),
+                            _ => mul_add_group::<1>(sys, &cache.blocks, g, &x, ys, n),
+                        }
+                        for (&k, y) in g.iter().zip(ys.chunks_exact_mut(2 * n)) {
+                            couple(k, &x, y);
+                            for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&*y) {
+                                *rv = bv - yv;
+                            }
                         }
                     }
                 }
