@@ -622,10 +622,38 @@ impl LaplacianSolver {
             }
             couple(k, x, y);
         };
-        // Scratch of the rows taken [`BATCH`] frames at a time (simplicial factors only:
-        // faer's give their blocks back from the values).
+        // The residual b − A x on frames `ks`, into `r`: the rows [`BATCH`] frames at a time
+        // when the factors are simplicial (the same products as `row`'s; faer's factors give
+        // their blocks back from the values, one at a time).
         let simplicial = sys.factor.is_simplicial();
-        let mut ys = if simplicial { vec![0.0; BATCH * 2 * n] } else { Vec::new() };
+        let mut ys = if simplicial { vec![0.0; BATCH * 2 * n] } else { vec![0.0; 2 * n] };
+        let mut residual = |sys: &mut NormalSystem, blocks: &[FrameBlock], ks: &[usize], x: &[f64], r: &mut [f64]| {
+            for g in ks.chunks(BATCH) {
+                if !simplicial {
+                    for &k in g {
+                        row(sys, blocks, k, x, &mut ys);
+                        for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&ys) {
+                            *rv = bv - yv;
+                        }
+                    }
+                    continue;
+                }
+                let ys = &mut ys[..g.len() * 2 * n];
+                ys.fill(0.0);
+                match g.len() {
+                    4 => mul_add_group::<4>(sys, blocks, g, x, ys, n),
+                    3 => mul_add_group::<3>(sys, blocks, g, x, ys, n),
+                    2 => mul_add_group::<2>(sys, blocks, g, x, ys, n),
+                    _ => mul_add_group::<1>(sys, blocks, g, x, ys, n),
+                }
+                for (&k, y) in g.iter().zip(ys.chunks_exact_mut(2 * n)) {
+                    couple(k, x, y);
+                    for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&*y) {
+                        *rv = bv - yv;
+                    }
+                }
+            }
+        };
         let dot = |a: &[f64], b: &[f64], c: usize, rows: &[usize]| -> f64 {
             rows.iter()
                 .map(|&k| {
@@ -660,7 +688,6 @@ impl LaplacianSolver {
         // A frame's right-hand side is its block's plus the pinned frame's share, and the
         // pinned frame is the start's (else the start is cold).
         let changed: Vec<bool> = start.map_or_else(|| vec![true; unknown], changed_from);
-        let mut y = vec![0.0; 2 * n];
         // Hops in the temporal coupling from the nearest changed frame.
         let mut hops = vec![usize::MAX; unknown];
         let mut queue: std::collections::VecDeque<usize> = (0..unknown).filter(|&k| changed[k]).collect();
@@ -703,12 +730,9 @@ impl LaplacianSolver {
                 }
             }
             // The changed frames' residual is new (their block or right-hand side is).
+            residual(sys, &cache.blocks, upto(0), &x, &mut r);
             for &k in upto(0) {
-                row(sys, &cache.blocks, k, &x, &mut y);
-                for (((rv, rpv), bv), yv) in r[frame(k)].iter_mut().zip(&mut rp[frame(k)]).zip(&b[frame(k)]).zip(&y) {
-                    *rv = bv - yv;
-                    *rpv = *rv;
-                }
+                rp[frame(k)].copy_from_slice(&r[frame(k)]);
             }
             let mut s = 0;
             precondition(sys, &cache.blocks, upto(0), &rp, &mut z, n);
@@ -816,32 +840,7 @@ impl LaplacianSolver {
             // M z = r, so only the temporal term is multiplied.
             'restart: loop {
                 if x.iter().any(|&v| v != 0.0) {
-                    for g in reach.chunks(BATCH) {
-                        if !simplicial {
-                            for &k in g {
-                                row(sys, &cache.blocks, k, &x, &mut y);
-                                for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
-                                    *rv = bv - yv;
-                                }
-                            }
-                            continue;
-                        }
-                        // `row` of [`BATCH`] frames at a time: the same products.
-                        let ys = &mut ys[..g.len() * 2 * n];
-                        ys.fill(0.0);
-                        match g.len() {
-                            4 => mul_add_group::<4>(sys, &cache.blocks, g, &x, ys, n),
-                            3 => mul_add_group::<3>(sys, &cache.blocks, g, &x, ys, n),
-                            2 => mul_add_group::<2>(sys, &cache.blocks, g, &x, ys, n),
-                            _ => mul_add_group::<1>(sys, &cache.blocks, g, &x, ys, n),
-                        }
-                        for (&k, y) in g.iter().zip(ys.chunks_exact_mut(2 * n)) {
-                            couple(k, &x, y);
-                            for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&*y) {
-                                *rv = bv - yv;
-                            }
-                        }
-                    }
+                    residual(sys, &cache.blocks, &reach, &x, &mut r);
                 }
                 let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt() <= goal[c]);
                 if done[0] && done[1] {
