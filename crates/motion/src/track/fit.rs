@@ -65,6 +65,20 @@ fn coverage(mask: &Mask) -> (usize, usize, Vec<f64>) {
     (gw, gh, count.into_iter().map(|c| f64::from(c) / full).collect())
 }
 
+/// `x.floor()`, to the bit, without a call: the baseline x86-64 target has no rounding
+/// instruction, and the splat floors two coordinates for every cell it moves. Below 2⁵² in
+/// magnitude the truncation to an integer is exact and so is the step down from it; the
+/// sign is `x`'s (−0 stays −0); larger values, infinities and NaN take the library's.
+#[inline]
+fn floor(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64 as f64;
+        (if t > x { t - 1.0 } else { t }).copysign(x)
+    } else {
+        x.floor()
+    }
+}
+
 /// A cell's part in the fuzzy IoU: its covered share (density capped at 1) against the
 /// target's, as (intersection, union).
 #[inline]
@@ -96,7 +110,7 @@ impl State<'_> {
     fn corners(&self, x: f64, y: f64) -> [(usize, f64); 4] {
         let c = FIT_CELL as f64;
         let (u, v) = ((x - (c - 1.0) / 2.0) / c, (y - (c - 1.0) / 2.0) / c);
-        let (u0, v0) = (u.floor(), v.floor());
+        let (u0, v0) = (floor(u), floor(v));
         let (fx, fy) = (u - u0, v - v0);
         let (i0, j0) = (u0 as i64, v0 as i64);
         let at = |i: i64, j: i64| {
@@ -303,6 +317,23 @@ impl SilhouetteFit {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn floor_is_the_library_floor_to_the_bit() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.5, -2.5, 1e-300, -1e-300, 4503599627370495.5];
+        values.extend([-4503599627370495.5, 4503599627370496.0, -4503599627370497.0, 1e300, -1e300]);
+        values.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, f64::MIN_POSITIVE, -f64::MIN_POSITIVE]);
+        values.extend([f64::from_bits(1), -f64::from_bits(1), 0.999_999_999_999_999_9, -0.999_999_999_999_999_9]);
+        let mut x = 0.123_456_789_f64;
+        for _ in 0..10_000 {
+            // A spread of magnitudes and both signs.
+            x = (x * 7919.0 + 0.317).fract();
+            values.push((x - 0.5) * 10f64.powf(x * 40.0 - 10.0));
+        }
+        for v in values {
+            assert_eq!(floor(v).to_bits(), v.floor().to_bits(), "floor({v:e})");
+        }
+    }
+
     use super::*;
 
     /// A disc of radius `r` about (cx, cy), plus the pixels in `extra`.
