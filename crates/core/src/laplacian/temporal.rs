@@ -162,25 +162,6 @@ struct FrameBlock {
     l_values: Vec<f64>,
     /// The frame's own right-hand side (n × 2), without the pinned frame's share.
     rhs: Vec<f64>,
-    /// The frame weights ω it was assembled with (those of its aligned frame): a block built
-    /// over this one for the same aligned frame (a guard round's stiffer block) takes them
-    /// instead of computing them again.
-    frame_w: Vec<f64>,
-}
-
-/// A block built in a batch, for `apply` in [`LaplacianSolver::iterate`]: its factor,
-/// right-hand side and (unless the block built over has them) frame weights.
-type Built<'a> = (&'a mut Vec<f64>, &'a mut Vec<f64>, Option<&'a mut Vec<f64>>);
-
-/// One lane of a batch of blocks built together: M_f's values, its factor, its right-hand
-/// side and frame weights, and whether the block to be built over has those weights (then
-/// not computed again).
-struct Lane {
-    values: Vec<f64>,
-    l_values: Vec<f64>,
-    rhs: Vec<f64>,
-    frame_w: Vec<f64>,
-    kept: bool,
 }
 
 /// What a joint solve does with a frame's kept block ([`FrameFactors`]).
@@ -314,16 +295,11 @@ impl LaplacianSolver {
         diag: &[f64],
         sys: &mut NormalSystem,
         values: &mut [f64],
-        aligned_print: Option<u64>,
+        w: &mut Vec<f64>,
         keep_values: bool,
         block: &mut FrameBlock,
     ) -> Result<(), CoreError> {
-        // The block built over holds the weights of its aligned frame: the same ones if
-        // that frame is (by its fingerprint).
-        if aligned_print != Some(block.aligned) || block.frame_w.is_empty() {
-            self.weights_into(&aligned[f], &mut block.frame_w);
-        }
-        self.assemble_block(j, f, diag, values, &aligned[f], &block.frame_w, &mut block.rhs);
+        self.assemble_block(aligned, j, f, diag, values, w, &mut block.rhs);
         block.l_values.resize(sys.factor.len_val(), 0.0);
         sys.factor_into(values, &mut block.l_values)
             .map_err(|e| CoreError::Solve(SolveError::TemporalFrame { frame: f, cause: Box::new(e) }))?;
@@ -332,25 +308,25 @@ impl LaplacianSolver {
     }
 
     /// Frame `f`'s block M_f into `values` (its pattern's upper triangle) and its own
-    /// right-hand side into `rhs`, not yet factorised, for its aligned frame `aligned` and
-    /// that frame's weights `w`.
+    /// right-hand side into `rhs`, not yet factorised.
     #[allow(clippy::too_many_arguments, reason = "one frame's terms of the joint system, as build_block's")]
     fn assemble_block(
         &self,
+        aligned: &[Vec<Point>],
         j: &Joint<'_>,
         f: usize,
         diag: &[f64],
         values: &mut [f64],
-        aligned: &[Point],
-        w: &[f64],
+        w: &mut Vec<f64>,
         rhs: &mut Vec<f64>,
     ) {
         let n = self.len();
         let ones = vec![1.0; n];
         let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
         let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        self.weights_into(&aligned[f], w);
         rhs.resize(2 * n, 0.0);
-        self.assemble(w, gw, mw, stiff, aligned, values, rhs);
+        self.assemble(w, gw, mw, stiff, &aligned[f], values, rhs);
         for (i, t) in j.time_w.iter().enumerate() {
             values[self.diag_pos[i] as usize] += t * diag[f];
         }
@@ -404,7 +380,6 @@ impl LaplacianSolver {
             for block in &mut cache.blocks {
                 block.l_values = Vec::new();
                 block.values = None;
-                block.frame_w = Vec::new();
             }
             cache.spare.iter_mut().for_each(|s| *s = None);
         }
@@ -466,6 +441,7 @@ impl LaplacianSolver {
         let ones = vec![1.0; n];
         let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
         let keep_values = !sys.factor.is_simplicial();
+        let mut w = Vec::new();
         let mut values = vec![0.0; sys.values.len()];
         let pinned: &[Point] = if first == 1 { &per_frame[0] } else { &[] };
         // Frames whose factor was released (see [`LaplacianSolver::release_frame_factors`])
@@ -498,12 +474,12 @@ impl LaplacianSolver {
             })
             .collect();
         // Frame k's block as the plan says; a block to build is built here unless `built`
-        // gives its factor, right-hand side and (unless the block built over has them) its
-        // frame weights, swapped out of a batch's scratch.
+        // gives its factor and right-hand side (swapped out of a batch's scratch).
         let mut apply = |k: usize,
-                         built: Option<Built<'_>>,
+                         built: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
                          sys: &mut NormalSystem,
                          values: &mut [f64],
+                         w: &mut Vec<f64>,
                          cache: &mut FrameFactors|
          -> Result<(), CoreError> {
             let f = k + first;
@@ -515,29 +491,27 @@ impl LaplacianSolver {
                 }
                 return Ok(());
             };
-            let build = |block: &mut FrameBlock, sys: &mut NormalSystem, values: &mut [f64]| match built {
-                Some((l_values, rhs, frame_w)) => {
-                    std::mem::swap(&mut block.l_values, l_values);
-                    std::mem::swap(&mut block.rhs, rhs);
-                    if let Some(frame_w) = frame_w {
-                        std::mem::swap(&mut block.frame_w, frame_w);
+            let build =
+                |block: &mut FrameBlock, sys: &mut NormalSystem, values: &mut [f64], w: &mut Vec<f64>| match built {
+                    Some((l_values, rhs)) => {
+                        std::mem::swap(&mut block.l_values, l_values);
+                        std::mem::swap(&mut block.rhs, rhs);
+                        self.finish_block(aligned, j, f, Some((aligned_print, stiff_print)), None, block);
+                        Ok(())
                     }
-                    self.finish_block(aligned, j, f, Some((aligned_print, stiff_print)), None, block);
-                    Ok(())
-                }
-                None => self.build_block(aligned, j, f, &diag, sys, values, Some(aligned_print), keep_values, block),
-            };
+                    None => self.build_block(aligned, j, f, &diag, sys, values, w, keep_values, block),
+                };
             if self.single_use {
                 // No later deformation swaps the old block back: build over it.
                 let block = &mut cache.blocks[k];
                 block.id = 0;
-                build(block, sys, values)?;
+                build(block, sys, values, w)?;
                 block.id = cache.next_id;
                 cache.next_id += 1;
                 return Ok(());
             }
             let mut block = cache.spare[k].take().unwrap_or_default();
-            build(&mut block, sys, values)?;
+            build(&mut block, sys, values, w)?;
             block.id = cache.next_id;
             cache.next_id += 1;
             let old = std::mem::replace(&mut cache.blocks[k], block);
@@ -552,45 +526,19 @@ impl LaplacianSolver {
         if sys.factor.is_simplicial() {
             let builds: Vec<usize> = (0..unknown).filter(|&k| matches!(plan[k], Plan::Build(..))).collect();
             let len_val = sys.factor.len_val();
-            // Per lane: the values, factor, right-hand side and frame weights, and whether
-            // the block to be built over has those weights.
-            let mut scratch: [Lane; BATCH] = std::array::from_fn(|_| Lane {
-                values: vec![0.0; values.len()],
-                l_values: Vec::new(),
-                rhs: Vec::new(),
-                frame_w: Vec::new(),
-                kept: false,
-            });
+            let mut scratch: [(Vec<f64>, Vec<f64>, Vec<f64>); BATCH] =
+                std::array::from_fn(|_| (vec![0.0; values.len()], Vec::new(), Vec::new()));
             for batch in builds.chunks(BATCH) {
-                for (&k, Lane { values: v, l_values: l, rhs, frame_w: fw, kept }) in batch.iter().zip(&mut scratch) {
-                    let f = k + first;
-                    let Plan::Build(print, _) = plan[k] else { unreachable!("only blocks to build") };
-                    // The block `apply` builds over.
-                    let over = if self.single_use { Some(&cache.blocks[k]) } else { cache.spare[k].as_ref() };
-                    let known = over.filter(|b| b.aligned == print && !b.frame_w.is_empty());
-                    *kept = known.is_some();
-                    let weights = match known {
-                        Some(b) => &b.frame_w,
-                        None => {
-                            self.weights_into(&aligned[f], fw);
-                            &*fw
-                        }
-                    };
-                    self.assemble_block(j, f, &diag, v, &aligned[f], weights, rhs);
+                for (&k, (v, l, rhs)) in batch.iter().zip(&mut scratch) {
+                    self.assemble_block(aligned, j, k + first, &diag, v, &mut w, rhs);
                     l.resize(len_val, 0.0);
                 }
                 let [a, b, c, d] = &mut scratch;
                 let ok = match batch.len() {
-                    4 => sys.factor.factor_lanes(
-                        [&a.values, &b.values, &c.values, &d.values],
-                        [&mut a.l_values, &mut b.l_values, &mut c.l_values, &mut d.l_values],
-                    ),
-                    3 => sys.factor.factor_lanes(
-                        [&a.values, &b.values, &c.values],
-                        [&mut a.l_values, &mut b.l_values, &mut c.l_values],
-                    ),
-                    2 => sys.factor.factor_lanes([&a.values, &b.values], [&mut a.l_values, &mut b.l_values]),
-                    _ => sys.factor.factor_lanes([&a.values], [&mut a.l_values]),
+                    4 => sys.factor.factor_lanes([&a.0, &b.0, &c.0, &d.0], [&mut a.1, &mut b.1, &mut c.1, &mut d.1]),
+                    3 => sys.factor.factor_lanes([&a.0, &b.0, &c.0], [&mut a.1, &mut b.1, &mut c.1]),
+                    2 => sys.factor.factor_lanes([&a.0, &b.0], [&mut a.1, &mut b.1]),
+                    _ => sys.factor.factor_lanes([&a.0], [&mut a.1]),
                 };
                 if !ok {
                     break;
@@ -598,20 +546,15 @@ impl LaplacianSolver {
                 let last = batch[batch.len() - 1];
                 let mut lanes = scratch.iter_mut();
                 for (k, todo) in plan.iter().enumerate().take(last + 1).skip(done) {
-                    let built = if matches!(todo, Plan::Build(..)) {
-                        lanes
-                            .next()
-                            .map(|lane| (&mut lane.l_values, &mut lane.rhs, (!lane.kept).then_some(&mut lane.frame_w)))
-                    } else {
-                        None
-                    };
-                    apply(k, built, sys, &mut values, cache)?;
+                    let built =
+                        if matches!(todo, Plan::Build(..)) { lanes.next().map(|(_, l, rhs)| (l, rhs)) } else { None };
+                    apply(k, built, sys, &mut values, &mut w, cache)?;
                 }
                 done = last + 1;
             }
         }
         for k in done..unknown {
-            apply(k, None, sys, &mut values, cache)?;
+            apply(k, None, sys, &mut values, &mut w, cache)?;
         }
         // The start: the kept solution whose blocks differ from these on the fewest
         // frames (of the same kind on a tie), or a cold start.
@@ -783,7 +726,7 @@ impl LaplacianSolver {
             for &k in upto(0) {
                 if std::mem::take(&mut missing[k]) {
                     let block = &mut cache.blocks[k];
-                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, None, keep_values, block)?;
+                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
                 }
             }
             // The changed frames' residual is new (their block or right-hand side is).
@@ -847,7 +790,7 @@ impl LaplacianSolver {
                 for &k in next {
                     if std::mem::take(&mut missing[k]) {
                         let block = &mut cache.blocks[k];
-                        self.build_block(aligned, j, k + first, &diag, sys, &mut values, None, keep_values, block)?;
+                        self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
                     }
                 }
                 precondition(sys, &cache.blocks, next, &rp, &mut z, n);
@@ -886,7 +829,7 @@ impl LaplacianSolver {
                 if missing[k] {
                     missing[k] = false;
                     let block = &mut cache.blocks[k];
-                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, None, keep_values, block)?;
+                    self.build_block(aligned, j, k + first, &diag, sys, &mut values, &mut w, keep_values, block)?;
                 }
             }
             let whole = window.len() == unknown;
