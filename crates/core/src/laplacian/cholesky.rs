@@ -56,9 +56,6 @@ pub(super) struct Simplicial {
     /// Scratch of the solves and of `mul_add`: per position, up to [`BATCH`] systems'
     /// permuted right-hand sides (or x).
     work_batch: Vec<[[f64; 2]; BATCH]>,
-    /// Scratch of [`Factor::factor_batch`]: per value of L, the [`BATCH`] factors' (empty
-    /// until first used).
-    work_factor: Vec<[f64; BATCH]>,
 }
 
 /// Systems of one pattern that [`Factor::solve_batch`] solves in one pass over it.
@@ -157,7 +154,6 @@ impl Factor {
                 row_col,
                 update_at,
                 work_batch: vec![[[0.0; 2]; BATCH]; n],
-                work_factor: Vec::new(),
             }));
         }
         let req = StackReq::any_of(&[
@@ -224,10 +220,16 @@ impl Factor {
     /// to the bit; one pass over the pattern serves them all, and their independent
     /// updates overlap. Returns `false` when a matrix is not positive definite (the
     /// factors are then unspecified: factorise one at a time for the error) and for faer's
-    /// factor, which this does not batch.
-    pub(super) fn factor_lanes<const B: usize>(&mut self, values: [&[f64]; B], l_values: [&mut [f64]; B]) -> bool {
+    /// factor, which this does not batch. `work` is scratch, a caller's, so that the many
+    /// symbolic factors a text keeps (one a glyph) do not each hold [`BATCH`] factors' worth.
+    pub(super) fn factor_lanes<const B: usize>(
+        &self,
+        values: [&[f64]; B],
+        l_values: [&mut [f64]; B],
+        work: &mut Vec<[f64; BATCH]>,
+    ) -> bool {
         match self {
-            Factor::Simplicial(s) => s.factor_lanes(values, l_values),
+            Factor::Simplicial(s) => s.factor_lanes(values, l_values, work),
             Factor::Faer { .. } => false,
         }
     }
@@ -316,10 +318,9 @@ impl Simplicial {
 
     /// [`Simplicial::factor`] for `B` ≤ [`BATCH`] matrices, one a lane of the scratch: the
     /// same steps for each, in the same order.
-    fn factor_lanes<const B: usize>(&mut self, values: [&[f64]; B], l: [&mut [f64]; B]) -> bool {
+    fn factor_lanes<const B: usize>(&self, values: [&[f64]; B], l: [&mut [f64]; B], w: &mut Vec<[f64; BATCH]>) -> bool {
         const { assert!(B <= BATCH) };
         let n = self.fwd.len();
-        let w = &mut self.work_factor;
         w.clear();
         w.resize(self.row_idx.len(), [0.0; BATCH]);
         for (i, &at) in self.a_to_l.iter().enumerate() {
@@ -592,7 +593,8 @@ mod tests {
                 .collect();
             let mut batch = vec![vec![f64::NAN; f.len_val()]; BATCH];
             let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
-            assert!(f.factor_lanes(std::array::from_fn(|i| &scaled[i][..]), [a, b, c, d]), "n = {n}");
+            let mut work = Vec::new();
+            assert!(f.factor_lanes(std::array::from_fn(|i| &scaled[i][..]), [a, b, c, d], &mut work), "n = {n}");
             for (x, y) in batch.iter().zip(&alone) {
                 assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "n = {n}");
             }
@@ -604,7 +606,7 @@ mod tests {
             let mut l = vec![0.0; f.len_val()];
             assert!(f.factor(pattern.as_ref(), &bad[2], &mut l).is_err());
             let [a, b, c, d] = &mut batch[..] else { unreachable!("BATCH is 4") };
-            assert!(!f.factor_lanes(std::array::from_fn(|i| &bad[i][..]), [a, b, c, d]), "n = {n}");
+            assert!(!f.factor_lanes(std::array::from_fn(|i| &bad[i][..]), [a, b, c, d], &mut work), "n = {n}");
         }
     }
 

@@ -528,6 +528,7 @@ impl LaplacianSolver {
             let len_val = sys.factor.len_val();
             let mut scratch: [(Vec<f64>, Vec<f64>, Vec<f64>); BATCH] =
                 std::array::from_fn(|_| (vec![0.0; values.len()], Vec::new(), Vec::new()));
+            let mut work = Vec::new();
             for batch in builds.chunks(BATCH) {
                 for (&k, (v, l, rhs)) in batch.iter().zip(&mut scratch) {
                     self.assemble_block(aligned, j, k + first, &diag, v, &mut w, rhs);
@@ -535,10 +536,14 @@ impl LaplacianSolver {
                 }
                 let [a, b, c, d] = &mut scratch;
                 let ok = match batch.len() {
-                    4 => sys.factor.factor_lanes([&a.0, &b.0, &c.0, &d.0], [&mut a.1, &mut b.1, &mut c.1, &mut d.1]),
-                    3 => sys.factor.factor_lanes([&a.0, &b.0, &c.0], [&mut a.1, &mut b.1, &mut c.1]),
-                    2 => sys.factor.factor_lanes([&a.0, &b.0], [&mut a.1, &mut b.1]),
-                    _ => sys.factor.factor_lanes([&a.0], [&mut a.1]),
+                    4 => sys.factor.factor_lanes(
+                        [&a.0, &b.0, &c.0, &d.0],
+                        [&mut a.1, &mut b.1, &mut c.1, &mut d.1],
+                        &mut work,
+                    ),
+                    3 => sys.factor.factor_lanes([&a.0, &b.0, &c.0], [&mut a.1, &mut b.1, &mut c.1], &mut work),
+                    2 => sys.factor.factor_lanes([&a.0, &b.0], [&mut a.1, &mut b.1], &mut work),
+                    _ => sys.factor.factor_lanes([&a.0], [&mut a.1], &mut work),
                 };
                 if !ok {
                     break;
