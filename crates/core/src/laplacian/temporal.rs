@@ -164,6 +164,17 @@ struct FrameBlock {
     rhs: Vec<f64>,
 }
 
+/// What a joint solve does with a frame's kept block ([`FrameFactors`]).
+#[derive(Clone, Copy, PartialEq)]
+enum Plan {
+    /// It serves as it is.
+    Keep,
+    /// The spare serves: the two swap.
+    Swap,
+    /// A block is built, with these fingerprints of its aligned frame and stiffness.
+    Build(u64, Option<u64>),
+}
+
 /// A 64-bit fingerprint of `values` (their bits, in order): tells a changed input of a
 /// frame block from the same one (the chance that two different inputs share one is
 /// about 2⁻⁶⁴).
@@ -211,29 +222,66 @@ fn temporal_couplings(j: &Joint<'_>) -> Vec<(usize, usize, f64)> {
 }
 
 /// The preconditioner on frames `ks` (distinct) of `src` into `z` (2n values a frame): each
-/// frame's own block M_k, factorised, solved for; [`BATCH`] frames at a time, which gives
-/// the same values as one at a time.
+/// frame's own block M_k, factorised, solved for; [`BATCH`] frames at a time (the last
+/// fewer), which gives the same values as one at a time.
 fn precondition(sys: &mut NormalSystem, blocks: &[FrameBlock], ks: &[usize], src: &[f64], z: &mut [f64], n: usize) {
     let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
     for &k in ks {
         z[frame(k)].copy_from_slice(&src[frame(k)]);
     }
-    let mut groups = ks.chunks_exact(BATCH);
-    for g in &mut groups {
-        match z.get_disjoint_mut(std::array::from_fn::<_, BATCH, _>(|i| frame(g[i]))) {
-            Ok(parts) => sys.solve_batch_with(std::array::from_fn(|i| &blocks[g[i]].l_values[..]), parts),
-            // Not distinct after all: one at a time, each from `src` again.
-            Err(_) => {
+    for g in ks.chunks(BATCH) {
+        match g.len() {
+            4 => solve_group::<4>(sys, blocks, g, src, z, n),
+            3 => solve_group::<3>(sys, blocks, g, src, z, n),
+            2 => solve_group::<2>(sys, blocks, g, src, z, n),
+            _ => {
                 for &k in g {
-                    z[frame(k)].copy_from_slice(&src[frame(k)]);
                     sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
                 }
             }
         }
     }
-    for &k in groups.remainder() {
-        sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+}
+
+/// [`precondition`] on the `B` frames `g` (their `z` already a copy of `src`).
+fn solve_group<const B: usize>(
+    sys: &mut NormalSystem,
+    blocks: &[FrameBlock],
+    g: &[usize],
+    src: &[f64],
+    z: &mut [f64],
+    n: usize,
+) {
+    let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
+    match z.get_disjoint_mut(std::array::from_fn::<_, B, _>(|i| frame(g[i]))) {
+        Ok(parts) => sys.factor.solve_batch::<B>(std::array::from_fn(|i| &blocks[g[i]].l_values[..]), parts),
+        // Not distinct after all: one at a time, each from `src` again.
+        Err(_) => {
+            for &k in g {
+                z[frame(k)].copy_from_slice(&src[frame(k)]);
+                sys.solve_with(&blocks[k].l_values, &mut z[frame(k)]);
+            }
+        }
     }
+}
+
+/// `M_k x_k` of the `B` frames `g` (simplicial factors) into `ys` (2n values a frame, zero
+/// before), as `Factor::mul_add` gives each.
+fn mul_add_group<const B: usize>(
+    sys: &mut NormalSystem,
+    blocks: &[FrameBlock],
+    g: &[usize],
+    x: &[f64],
+    ys: &mut [f64],
+    n: usize,
+) {
+    let frame = |k: usize| k * 2 * n..(k + 1) * 2 * n;
+    let mut out = ys.chunks_exact_mut(2 * n);
+    sys.factor.mul_add_batch::<B>(
+        std::array::from_fn(|i| &blocks[g[i]].l_values[..]),
+        std::array::from_fn(|i| &x[frame(g[i])]),
+        std::array::from_fn(|_| out.next().expect("ys holds B frames")),
+    );
 }
 
 impl LaplacianSolver {
@@ -251,25 +299,60 @@ impl LaplacianSolver {
         keep_values: bool,
         block: &mut FrameBlock,
     ) -> Result<(), CoreError> {
-        let n = self.len();
-        let ones = vec![1.0; n];
-        let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
-        let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
-        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-        self.weights_into(&aligned[f], w);
-        block.rhs.resize(2 * n, 0.0);
-        self.assemble(w, gw, mw, stiff, &aligned[f], values, &mut block.rhs);
-        for (i, t) in j.time_w.iter().enumerate() {
-            values[self.diag_pos[i] as usize] += t * diag[f];
-        }
+        self.assemble_block(aligned, j, f, diag, values, w, &mut block.rhs);
         block.l_values.resize(sys.factor.len_val(), 0.0);
         sys.factor_into(values, &mut block.l_values)
             .map_err(|e| CoreError::Solve(SolveError::TemporalFrame { frame: f, cause: Box::new(e) }))?;
-        block.aligned = fingerprint_points(&aligned[f]);
-        block.stiffness = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
-        block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
-        block.values = keep_values.then(|| values.to_vec());
+        self.finish_block(aligned, j, f, None, keep_values.then_some(values), block);
         Ok(())
+    }
+
+    /// Frame `f`'s block M_f into `values` (its pattern's upper triangle) and its own
+    /// right-hand side into `rhs`, not yet factorised.
+    #[allow(clippy::too_many_arguments, reason = "one frame's terms of the joint system, as build_block's")]
+    fn assemble_block(
+        &self,
+        aligned: &[Vec<Point>],
+        j: &Joint<'_>,
+        f: usize,
+        diag: &[f64],
+        values: &mut [f64],
+        w: &mut Vec<f64>,
+        rhs: &mut Vec<f64>,
+    ) {
+        let n = self.len();
+        let ones = vec![1.0; n];
+        let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
+        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        self.weights_into(&aligned[f], w);
+        rhs.resize(2 * n, 0.0);
+        self.assemble(w, gw, mw, stiff, &aligned[f], values, rhs);
+        for (i, t) in j.time_w.iter().enumerate() {
+            values[self.diag_pos[i] as usize] += t * diag[f];
+        }
+    }
+
+    /// What a factorised block of frame `f` keeps besides its factor and right-hand side:
+    /// the fingerprints of its inputs (`prints`, the aligned frame's and the stiffness's,
+    /// when already taken) and its weights, and its values when given.
+    fn finish_block(
+        &self,
+        aligned: &[Vec<Point>],
+        j: &Joint<'_>,
+        f: usize,
+        prints: Option<(u64, Option<u64>)>,
+        values: Option<&[f64]>,
+        block: &mut FrameBlock,
+    ) {
+        let n = self.len();
+        let all_ones = |v: &[f64]| v.iter().all(|&x| x == 1.0);
+        let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+        (block.aligned, block.stiffness) = prints.unwrap_or_else(|| {
+            let stiff = j.stiffness.map(|s| &s[f * n..(f + 1) * n]).filter(|s| !all_ones(s));
+            (fingerprint_points(&aligned[f]), stiff.map(|s| fingerprint(s.iter().copied())))
+        });
+        block.weights = (!(all_ones(gw) && all_ones(mw))).then(|| (gw.to_vec(), mw.to_vec()));
+        block.values = values.map(<[f64]>::to_vec);
     }
 
     /// Marks the solver as serving one deformation only (no [`crate::deform::SolverCache`]
@@ -365,41 +448,118 @@ impl LaplacianSolver {
         // but whose inputs are the same: they are factorised again only when the window
         // reaches them (every frame on a cold start), and get the same factor.
         let mut missing = vec![false; unknown];
-        for f in first..frames {
-            let k = f - first;
-            let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
-            let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
-            let stiff_print = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
-            let aligned_print = fingerprint_points(&aligned[f]);
-            // A block not built yet has id 0.
-            let same = |block: &FrameBlock| {
-                let same_weights =
-                    block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
-                block.id != 0 && block.stiffness == stiff_print && same_weights && block.aligned == aligned_print
+        // What each frame's block needs: kept, its spare swapped in, or built (with the
+        // fingerprints of its aligned frame and stiffness). Deciding reads only the frame's
+        // own blocks, so it is done for all frames before any is changed.
+        let plan: Vec<Plan> = (first..frames)
+            .map(|f| {
+                let k = f - first;
+                let stiff = j.stiffness.map_or(&ones[..], |s| &s[f * n..(f + 1) * n]);
+                let (gw, mw) = (&j.glyph_w[f * n..(f + 1) * n], &j.motion_w[f * n..(f + 1) * n]);
+                let stiff_print = (!all_ones(stiff)).then(|| fingerprint(stiff.iter().copied()));
+                let aligned_print = fingerprint_points(&aligned[f]);
+                // A block not built yet has id 0.
+                let same = |block: &FrameBlock| {
+                    let same_weights =
+                        block.weights.as_ref().map_or(all_ones(gw) && all_ones(mw), |(g, m)| g == gw && m == mw);
+                    block.id != 0 && block.stiffness == stiff_print && same_weights && block.aligned == aligned_print
+                };
+                if same(&cache.blocks[k]) {
+                    Plan::Keep
+                } else if cache.spare[k].as_ref().is_some_and(|s| !s.l_values.is_empty() && same(s)) {
+                    Plan::Swap
+                } else {
+                    Plan::Build(aligned_print, stiff_print)
+                }
+            })
+            .collect();
+        // Frame k's block as the plan says; a block to build is built here unless `built`
+        // gives its factor and right-hand side (swapped out of a batch's scratch).
+        let mut apply = |k: usize,
+                         built: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
+                         sys: &mut NormalSystem,
+                         values: &mut [f64],
+                         w: &mut Vec<f64>,
+                         cache: &mut FrameFactors|
+         -> Result<(), CoreError> {
+            let f = k + first;
+            let Plan::Build(aligned_print, stiff_print) = plan[k] else {
+                if plan[k] == Plan::Keep {
+                    missing[k] = cache.blocks[k].l_values.is_empty();
+                } else if let Some(spare) = cache.spare[k].as_mut() {
+                    std::mem::swap(&mut cache.blocks[k], spare);
+                }
+                return Ok(());
             };
-            if same(&cache.blocks[k]) {
-                missing[k] = cache.blocks[k].l_values.is_empty();
-                continue;
-            }
-            if let Some(spare) = cache.spare[k].as_mut().filter(|s| !s.l_values.is_empty() && same(s)) {
-                std::mem::swap(&mut cache.blocks[k], spare);
-                continue;
-            }
+            let build =
+                |block: &mut FrameBlock, sys: &mut NormalSystem, values: &mut [f64], w: &mut Vec<f64>| match built {
+                    Some((l_values, rhs)) => {
+                        std::mem::swap(&mut block.l_values, l_values);
+                        std::mem::swap(&mut block.rhs, rhs);
+                        self.finish_block(aligned, j, f, Some((aligned_print, stiff_print)), None, block);
+                        Ok(())
+                    }
+                    None => self.build_block(aligned, j, f, &diag, sys, values, w, keep_values, block),
+                };
             if self.single_use {
                 // No later deformation swaps the old block back: build over it.
                 let block = &mut cache.blocks[k];
                 block.id = 0;
-                self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, block)?;
+                build(block, sys, values, w)?;
                 block.id = cache.next_id;
                 cache.next_id += 1;
-                continue;
+                return Ok(());
             }
             let mut block = cache.spare[k].take().unwrap_or_default();
-            self.build_block(aligned, j, f, &diag, sys, &mut values, &mut w, keep_values, &mut block)?;
+            build(&mut block, sys, values, w)?;
             block.id = cache.next_id;
             cache.next_id += 1;
             let old = std::mem::replace(&mut cache.blocks[k], block);
             cache.spare[k] = (!old.l_values.is_empty()).then_some(old);
+            Ok(())
+        };
+        // The blocks to build, [`BATCH`] frames' factorisations at a time (the last batch
+        // fewer; each the same as alone); the frames up to a batch's last are then updated
+        // in order, as one at a time would. From a batch with a matrix that is not positive
+        // definite on, frames go one at a time (which gives the error of the first such).
+        let mut done = 0;
+        if sys.factor.is_simplicial() {
+            let builds: Vec<usize> = (0..unknown).filter(|&k| matches!(plan[k], Plan::Build(..))).collect();
+            let len_val = sys.factor.len_val();
+            let mut scratch: [(Vec<f64>, Vec<f64>, Vec<f64>); BATCH] =
+                std::array::from_fn(|_| (vec![0.0; values.len()], Vec::new(), Vec::new()));
+            let mut work = Vec::new();
+            for batch in builds.chunks(BATCH) {
+                for (&k, (v, l, rhs)) in batch.iter().zip(&mut scratch) {
+                    self.assemble_block(aligned, j, k + first, &diag, v, &mut w, rhs);
+                    l.resize(len_val, 0.0);
+                }
+                let [a, b, c, d] = &mut scratch;
+                let ok = match batch.len() {
+                    4 => sys.factor.factor_lanes(
+                        [&a.0, &b.0, &c.0, &d.0],
+                        [&mut a.1, &mut b.1, &mut c.1, &mut d.1],
+                        &mut work,
+                    ),
+                    3 => sys.factor.factor_lanes([&a.0, &b.0, &c.0], [&mut a.1, &mut b.1, &mut c.1], &mut work),
+                    2 => sys.factor.factor_lanes([&a.0, &b.0], [&mut a.1, &mut b.1], &mut work),
+                    _ => sys.factor.factor_lanes([&a.0], [&mut a.1], &mut work),
+                };
+                if !ok {
+                    break;
+                }
+                let last = batch[batch.len() - 1];
+                let mut lanes = scratch.iter_mut();
+                for (k, todo) in plan.iter().enumerate().take(last + 1).skip(done) {
+                    let built =
+                        if matches!(todo, Plan::Build(..)) { lanes.next().map(|(_, l, rhs)| (l, rhs)) } else { None };
+                    apply(k, built, sys, &mut values, &mut w, cache)?;
+                }
+                done = last + 1;
+            }
+        }
+        for k in done..unknown {
+            apply(k, None, sys, &mut values, &mut w, cache)?;
         }
         // The start: the kept solution whose blocks differ from these on the fewest
         // frames (of the same kind on a tie), or a cold start.
@@ -448,6 +608,16 @@ impl LaplacianSolver {
             coupled[f].push((g, c));
         }
         // Row block k of A x: M_k x_k + Σ_g T_kg x_g, into `y` (2n values).
+        // The temporal term's share of row block k: y += Σ_g T_kg x_g.
+        let couple = |k: usize, x: &[f64], y: &mut [f64]| {
+            for &(g, c) in &coupled[k] {
+                for (ys, xs) in y.chunks_exact_mut(n).zip(x[frame(g)].chunks_exact(n)) {
+                    for ((yv, xv), t) in ys.iter_mut().zip(xs).zip(time_w) {
+                        *yv += c * t * xv;
+                    }
+                }
+            }
+        };
         let row = |sys: &mut NormalSystem, blocks: &[FrameBlock], k: usize, x: &[f64], y: &mut [f64]| {
             y.fill(0.0);
             let bl = &blocks[k];
@@ -455,10 +625,36 @@ impl LaplacianSolver {
                 Some(v) => sys.mul_add(v, &x[frame(k)], y),
                 None => sys.factor.mul_add(&bl.l_values, &x[frame(k)], y),
             }
-            for &(g, c) in &coupled[k] {
-                for (ys, xs) in y.chunks_exact_mut(n).zip(x[frame(g)].chunks_exact(n)) {
-                    for ((yv, xv), t) in ys.iter_mut().zip(xs).zip(time_w) {
-                        *yv += c * t * xv;
+            couple(k, x, y);
+        };
+        // The residual b − A x on frames `ks`, into `r`: the rows [`BATCH`] frames at a time
+        // when the factors are simplicial (the same products as `row`'s; faer's factors give
+        // their blocks back from the values, one at a time).
+        let simplicial = sys.factor.is_simplicial();
+        let mut ys = if simplicial { vec![0.0; BATCH * 2 * n] } else { vec![0.0; 2 * n] };
+        let mut residual = |sys: &mut NormalSystem, blocks: &[FrameBlock], ks: &[usize], x: &[f64], r: &mut [f64]| {
+            for g in ks.chunks(BATCH) {
+                if !simplicial {
+                    for &k in g {
+                        row(sys, blocks, k, x, &mut ys);
+                        for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&ys) {
+                            *rv = bv - yv;
+                        }
+                    }
+                    continue;
+                }
+                let ys = &mut ys[..g.len() * 2 * n];
+                ys.fill(0.0);
+                match g.len() {
+                    4 => mul_add_group::<4>(sys, blocks, g, x, ys, n),
+                    3 => mul_add_group::<3>(sys, blocks, g, x, ys, n),
+                    2 => mul_add_group::<2>(sys, blocks, g, x, ys, n),
+                    _ => mul_add_group::<1>(sys, blocks, g, x, ys, n),
+                }
+                for (&k, y) in g.iter().zip(ys.chunks_exact_mut(2 * n)) {
+                    couple(k, x, y);
+                    for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&*y) {
+                        *rv = bv - yv;
                     }
                 }
             }
@@ -497,7 +693,6 @@ impl LaplacianSolver {
         // A frame's right-hand side is its block's plus the pinned frame's share, and the
         // pinned frame is the start's (else the start is cold).
         let changed: Vec<bool> = start.map_or_else(|| vec![true; unknown], changed_from);
-        let mut y = vec![0.0; 2 * n];
         // Hops in the temporal coupling from the nearest changed frame.
         let mut hops = vec![usize::MAX; unknown];
         let mut queue: std::collections::VecDeque<usize> = (0..unknown).filter(|&k| changed[k]).collect();
@@ -540,12 +735,9 @@ impl LaplacianSolver {
                 }
             }
             // The changed frames' residual is new (their block or right-hand side is).
+            residual(sys, &cache.blocks, upto(0), &x, &mut r);
             for &k in upto(0) {
-                row(sys, &cache.blocks, k, &x, &mut y);
-                for (((rv, rpv), bv), yv) in r[frame(k)].iter_mut().zip(&mut rp[frame(k)]).zip(&b[frame(k)]).zip(&y) {
-                    *rv = bv - yv;
-                    *rpv = *rv;
-                }
+                rp[frame(k)].copy_from_slice(&r[frame(k)]);
             }
             let mut s = 0;
             precondition(sys, &cache.blocks, upto(0), &rp, &mut z, n);
@@ -653,12 +845,7 @@ impl LaplacianSolver {
             // M z = r, so only the temporal term is multiplied.
             'restart: loop {
                 if x.iter().any(|&v| v != 0.0) {
-                    for &k in &reach {
-                        row(sys, &cache.blocks, k, &x, &mut y);
-                        for ((rv, bv), yv) in r[frame(k)].iter_mut().zip(&b[frame(k)]).zip(&y) {
-                            *rv = bv - yv;
-                        }
-                    }
+                    residual(sys, &cache.blocks, &reach, &x, &mut r);
                 }
                 let done: [bool; 2] = std::array::from_fn(|c| dot(&r, &r, c, &all).sqrt() <= goal[c]);
                 if done[0] && done[1] {
