@@ -87,6 +87,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
 /// the temporary file, which is then synced and renamed into place; returns the file's
 /// size in bytes. A failure removes the temporary file and leaves `path` as it was.
 pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<u64> {
+    // A device or a pipe (`-o /dev/null`, a FIFO) is written to as it is: a file renamed over
+    // it would replace it (as root, /dev/null itself), and there is nothing to keep whole.
+    if fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        return write_in_place(path, write).with_context(|| format!("cannot write '{}'", path.display()));
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -112,6 +117,30 @@ pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn Write) -> std:
         let _ = fs::remove_file(&tmp);
         Err(e).with_context(|| format!("cannot write '{}'", path.display()))
     })
+}
+
+/// Writes straight into an existing device or pipe; returns the bytes written.
+fn write_in_place(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> std::io::Result<u64> {
+    /// Counts what passes through to the file.
+    struct Counted<W> {
+        inner: W,
+        bytes: u64,
+    }
+    impl<W: Write> Write for Counted<W> {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let n = self.inner.write(buf)?;
+            self.bytes += n as u64;
+            Ok(n)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.inner.flush()
+        }
+    }
+    let file = fs::OpenOptions::new().write(true).open(path)?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, Counted { inner: file, bytes: 0 });
+    write(&mut w)?;
+    let counted = w.into_inner().map_err(std::io::IntoInnerError::into_error)?;
+    Ok(counted.bytes)
 }
 
 /// The output format: `--format`, else the extension; `-o -` needs `--format`.

@@ -190,3 +190,31 @@ fn output_options_on_the_command_line() {
         .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("apt install ffmpeg"));
 }
+
+/// An output that is a device or a pipe (`-o /dev/null`, a FIFO) is written into, not
+/// replaced by a renamed file: as root, replacing /dev/null breaks every program after.
+/// Checked on a FIFO of the test's own, so that a failure cannot touch /dev/null.
+#[cfg(unix)]
+#[test]
+fn an_output_that_is_a_pipe_is_written_into_not_replaced() {
+    use std::io::Read;
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("out.gif");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success(), "mkfifo");
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            std::fs::File::open(fifo).unwrap().read_to_end(&mut bytes).unwrap();
+            bytes
+        })
+    };
+    wakey().args(["-q", "sample", "-o"]).arg(&fifo).assert().success();
+    // Checked before waiting for the reader, which a replaced FIFO would leave blocked.
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(), "still a FIFO");
+    let bytes = reader.join().unwrap();
+    assert!(bytes.starts_with(b"GIF89a") && bytes.len() > 10_000, "the reader got the GIF ({} bytes)", bytes.len());
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 1, "no temporary file left: {left:?}");
+}
