@@ -20,8 +20,8 @@ use wakey::shapes::wordcloud::{self, CloudParams};
 use wakey::shapes::{svg_outline, SvgOptions};
 use wakey::text::{bundled, Font, FontFormat};
 use wakey::{
-    apply_point_offsets, gif_delays, FontRef, Format, Job, Motion, Params, PointOffset, Project, RunOptions, Settings,
-    StyleSettings, TextSettings,
+    apply_point_offsets, gif_delays, gif_frames, FontRef, Format, Job, Motion, Params, PointOffset, Project,
+    RunOptions, Settings, StyleSettings, TextSettings,
 };
 
 use crate::detect::{self, Detector};
@@ -260,13 +260,7 @@ async fn upload(
 
 /// A driving animation's frames as a lossless APNG (pixel for pixel what was decoded).
 fn animation_apng(gif: &DecodedGif) -> ApiResult<Vec<u8>> {
-    let frames: Vec<wakey::render::Rgba> = gif
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
-    wakey::render::encode_apng(&frames, &delays).map_err(|e| ApiError::internal(e.to_string()))
+    wakey::render::encode_apng(&gif_frames(gif), &gif_delays(gif)).map_err(|e| ApiError::internal(e.to_string()))
 }
 
 /// A video this server cannot decode (no ffmpeg, or a build without video) is not the

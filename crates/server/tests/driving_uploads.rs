@@ -11,12 +11,7 @@ use serde_json::{json, Value};
 /// The bundled sample's frames as APNG and as lossless WebP.
 fn sample_as(format: &str) -> Vec<u8> {
     let gif = wakey::Limits::default().decode_gif(&sample_gif()).unwrap();
-    let frames: Vec<wakey::render::Rgba> = gif
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
+    let (frames, delays) = (wakey::gif_frames(&gif), wakey::gif_delays(&gif));
     match format {
         "apng" => wakey::render::encode_apng(&frames, &delays).unwrap(),
         "webp" => wakey::render::encode_webp(&frames, &delays).unwrap(),

@@ -421,9 +421,7 @@ pub fn export_output(
 ) -> Result<Exported, Error> {
     out.check_for(format)?;
     let gif_frames: Vec<Rgba> = match (out.compose, gif) {
-        (Some(_), Some(g)) => {
-            g.frames.iter().map(|f| Rgba { width: g.width, height: g.height, data: f.rgba.clone() }).collect()
-        }
+        (Some(_), Some(g)) => crate::pipeline::gif_frames(g),
         (Some(_), None) => {
             return Err(Error::Invalid("composing with the GIF needs the driving GIF: give it too".into()))
         }

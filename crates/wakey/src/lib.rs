@@ -55,7 +55,8 @@ pub use error::{Error, Limit, LimitExceeded};
 pub use export::{export, export_output, export_with, Composition, ExportOptions, Exported, Format};
 pub use limits::{Budget, Limits};
 pub use pipeline::{
-    generate, gif_delays, track, track_reporting, Generated, Job, Motion, Progress, RunOptions, Source, TextMotion,
+    generate, gif_delays, gif_frames, track, track_reporting, Generated, Job, Motion, Progress, RunOptions, Source,
+    TextMotion,
 };
 pub use project::{apply_point_offsets, FontRef, GifRef, PointOffset, Project};
 pub use settings::{OutputSettings, Param, ParamError, Params, Settings, StyleSettings, TextSettings, PARAMS};

@@ -412,6 +412,14 @@ pub fn gif_delays(gif: &DecodedGif) -> Vec<u32> {
     gif.frames.iter().map(|f| f.delay_ms).collect()
 }
 
+/// Each frame as an image for the encoders (with [`gif_delays`], the animation re-encoded).
+pub fn gif_frames(gif: &DecodedGif) -> Vec<wakey_render::Rgba> {
+    gif.frames
+        .iter()
+        .map(|f| wakey_render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

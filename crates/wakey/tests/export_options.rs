@@ -11,7 +11,7 @@ use wakey::export::{export_with, Composition, ExportOptions, Format};
 use wakey::ffmpeg::Ffmpeg;
 use wakey::motion::{decode_gif, DecodeLimits, DecodedGif};
 use wakey::render::timing::Timing;
-use wakey::render::{Dither, PaletteMode, Rgba, Side};
+use wakey::render::{Dither, PaletteMode, Side};
 use wakey::{generate, Motion, Project, RunOptions, Settings, Source, StyleSettings};
 
 /// "Hi" driven by the bundled sample (24 frames of 80 ms), on white or transparent.
@@ -32,10 +32,6 @@ fn project(transparent: bool) -> &'static (Project, DecodedGif) {
         let p = generate(&source, Motion::Tracker, &settings, &gif, RunOptions::default()).unwrap().project;
         (p, gif)
     })
-}
-
-fn gif_frames(g: &DecodedGif) -> Vec<Rgba> {
-    g.frames.iter().map(|f| Rgba { width: g.width, height: g.height, data: f.rgba.clone() }).collect()
 }
 
 /// Frame count, loop count (None = no loop block), delays in ms, and whether frames carry a
@@ -104,7 +100,7 @@ fn timing_options_reach_gif_apng_and_webp() {
 #[test]
 fn options_that_do_not_fit_the_format_are_refused() {
     let (p, gif) = project(false);
-    let frames = gif_frames(gif);
+    let frames = wakey::gif_frames(gif);
     let compose = ExportOptions {
         compose: Some(Composition { side: Side::Left, frames: &frames, gap: 8 }),
         ..Default::default()
@@ -127,7 +123,7 @@ fn options_that_do_not_fit_the_format_are_refused() {
 #[test]
 fn composition_puts_the_gif_frames_in_step_beside_the_text() {
     let (p, gif) = project(false);
-    let frames = gif_frames(gif);
+    let frames = wakey::gif_frames(gif);
     let plain = wakey::export::render_frames(&p.animation, &p.style).unwrap();
     let (tw, th) = (plain[0].width, plain[0].height);
     let o = ExportOptions {
@@ -180,7 +176,7 @@ fn read_zip_entry(zip: &[u8], name: &str) -> Vec<u8> {
 #[test]
 fn gif_palettes_dithering_and_matte() {
     let (p, gif) = project(false);
-    let frames = gif_frames(gif);
+    let frames = wakey::gif_frames(gif);
     // Composition brings in the character's gradients: more colours than a palette holds.
     let compose = Some(Composition { side: Side::Right, frames: &frames, gap: 4 });
     let per_frame = export_with(p, Format::Gif, &ExportOptions { compose, ..Default::default() }).unwrap();
@@ -349,7 +345,7 @@ fn mp4_and_webm_decode_with_the_right_frames_size_and_alpha() {
     assert!((0.9..1.1).contains(&ratio), "opaque pixels {opaque} vs {opaque_truth}");
 
     // Composition in a video.
-    let frames = gif_frames(gif);
+    let frames = wakey::gif_frames(gif);
     let o3 = ExportOptions {
         video: Some(&ff),
         compose: Some(Composition { side: Side::Top, frames: &frames, gap: 0 }),

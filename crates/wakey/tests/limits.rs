@@ -157,12 +157,7 @@ fn generate_checks_gif_text_and_time_together() {
 #[test]
 fn decode_animation_reads_apng_and_webp_under_the_same_limits() {
     let g = Limits::default().decode_gif(&bad::small_gif(4)).unwrap();
-    let frames: Vec<wakey::render::Rgba> = g
-        .frames
-        .iter()
-        .map(|f| wakey::render::Rgba { width: g.width, height: g.height, data: f.rgba.clone() })
-        .collect();
-    let delays: Vec<u32> = g.frames.iter().map(|f| f.delay_ms).collect();
+    let (frames, delays) = (wakey::gif_frames(&g), wakey::gif_delays(&g));
     let apng = wakey::render::encode_apng_loops(&frames, &delays, 0).unwrap();
     let webp = wakey::render::encode_webp_loops(&frames, &delays, 0).unwrap();
     for bytes in [&apng, &webp] {

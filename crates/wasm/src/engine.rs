@@ -418,12 +418,7 @@ mod tests {
     #[test]
     fn apng_and_webp_drive_like_the_gif_and_a_video_is_refused() {
         let gif = decode(&sample_gif()).unwrap();
-        let frames: Vec<wakey::render::Rgba> = gif
-            .frames
-            .iter()
-            .map(|f| wakey::render::Rgba { width: gif.width, height: gif.height, data: f.rgba.clone() })
-            .collect();
-        let delays: Vec<u32> = gif.frames.iter().map(|f| f.delay_ms).collect();
+        let (frames, delays) = (wakey::gif_frames(&gif), wakey::gif_delays(&gif));
         for bytes in [
             wakey::render::encode_apng(&frames, &delays).unwrap(),
             wakey::render::encode_webp(&frames, &delays).unwrap(),
