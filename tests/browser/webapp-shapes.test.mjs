@@ -138,6 +138,20 @@ test('bad shapes show readable errors', async () => {
   await page.click('#input-mode [data-mode="svg"]');
   const txt = join(tmp, 'notes.svg');
   writeFileSync(txt, '<svg xmlns="http://www.w3.org/2000/svg"><text>hi</text></svg>');
+  // Every message the toast shows from here on, so that one shown and replaced between two
+  // polls is still seen, and a failure says what the toast showed instead.
+  await page.evaluate(() => {
+    window.__toasts = [];
+    const t = document.querySelector('#toast');
+    new MutationObserver(() => { if (!t.classList.contains('hidden')) window.__toasts.push(t.textContent); })
+      .observe(t, { childList: true, characterData: true, subtree: true, attributes: true });
+  });
+  const answered = page.waitForResponse((r) => r.url().includes('/api/uploads') && r.request().method() === 'POST', { timeout: 60_000 });
   await page.setInputFiles('#svg-file', txt);
-  await page.waitForFunction(() => /path|shape|nothing/i.test(document.querySelector('#toast').textContent) && !document.querySelector('#toast').classList.contains('hidden'));
+  assert.equal((await answered).status(), 422, 'the SVG is refused');
+  try {
+    await page.waitForFunction(() => window.__toasts.some((t) => /path|shape|nothing/i.test(t)), null, { timeout: 30_000 });
+  } catch (e) {
+    throw new Error(`the upload's error never showed; the toast showed ${JSON.stringify(await page.evaluate(() => window.__toasts))}, now "${await page.textContent('#toast')}"`);
+  }
 });
