@@ -307,6 +307,18 @@ impl Rng {
 /// its box, grown by `padding` on every side, touches no placed box. Returns each box's top
 /// left corner, or `None` when the spiral leaves the frame first.
 pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f64, seed: u64) -> Vec<Option<Point>> {
+    place_boxes_within(sizes, frame_w, frame_h, padding, seed, SPIRAL_STEPS)
+}
+
+/// [`place_boxes`] with a spiral table of at most `table` steps.
+fn place_boxes_within(
+    sizes: &[(f64, f64)],
+    frame_w: f64,
+    frame_h: f64,
+    padding: f64,
+    seed: u64,
+    table: usize,
+) -> Vec<Option<Point>> {
     let mut rng = Rng(seed ^ 0x5eed_c10d);
     let mut placed: Vec<Rect> = Vec::with_capacity(sizes.len());
     let aspect = frame_w / frame_h.max(1e-9);
@@ -316,8 +328,7 @@ pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f6
     let min_h = sizes.iter().map(|s| s.1).fold(f64::INFINITY, f64::min).max(1.0);
     let step = (min_h / 4.0).max(0.5);
     let mut last_hit = 0usize;
-    // The most the stretched spiral moves a centre per unit of arc on the round spiral.
-    let stretch = aspect.sqrt().max(1.0 / aspect.sqrt());
+    let spiral = Spiral::new(step, aspect, max_r, table);
     sizes
         .iter()
         .map(|&(w, h)| {
@@ -327,12 +338,14 @@ pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f6
             }
             let phase = rng.unit() * std::f64::consts::TAU;
             let dir = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
-            // r = b θ with b = step / 2π: one turn moves out by `step`; points along the arc
-            // are about `step` apart.
-            let b = step / std::f64::consts::TAU;
+            // The candidate's step on the spiral while within its table, then its angle.
+            let mut at = Some(0usize);
             let mut theta = 0.0f64;
             loop {
-                let r = b * theta;
+                if let Some(k) = at {
+                    theta = spiral.theta[k];
+                }
+                let r = spiral.b * theta;
                 if r > max_r {
                     return None;
                 }
@@ -355,24 +368,95 @@ pub fn place_boxes(sizes: &[(f64, f64)], frame_w: f64, frame_h: f64, padding: f6
                     };
                     depth = depth_within(&placed[i], c, pw, ph);
                 }
-                // Advance by about `step` along the arc (at least a small angle near the
-                // centre), past every candidate that the blocking box certainly blocks too:
-                // those the centre reaches by moving less than `depth`. The θ walked is the
-                // same, so the result is the one testing each candidate would give.
-                let mut moved = 0.0;
-                loop {
-                    let dt = (step / (b * theta).max(step)).min(0.5);
-                    theta += dt;
-                    let r = b * theta;
-                    moved += stretch * (b * b + r * r).sqrt() * dt * (1.0 + 1e-9);
-                    if moved >= depth - SKIP_MARGIN || r > max_r {
-                        break;
+                // On to the next candidate the blocking box may not block: past every one
+                // the centre reaches by moving less than `depth`.
+                at = match at {
+                    Some(k) if k + 1 < spiral.theta.len() => Some(spiral.skip(k, depth)),
+                    _ => {
+                        theta = spiral.walk(theta, depth);
+                        None
                     }
-                }
+                };
             }
         })
         .collect()
 }
+
+/// The spiral every box of [`place_boxes`] walks, r = b θ (one turn moves out by `step`),
+/// stretched to the frame's aspect: its angles step by step, as walking it gives them, and
+/// how far a centre can move along it, from the start to each step. The same for every
+/// box, so it is made once; a box skips along it instead of walking each step.
+struct Spiral {
+    b: f64,
+    step: f64,
+    max_r: f64,
+    /// The most the stretched spiral moves a centre per unit of arc on the round spiral.
+    stretch: f64,
+    /// θ at each step: from 0 to the first step past `max_r`, or the table's size.
+    theta: Vec<f64>,
+    /// Per step: a bound on the distance a centre moves from the start to it (the sum of
+    /// the bounds [`Spiral::advance`] gives for the steps up to it).
+    reach: Vec<f64>,
+    /// What the rounding of `reach` can hide in the difference of two of its values.
+    slack: f64,
+}
+
+impl Spiral {
+    fn new(step: f64, aspect: f64, max_r: f64, table: usize) -> Self {
+        let b = step / std::f64::consts::TAU;
+        let stretch = aspect.sqrt().max(1.0 / aspect.sqrt());
+        let mut s = Spiral { b, step, max_r, stretch, theta: vec![0.0], reach: vec![0.0], slack: 0.0 };
+        let (mut theta, mut reach) = (0.0f64, 0.0f64);
+        while b * theta <= max_r && s.theta.len() < table.max(2) {
+            let (next, moved) = s.advance(theta);
+            (theta, reach) = (next, reach + moved);
+            s.theta.push(theta);
+            s.reach.push(reach);
+        }
+        // Each sum is within len·ε/2 of its terms' (all positive), so a difference of two
+        // is within len·ε times the largest; twice that is kept clear of.
+        s.slack = 2.0 * f64::EPSILON * s.reach.len() as f64 * reach;
+        s
+    }
+
+    /// One step on from θ: about `step` along the arc (at least a small angle near the
+    /// centre); and a bound on how far a centre moves in it.
+    fn advance(&self, theta: f64) -> (f64, f64) {
+        let b = self.b;
+        let dt = (self.step / (b * theta).max(self.step)).min(0.5);
+        let theta = theta + dt;
+        let r = b * theta;
+        (theta, self.stretch * (b * b + r * r).sqrt() * dt * (1.0 + 1e-9))
+    }
+
+    /// The first step after step `k` that a centre may reach by moving `depth` or more
+    /// from step k's, or the last step: the candidates in between are certainly blocked
+    /// by what blocks step k's. Stopping short only tests more candidates.
+    fn skip(&self, k: usize, depth: f64) -> usize {
+        let goal = depth - SKIP_MARGIN - self.slack;
+        let from = self.reach[k];
+        let last = self.theta.len() - 1;
+        (k + 1..last).find(|&j| self.reach[j] - from >= goal).unwrap_or(last)
+    }
+
+    /// Past the table: steps on from θ one at a time, as [`Spiral::skip`] skips.
+    fn walk(&self, mut theta: f64, depth: f64) -> f64 {
+        let mut moved = 0.0;
+        loop {
+            let (next, step) = self.advance(theta);
+            theta = next;
+            moved += step;
+            if moved >= depth - SKIP_MARGIN || self.b * theta > self.max_r {
+                return theta;
+            }
+        }
+    }
+}
+
+/// Steps of the spiral [`place_boxes`] keeps in its table (32 MB); a box that walks further
+/// steps on one at a time. A frame 100 times the smallest word's height across needs about
+/// 50 000.
+const SPIRAL_STEPS: usize = 1 << 21;
 
 /// Rounding kept clear of when skipping candidates ([`place_boxes`]), in frame units: the
 /// candidates' coordinates are within about 1e-12 of exact on frames of thousands of units.
@@ -648,13 +732,20 @@ mod tests {
             let sizes: Vec<(f64, f64)> =
                 (0..count).map(|_| (6.0 + rng.unit() * 120.0, 5.0 + rng.unit() * 40.0)).collect();
             for seed in [1, 2] {
-                let fast = place_boxes(&sizes, frame_w, frame_h, padding, seed);
                 let slow = place_boxes_one_by_one(&sizes, frame_w, frame_h, padding, seed);
                 let bits = |v: &[Option<Point>]| -> Vec<Option<(u64, u64)>> {
                     v.iter().map(|p| p.map(|p| (p.x.to_bits(), p.y.to_bits()))).collect()
                 };
-                assert_eq!(bits(&fast), bits(&slow), "{frame_w}×{frame_h}, {count} boxes, seed {seed}");
-                assert!(fast.iter().any(Option::is_some));
+                // The whole spiral in its table, and a table that most boxes walk past.
+                for table in [SPIRAL_STEPS, 40] {
+                    let fast = place_boxes_within(&sizes, frame_w, frame_h, padding, seed, table);
+                    assert_eq!(
+                        bits(&fast),
+                        bits(&slow),
+                        "{frame_w}×{frame_h}, {count} boxes, seed {seed}, table {table}"
+                    );
+                }
+                assert!(slow.iter().any(Option::is_some));
             }
         }
     }
