@@ -146,8 +146,9 @@ fn run(
     let mut memo = key.is_some().then(|| d.memo(solution.take_memo()));
     let mut found = d.check(memo.as_mut());
     if params.guards.is_some() && params.solve.alpha > 0.0 && found.any() {
-        // Glyphs with nothing found are never solved again: their factors can go,
-        // unless a cache keeps them for the next deformation.
+        // Glyphs with nothing found are never solved again: what their solvers keep for
+        // another solve (the factors went after the first) can go, unless a cache keeps
+        // them for the next deformation.
         if cache.is_none() {
             solution.release_settled(&found.settled(&d.cx));
         }

@@ -26,6 +26,9 @@ pub(crate) struct Blocks {
     all_parts: Vec<u32>,
     /// The guards' checks of the last deformations, when a [`SolverCache`] keeps them.
     memo: Option<CheckMemo>,
+    /// Frees each block's per-frame factors once it is first solved (a large deformation
+    /// for one deformation only, see [`Blocks::for_one_deformation`]).
+    release_first: bool,
 }
 
 struct Block {
@@ -112,7 +115,7 @@ impl Blocks {
             });
         }
         let all_parts = (0..part_count as u32).collect();
-        Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts, memo: None })
+        Ok(Blocks { blocks, block_of, frames, joint, temporal, all_parts, memo: None, release_first: false })
     }
 
     /// Ready for a new deformation of the same outline and parameters: no stiffness,
@@ -129,10 +132,17 @@ impl Blocks {
 
     /// For one deformation only, not kept by a [`SolverCache`]: the solvers keep only
     /// what this deformation's guard rounds need ([`LaplacianSolver::set_single_use`]).
+    /// Past [`RELEASE_NODE_FRAMES`], each block's per-frame factors go after its first
+    /// solve: most blocks are never solved again, and a guard round factorises again only
+    /// the frames its window reaches (to the same factors, so the result is the same).
+    /// Held for every block until the first checks, they were 334 MB of issue #16's word
+    /// cloud (0.95 GB at its peak, 0.82 GB without); on small texts, factorising again
+    /// cost more than keeping them (15 % on "UIST" in Akronim).
     pub(crate) fn for_one_deformation(mut self) -> Self {
         for b in &mut self.blocks {
             b.solver.set_single_use(true);
         }
+        self.release_first = self.node_frames() > release_node_frames();
         self
     }
 
@@ -191,11 +201,17 @@ impl Blocks {
         if self.joint {
             let count = self.blocks.len();
             let (temporal, all_parts) = (&self.temporal, &self.all_parts[..]);
+            // See [`Blocks::for_one_deformation`].
+            let release = self.release_first && !again;
             // One block's joint solve (blocks are independent).
             let solve = |block: &mut Block| -> Result<Vec<Vec<Point>>, CoreError> {
                 let targets: Vec<Vec<Point>> = (0..frames).map(|f| gather(&block.nodes, f)).collect();
                 let stiff = block.stiffness.iter().any(|&s| s != 1.0).then_some(&block.stiffness[..]);
-                block.solver.solve_sequence_stiffened(&targets, temporal, stiff)
+                let solved = block.solver.solve_sequence_stiffened(&targets, temporal, stiff);
+                if release {
+                    block.solver.release_factors_keeping_start();
+                }
+                solved
             };
             // Its solution into `out`, and the parts it changed into `changed`.
             let put = |block: &mut Block, solved: &[Vec<Point>], out: &mut [Vec<Point>], changed: &mut [Vec<u32>]| {
@@ -263,6 +279,27 @@ impl Blocks {
         }
         Ok(changed)
     }
+}
+
+/// Nodes times frames past which a deformation's blocks free their factors after their
+/// first solve ([`Blocks::for_one_deformation`]): the factors are about 80 bytes a node
+/// and frame, so this keeps up to about 160 MB of them.
+const RELEASE_NODE_FRAMES: usize = 2_000_000;
+
+/// [`RELEASE_NODE_FRAMES`], or 0 where a test asks for the factors to go at any size.
+fn release_node_frames() -> usize {
+    #[cfg(test)]
+    if RELEASE_ALWAYS.get() {
+        return 0;
+    }
+    RELEASE_NODE_FRAMES
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Set by a test on its own thread: deformations free their factors after the first
+    /// solve whatever their size.
+    pub(crate) static RELEASE_ALWAYS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 /// Threads that solve blocks at once: [`threads`], one with a single block.

@@ -350,6 +350,28 @@ fn a_cached_deformation_checks_again_only_the_frames_an_edit_moved() {
     }
 }
 
+/// Factors freed after each block's first solve (as a large deformation does) and
+/// factorised again where a guard round reaches: the same deformation, to the bit.
+#[test]
+fn freeing_the_factors_after_the_first_solve_changes_nothing() {
+    let (outline, tracks) = two_rings_long();
+    let delays = vec![100; tracks.frame_count()];
+    let params = DeformParams::default();
+    let run = |release: bool| {
+        solve::RELEASE_ALWAYS.set(release);
+        let d = deform(&outline, &tracks, &delays, &params, None, &mut |_, _| {});
+        solve::RELEASE_ALWAYS.set(false);
+        d.unwrap()
+    };
+    let (kept, freed) = (run(false), run(true));
+    assert!(kept.guard_rounds > 0, "the guard should have solved some blocks again");
+    let bits = |d: &Deformed| -> Vec<(u64, u64)> {
+        d.animation.frames.iter().flatten().map(|p| (p.x.to_bits(), p.y.to_bits())).collect()
+    };
+    assert_eq!(bits(&kept), bits(&freed));
+    assert_eq!((&kept.defects, kept.guard_rounds), (&freed.defects, freed.guard_rounds));
+}
+
 #[test]
 fn a_stop_names_the_stage_it_came_at() {
     let (outline, tracks) = two_rings_long();

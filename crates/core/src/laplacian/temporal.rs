@@ -70,8 +70,11 @@ impl TemporalSystem {
 /// Second-difference coefficients of frames (c − 1, c, c + 1).
 const D: [f64; 3] = [1.0, -2.0, 1.0];
 /// The iterative joint solve stops once each coordinate's residual is below this
-/// fraction of its right-hand side.
-const PCG_TOLERANCE: f64 = 1e-7;
+/// fraction of its right-hand side. At 1e-6 the 69 study runs of docs/deformation.md are
+/// within 0.0042 units of 1e-7's and the reference set within its 0.02; 1e-5 moved four
+/// reference cases by up to 0.044 (2026-12-23). A 200-word cloud costs 6 % fewer
+/// instructions than at 1e-7.
+const PCG_TOLERANCE: f64 = 1e-6;
 /// Iterations after which the iterative joint solve gives up for the direct one. At the
 /// default λ it needs a handful; only a λ in the tens or more gets here.
 const PCG_MAX_ITERATIONS: usize = 80;
@@ -376,6 +379,14 @@ impl LaplacianSolver {
             self.frame_factors = None;
             return;
         }
+        self.release_factors_keeping_start();
+    }
+
+    /// Frees the per-frame factors as [`release_frame_factors`](Self::release_frame_factors)
+    /// does, but keeps the starts even when single-use: a later solve of the same
+    /// deformation (a guard round) starts from them and factorises again only the frames
+    /// its window reaches, to the same factors, so its result is the same.
+    pub fn release_factors_keeping_start(&mut self) {
         if let Some(cache) = &mut self.frame_factors {
             for block in &mut cache.blocks {
                 block.l_values = Vec::new();
