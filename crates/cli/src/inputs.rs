@@ -19,6 +19,10 @@ use crate::ui::Ui;
 /// Inputs larger than this are refused before they are read.
 pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
 
+/// Project files (`wakey render`, `wakey eval`) may be larger: the CLI writes them, and a
+/// 200-word cloud deformed over 72 frames is 200 MB.
+pub const MAX_PROJECT_BYTES: u64 = 1024 * 1024 * 1024;
+
 /// Whether a path is `-`, standard input or output.
 pub fn is_std(path: &Path) -> bool {
     path.as_os_str() == "-"
@@ -27,22 +31,27 @@ pub fn is_std(path: &Path) -> bool {
 /// Reads a file the user named (`-`: standard input), refusing huge files and saying which
 /// file failed.
 pub fn read_input(path: &Path, what: &str) -> Result<Vec<u8>> {
+    read_input_within(path, what, MAX_INPUT_BYTES)
+}
+
+/// [`read_input`] with the limit `max` bytes.
+pub fn read_input_within(path: &Path, what: &str, max: u64) -> Result<Vec<u8>> {
     let too_large = |len: u64| {
         TooLarge(format!(
             "the {what} '{}' is {} MB; the limit for input files is {} MB",
             path.display(),
             len / (1024 * 1024),
-            MAX_INPUT_BYTES / (1024 * 1024)
+            max / (1024 * 1024)
         ))
     };
     if is_std(path) {
         let mut buf = Vec::new();
         std::io::stdin()
             .lock()
-            .take(MAX_INPUT_BYTES + 1)
+            .take(max + 1)
             .read_to_end(&mut buf)
             .with_context(|| format!("cannot read the {what} from standard input"))?;
-        if buf.len() as u64 > MAX_INPUT_BYTES {
+        if buf.len() as u64 > max {
             return Err(too_large(buf.len() as u64).into());
         }
         return Ok(buf);
@@ -51,7 +60,7 @@ pub fn read_input(path: &Path, what: &str) -> Result<Vec<u8>> {
     if meta.is_dir() {
         bail!("the {what} '{}' is a folder, not a file", path.display());
     }
-    if meta.len() > MAX_INPUT_BYTES {
+    if meta.len() > max {
         return Err(too_large(meta.len()).into());
     }
     fs::read(path).with_context(|| format!("cannot read the {what} '{}'", path.display()))

@@ -18,7 +18,8 @@ Exit codes:
      or project JSON, a project from a newer Wakey, a --preset sticker that cannot fit its
      platform's byte budget, ...)
   4  a limit was exceeded: --max-width, --max-height, --max-frames, --max-pixels, --max-text,
-     --timeout (on animate, keypoints, render, wordcloud and serve), or an input file over 64 MB;
+     --timeout (on animate, keypoints, render, wordcloud and serve), or an input file over 64 MB
+     (a project file over 1 GB);
      the message names the limit, the value, the maximum and the flag that raises it"
     };
 }

@@ -407,6 +407,43 @@ fn project_from_a_future_version() {
     succeeds(wakey().arg("render").arg(&now).arg("-o").arg(s.out("o.gif")));
 }
 
+/// Project files are the CLI's own output and may be far larger than other inputs (a
+/// deformed 200-word cloud is 200 MB): `render` and `eval` read them up to 1 GB, where other
+/// inputs stop at 64 MB.
+#[test]
+fn project_files_are_read_up_to_their_own_limit() {
+    let s = Scratch::new();
+    let g = s.sample();
+    succeeds(&mut animate(&s, &g, "Hi", &[]));
+    let mut real = std::fs::read(s.out("o.json")).unwrap();
+    std::fs::remove_file(s.out("o.json")).unwrap();
+    // The same project padded past 64 MB with the whitespace JSON allows at its end.
+    real.resize(65 * 1024 * 1024, b' ');
+    let big = s.put("big.json", &real);
+    drop(real);
+    succeeds(wakey().arg("eval").arg(&big).arg("--no-ocr").arg("-q"));
+    succeeds(wakey().arg("render").arg(&big).arg("-o").arg(s.out("o.gif")));
+    std::fs::remove_file(s.out("o.gif")).unwrap();
+    std::fs::remove_file(&big).unwrap();
+    // Past 1 GB (a sparse file: nothing is read), a limit error that names it.
+    let huge = s.dir.path().join("huge.json");
+    std::fs::File::create(&huge).unwrap().set_len(1024 * 1024 * 1024 + 1).unwrap();
+    for cmd in ["render", "eval"] {
+        let mut c = wakey();
+        c.arg(cmd).arg(&huge);
+        if cmd == "render" {
+            c.arg("-o").arg(s.out("o.gif"));
+        }
+        let err = fails(&s, &mut c, LIMIT);
+        assert!(err.contains("huge.json") && err.contains("1024 MB"), "{cmd}: {err}");
+    }
+    // Other inputs keep their 64 MB: a key point file of 65 MB (sparse) is refused.
+    let kp = s.dir.path().join("kp.json");
+    std::fs::File::create(&kp).unwrap().set_len(65 * 1024 * 1024).unwrap();
+    let err = fails(&s, &mut animate(&s, &g, "Hi", &["--keypoints-file", kp.to_str().unwrap()]), LIMIT);
+    assert!(err.contains("kp.json") && err.contains("64 MB"), "{err}");
+}
+
 // ---------------------------------------------------------------- time
 
 #[test]

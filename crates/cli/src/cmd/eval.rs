@@ -10,11 +10,11 @@ use wakey::render::{encode_png, Rgba};
 use wakey::Project;
 
 use crate::args::EvalArgs;
-use crate::inputs::read_input;
+use crate::inputs::{read_input_within, MAX_PROJECT_BYTES};
 use crate::ui::Ui;
 
 pub fn run(ui: &Ui, a: EvalArgs) -> Result<()> {
-    let bytes = read_input(&a.input, "project or GIF")?;
+    let bytes = read_input_within(&a.input, "project or GIF", MAX_PROJECT_BYTES)?;
     let is_gif = bytes.starts_with(b"GIF8");
     let (mut report, images, text) = if is_gif {
         let Some(text) = a.text.clone() else {

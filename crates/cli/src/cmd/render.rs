@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use wakey::{Budget, Project};
 
 use crate::args::RenderArgs;
-use crate::inputs::{load_gif, read_input, write_and_print};
+use crate::inputs::{load_gif, read_input_within, write_and_print, MAX_PROJECT_BYTES};
 use crate::limits::{start_clock, Usage};
 use crate::output;
 use crate::ui::Ui;
@@ -13,7 +13,7 @@ pub fn run(ui: &Ui, a: RenderArgs) -> Result<()> {
     let out = a.params.settings().output;
     let format = output::format(&out, &a.output, a.format.as_deref())?;
     output::validate(&out, format)?;
-    let text = String::from_utf8(read_input(&a.project, "project")?)
+    let text = String::from_utf8(read_input_within(&a.project, "project", MAX_PROJECT_BYTES)?)
         .with_context(|| format!("the project '{}' is not UTF-8 text", a.project.display()))?;
     let mut project = Project::from_json(&text).with_context(|| format!("cannot open '{}'", a.project.display()))?;
     // The style flags given (--color, --background, --margin) replace the project's.
