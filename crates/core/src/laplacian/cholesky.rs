@@ -535,6 +535,19 @@ mod tests {
         worst
     }
 
+    /// [`BATCH`] factors of `values` scaled by 1, 1.25, 1.5 and 1.75, for the batched
+    /// solves and products to be compared with single ones.
+    fn scaled_factors(f: &mut Factor, pattern: &SymbolicSparseColMat<usize>, values: &[f64]) -> Vec<Vec<f64>> {
+        (0..BATCH)
+            .map(|b| {
+                let scaled: Vec<f64> = values.iter().map(|v| v * (1.0 + 0.25 * b as f64)).collect();
+                let mut l = vec![0.0; f.len_val()];
+                f.factor(pattern.as_ref(), &scaled, &mut l).unwrap();
+                l
+            })
+            .collect()
+    }
+
     /// The batched solve is the single one, to the bit, for each of its systems (four
     /// factors of one pattern, as a glyph's frames are). faer's factors (larger systems)
     /// are solved one at a time by it.
@@ -545,14 +558,7 @@ mod tests {
             let (pattern, values, _) = spd(n, links, 0.05, &mut rng);
             let mut f = Factor::new(pattern.as_ref()).unwrap();
             assert!(f.is_simplicial());
-            let ls: Vec<Vec<f64>> = (0..BATCH)
-                .map(|b| {
-                    let scaled: Vec<f64> = values.iter().map(|v| v * (1.0 + 0.25 * b as f64)).collect();
-                    let mut l = vec![0.0; f.len_val()];
-                    f.factor(pattern.as_ref(), &scaled, &mut l).unwrap();
-                    l
-                })
-                .collect();
+            let ls = scaled_factors(&mut f, &pattern, &values);
             let rhs: Vec<Vec<f64>> = (0..BATCH).map(|_| (0..2 * n).map(|_| rng.next_f64() - 0.5).collect()).collect();
             let alone: Vec<Vec<f64>> = ls
                 .iter()
@@ -618,14 +624,7 @@ mod tests {
         for (n, links) in [(1, 0), (7, 2), (60, 3), (300, 3)] {
             let (pattern, values, _) = spd(n, links, 0.05, &mut rng);
             let mut f = Factor::new(pattern.as_ref()).unwrap();
-            let ls: Vec<Vec<f64>> = (0..BATCH)
-                .map(|b| {
-                    let scaled: Vec<f64> = values.iter().map(|v| v * (1.0 + 0.25 * b as f64)).collect();
-                    let mut l = vec![0.0; f.len_val()];
-                    f.factor(pattern.as_ref(), &scaled, &mut l).unwrap();
-                    l
-                })
-                .collect();
+            let ls = scaled_factors(&mut f, &pattern, &values);
             let xs: Vec<Vec<f64>> = (0..BATCH).map(|_| (0..2 * n).map(|_| rng.next_f64() - 0.5).collect()).collect();
             let (products, solved): (Vec<Vec<f64>>, Vec<Vec<f64>>) = ls
                 .iter()
