@@ -136,7 +136,7 @@ impl Blocks {
     /// solve: most blocks are never solved again, and a guard round factorises again only
     /// the frames its window reaches (to the same factors, so the result is the same).
     /// Held for every block until the first checks, they were 334 MB of issue #16's word
-    /// cloud (0.95 GB at its peak, 0.82 GB without); on small texts, factorising again
+    /// cloud (941 MiB at its peak, 815 MiB without); on small texts, factorising again
     /// cost more than keeping them (15 % on "UIST" in Akronim).
     pub(crate) fn for_one_deformation(mut self) -> Self {
         for b in &mut self.blocks {
